@@ -1,0 +1,91 @@
+"""Experiment 04: blind rollout (Fig. 3, Table 3).
+
+UWM-JEPA and LSTM-JEPA with a plain and with a residual MLP predictor, trained action-free
+(passive spring, a = 0) at k = 5, 3 seeds. At each horizon k a frozen linear probe is fitted
+on target latents E_ξ(o≤t+k) of training trajectories to the hidden state (x, v)_{t+k}:
+
+- teacher R²: the probe on held-out target latents;
+- blind R²: the same probe on the predicted latents P_k(E_θ(o≤t)), no observation after t;
+- ΔR² = teacher − blind.
+
+Top-1 retrieval: the predicted latent of example i must be nearest to the target latent of
+example i among `n_candidates` held-out targets; the no-predictor baseline uses the context
+latent E_θ(o≤t) itself; chance is 1/n_candidates.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from . import experiments as ex
+from . import probes
+from .env import trajectories
+from .evaluate import EVAL_SEED, encode, latent
+
+REQUIRED = ("rows", "config", "horizons", "retrieval_horizons")
+HORIZONS = (1, 3, 5, 10, 20)
+RETRIEVAL_HORIZONS = (1, 3, 5, 10)
+VARIANTS = {"uwm": {"model": "uwm"},
+            "lstm_mlp": {"model": "lstm"},
+            "lstm_residual": {"model": "lstm", "predictor": "residual"}}
+
+
+def _config(prof, variant: str, seed: int):
+    from dataclasses import replace
+
+    spec = VARIANTS[variant]
+    cfg = ex.base_config(prof, model=spec["model"], target="passive", seed=seed)
+    if "predictor" in spec:
+        cfg = replace(cfg, vector=replace(cfg.vector, predictor=spec["predictor"]))
+    return cfg
+
+
+@torch.no_grad()
+def _latents(model, env, n: int, seed: int):
+    """Target latents, predicted latents (k = 1…20) and hidden (x, v) per horizon."""
+    t, K = env.t_now, max(HORIZONS)
+    rng = np.random.default_rng(EVAL_SEED + 200 + seed)
+    b = trajectories(env, n, t + K + 1, rng, passive=True)
+    ctx = encode(model, b.tokens[:, : t + 1], b.actions[:, :t])
+    steps = model.predict_steps(ctx, torch.from_numpy(b.actions[:, t : t + K]))
+    out = {"context": latent(model, ctx)}
+    for k in range(1, K + 1):
+        tgt = encode(model, b.tokens[:, : t + k + 1], b.actions[:, : t + k], target=True)
+        out[k] = (latent(model, tgt), latent(model, steps[k - 1]),
+                  np.stack([b.x[:, t + k], b.v[:, t + k]], 1))
+    return out
+
+
+def evaluate_run(model, env, prof) -> dict:
+    tr, ev = _latents(model, env, prof.n_train, 0), _latents(model, env, prof.n_eval, 1)
+    res = {"teacher_r2": {}, "blind_r2": {}, "delta_r2": {}, "retrieval": {},
+           "retrieval_no_predictor": {}, "blind_target_distance": {}}
+    for k in HORIZONS:
+        probe = probes.ridge_probe(tr[k][0], tr[k][2])
+        teacher, blind = probes.r2(probe, ev[k][0], ev[k][2]), probes.r2(probe, ev[k][1], ev[k][2])
+        res["teacher_r2"][k], res["blind_r2"][k], res["delta_r2"][k] = teacher, blind, teacher - blind
+        res["blind_target_distance"][k] = float(np.linalg.norm(ev[k][1] - ev[k][0], axis=1).mean())
+    n = prof.n_candidates
+    for k in RETRIEVAL_HORIZONS:
+        res["retrieval"][k] = probes.top1_retrieval(ev[k][1][:n], ev[k][0][:n])
+        res["retrieval_no_predictor"][k] = probes.top1_retrieval(ev["context"][:n], ev[k][0][:n])
+    return {key: {str(k): v for k, v in d.items()} for key, d in res.items()}
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    cfgs = [(v, _config(prof, v, s)) for v in VARIANTS for s in seeds]
+    runs = ex.train.train_many([c for _, c in cfgs], jobs)
+    rows = []
+    for (variant, cfg), (model, rec) in zip(cfgs, runs):
+        rows.append({"model": variant, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
+                     "final_loss": rec["final_loss"], **evaluate_run(model, cfg.env, prof)})
+    return {"config": {"train": cfgs[0][1].to_dict(), "variants": VARIANTS,
+                       "n_train": prof.n_train, "n_eval": prof.n_eval,
+                       "n_candidates": prof.n_candidates, "chance": 1 / prof.n_candidates,
+                       "probe": probes.PROBE_SETTINGS["regression"],
+                       "probe_target": "(x, v) at t+k, R² averaged over the two",
+                       "retrieval_space": "probe latent (63 ρ_S features / z), Euclidean"},
+            "seeds": seeds, "horizons": list(HORIZONS),
+            "retrieval_horizons": list(RETRIEVAL_HORIZONS), "rows": rows}

@@ -1,0 +1,169 @@
+"""`python -m uwm`: train one run, list or run experiments, check data, audit, benchmark.
+
+Bad input gets one sentence on stderr and exit status 2; no traceback, no partial file.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+
+class UsageError(Exception):
+    """A problem with what the user asked for: printed as one line, exit status 2."""
+
+
+def _writable_dir(path: str) -> Path:
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"cannot create output folder {path}: {e.strerror.lower()}")
+    if not os.access(p, os.W_OK):
+        raise UsageError(f"output folder {path} is not writable")
+    return p
+
+
+def _cmd_train(args) -> int:
+    from . import train
+
+    try:
+        cfg = train.TrainConfig(model=args.model, target=args.target, regulariser=args.regulariser,
+                                steps=args.steps, batch=args.batch, lr=args.lr, seed=args.seed,
+                                threads=args.threads)
+    except ValueError as e:
+        raise UsageError(str(e))
+    out = _writable_dir(args.out)
+    try:
+        model, record = train.train(cfg, quiet=args.quiet)
+    except train.TrainingDiverged as e:
+        raise UsageError(f"training diverged: {e}")
+    train.save_run(model, record, out)
+    ratio = f", ‖H1‖/‖H0‖ {record['h1_h0_ratio']:.3f}" if "h1_h0_ratio" in record else ""
+    print(f"wrote {out / 'record.json'} and {out / 'model.pt'}: final loss "
+          f"{record['final_loss']:.4g}, {record['parameters']['total']} parameters, "
+          f"{record['wall_time_s']:.1f} s{ratio}")
+    return 0
+
+
+def _cmd_list(args) -> int:
+    from .experiments import REGISTRY
+
+    for e in REGISTRY.values():
+        print(f"{e.name:15s} notebooks/{e.notebook}.ipynb  {e.summary}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from . import experiments
+
+    if args.experiment not in experiments.REGISTRY:
+        raise UsageError(f"unknown experiment {args.experiment!r}; known: "
+                         f"{', '.join(experiments.REGISTRY)}")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
+    out = _writable_dir(args.out)
+    path = experiments.run_experiment(args.experiment, args.profile, args.seeds, out,
+                                      jobs=args.jobs, scheduler=args.scheduler)
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_check_data(args) -> int:
+    from . import datafile, experiments
+
+    problems = []
+    for name in experiments.REGISTRY:
+        try:
+            experiments.load(name, args.data)
+        except datafile.DataFileError as e:
+            problems.append(str(e))
+    problems += datafile.check_all(args.data, datafile.REFERENCE_FILES)
+    for p in problems:
+        print(p, file=sys.stderr)
+    return 2 if problems else 0
+
+
+def _cmd_audit(args) -> int:
+    from . import audit
+
+    return audit.main(data_dir=args.data, as_json=args.json, strict=args.strict,
+                      figures_dir=args.figures)
+
+
+def _cmd_bench(args) -> int:
+    from . import bench
+
+    return bench.main(out_dir=args.out, repeats=args.repeats)
+
+
+def parser() -> argparse.ArgumentParser:
+    from .train import MODELS, REGULARISERS, TARGETS
+
+    p = argparse.ArgumentParser(prog="python -m uwm", description=(
+        "UWM-JEPA reproduction: train runs, run experiments into data/, audit the paper's claims."))
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    t = sub.add_parser("train", help="train one model and write its record and checkpoint")
+    t.add_argument("--model", default="uwm", help=f"one of {', '.join(MODELS)} (default uwm)")
+    t.add_argument("--target", default="counterfactual", help=f"one of {', '.join(TARGETS)}")
+    t.add_argument("--regulariser", default="ema_only", help=f"one of {', '.join(REGULARISERS)}")
+    t.add_argument("--steps", type=int, default=5000, help="optimisation steps (default 5000)")
+    t.add_argument("--batch", type=int, default=8, help="batch size (default 8)")
+    t.add_argument("--lr", type=float, default=3e-4, help="learning rate (default 3e-4)")
+    t.add_argument("--seed", type=int, default=42, help="seed (default 42)")
+    t.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    t.add_argument("--out", required=True, help="folder for record.json and model.pt")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_train)
+
+    ls = sub.add_parser("list", help="list the experiments known to `run`")
+    ls.set_defaults(func=_cmd_list)
+
+    r = sub.add_parser("run", help="run one experiment and write OUT/EXPERIMENT.json")
+    r.add_argument("experiment", help="experiment name (see `list`)")
+    r.add_argument("--profile", default="paper", choices=["paper", "smoke"], help="budget (default paper)")
+    r.add_argument("--seeds", type=int, nargs="+", help="override the experiment's seeds")
+    r.add_argument("--out", default="data", help="output folder (default data)")
+    r.add_argument("--jobs", type=int, default=1, help="parallel training processes (default 1)")
+    r.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port) to train on a cluster")
+    r.set_defaults(func=_cmd_run)
+
+    c = sub.add_parser("check-data", help="validate every data file; one sentence per problem")
+    c.add_argument("--data", default="data", help="data folder (default data)")
+    c.set_defaults(func=_cmd_check_data)
+
+    a = sub.add_parser("audit", help="the claim audit: paper vs our data, claim by claim")
+    a.add_argument("--data", default="data", help="data folder (default data)")
+    a.add_argument("--figures", default=None, help="also write claims.md/json into this folder")
+    a.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    a.add_argument("--strict", action="store_true", help="exit 1 when a claim is not reproduced")
+    a.set_defaults(func=_cmd_audit)
+
+    b = sub.add_parser("bench", help="ms per training step, UWM-JEPA vs LSTM-JEPA")
+    b.add_argument("--out", default="data", help="folder for bench.json (default data)")
+    b.add_argument("--repeats", type=int, default=5, help="interleaved repeats (default 5)")
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv=None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    try:
+        return args.func(args)
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; finished runs stay cached and are not retrained", file=sys.stderr)
+        return 130
+    except Exception as e:  # a DataFileError or ValueError from bad input: one line
+        from .datafile import DataFileError
+
+        if isinstance(e, (DataFileError, ValueError, FileNotFoundError)):
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        raise

@@ -1,0 +1,62 @@
+"""Experiment 02: the collapse dashboard and the anti-collapse sweep (Fig. S2, Table S1).
+
+Dashboard: five JEPA encoders (UWM, LSTM, GRU, orthogonal RNN, MLP) × 3 seeds, trained with
+the default JEPA (teacher-forced target, EMA, no extra regulariser); on 1000 held-out
+contexts we measure the covariance effective rank of the latent, the mean pairwise latent
+distance, and a held-out linear probe's R² on the hidden velocity v_t. A seed fails the
+paper's rule when R² < 0.05 or rank < 2 (`COLLAPSE_RULE`, fixed before any run).
+
+Sweep: UWM-JEPA under six protocols × 3 seeds, the same held-out probe.
+"""
+from __future__ import annotations
+
+from . import experiments as ex
+from . import probes
+from .evaluate import context_latents
+from .train import REGULARISERS
+
+REQUIRED = ("rows", "sweep", "config", "rule")
+ENCODERS = ("uwm", "lstm", "gru", "ortho", "mlp")
+R2_MIN, RANK_MIN = 0.05, 2.0
+COLLAPSE_RULE = f"collapsed when probe R² < {R2_MIN} or effective rank < {RANK_MIN}"
+DEFAULT = {"target": "teacher", "regulariser": "ema_only"}
+"""The representation-learning run shared by notebooks 02 and 03 (one training, two uses)."""
+
+
+def collapsed(r2: float, rank: float) -> bool:
+    return r2 < R2_MIN or rank < RANK_MIN
+
+
+def diagnose(model, env, prof: ex.Profile, seed: int) -> dict:
+    """Rank, pairwise distance and held-out velocity R² of one trained encoder."""
+    Z_tr, y_tr = context_latents(model, env, prof.n_train, seed=0)
+    Z_ev, y_ev = context_latents(model, env, prof.n_eval, seed=1)
+    r2 = probes.linear_probe_r2(Z_tr, y_tr["v_now"], Z_ev, y_ev["v_now"])
+    rank = probes.effective_rank(Z_ev)
+    return {"probe_r2": r2, "effective_rank": rank,
+            "pairwise_distance": probes.mean_pairwise_distance(Z_ev[:300]),
+            "latent_dim": int(Z_ev.shape[1]), "collapsed": collapsed(r2, rank)}
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    dash = [ex.base_config(prof, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
+    sweep = [ex.base_config(prof, model="uwm", target="teacher", regulariser=r, seed=s)
+             for r in REGULARISERS for s in seeds]
+    runs = dict(zip(dash + sweep, ex.train.train_many(dash + sweep, jobs)))
+    rows, sweep_rows = [], []
+    for cfg in dash:
+        model, rec = runs[cfg]
+        rows.append({"model": cfg.model, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
+                     "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, cfg.seed)})
+    for cfg in sweep:
+        model, rec = runs[cfg]
+        d = diagnose(model, cfg.env, prof, cfg.seed)
+        sweep_rows.append({"regulariser": cfg.regulariser, "seed": cfg.seed,
+                           "final_loss": rec["final_loss"], **d})
+    return {"config": {"train": dash[0].to_dict(), "encoders": list(ENCODERS),
+                       "regularisers": list(REGULARISERS), "n_train": prof.n_train,
+                       "n_eval": prof.n_eval, "probe": probes.PROBE_SETTINGS["regression"],
+                       "probe_target": "v_t (hidden velocity at the last context step)"},
+            "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows}

@@ -1,0 +1,365 @@
+"""Drawings: Fig. 1a (concept), Fig. 1b (architecture), and the two panels of notebook 00.
+
+``concept_figure`` and ``architecture_figure`` need no data. ``orbit_figure`` and
+``theorem_figure`` read the payload of ``uwm.theorem.compute`` (``data["orbit"]`` and the whole
+dict). Every function returns a ``matplotlib.figure.Figure`` built without pyplot (no global
+state, nothing shown, nothing saved: the notebook saves through ``uwm.style.save_figure``).
+Only patches, lines, annotations and mathtext; fonts come from the shared rcParams.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Ellipse, FancyArrowPatch, FancyBboxPatch
+
+# one colour per Hilbert-space dimension in the theorem panels (Okabe-Ito, distinct from the
+# model colours of uwm.style)
+DIM_COLORS = {2: "#E69F00", 4: "#009E73", 16: "#CC79A7"}
+ONLINE = "#DCEBF7"  # online branch fill
+TARGET = "#ECECEC"  # target branch fill
+PREDICT = "#FBE3CC"  # predictor fill
+LOSS = "#F6D3D0"  # loss fill
+EDGE = "#333333"
+ACCENT = "#0072B2"  # UWM blue
+VECTOR = "#D55E00"  # vector-latent vermillion
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry helpers for the Bloch-ball drawings
+
+
+def _rotate(r: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues rotation of the vector r about ``axis`` by ``angle`` (a qubit's Bloch vector
+    under exp(-i (h . sigma / 2) t) rotates about h by |h| t)."""
+    k = axis / np.linalg.norm(axis)
+    return r * np.cos(angle) + np.cross(k, r) * np.sin(angle) + k * (k @ r) * (1 - np.cos(angle))
+
+
+def _project(p: np.ndarray, azim: float = -0.9, elev: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
+    """Orthographic view: (..., 3) points -> (..., 2) screen coordinates and (...) depth (> 0: front)."""
+    ca, sa, ce, se = np.cos(azim), np.sin(azim), np.cos(elev), np.sin(elev)
+    right = np.array([-sa, ca, 0.0])
+    up = np.array([-se * ca, -se * sa, ce])
+    towards = np.array([ce * ca, ce * sa, se])
+    return np.stack([p @ right, p @ up], -1), p @ towards
+
+
+def _sphere_outline(ax, radius: float, color: str, lw: float, ls: str = "-", alpha: float = 1.0, z: int = 1):
+    """Silhouette and equator (front solid, back dashed) of a sphere in the orthographic view."""
+    ax.add_patch(Circle((0, 0), radius, fill=False, ec=color, lw=lw, ls=ls, alpha=alpha, zorder=z))
+    t = np.linspace(0, 2 * np.pi, 200)
+    eq = radius * np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], -1)
+    xy, depth = _project(eq)
+    for front in (True, False):
+        m = depth >= 0 if front else depth < 0
+        seg = np.where(m[:, None], xy, np.nan)
+        ax.plot(seg[:, 0], seg[:, 1], color=color, lw=0.6 * lw, ls="-" if front else (0, (2, 2)),
+                alpha=alpha * (1.0 if front else 0.6), zorder=z)
+
+
+# ---------------------------------------------------------------------------------------------
+# Fig. 1a: point latent vs belief latent
+
+
+def concept_figure() -> Figure:
+    """Fig. 1a. Left: a vector-latent JEPA predicts one point, between the futures the context
+    allows. Right: UWM-JEPA's latent is a mixed state; the unitary predictor moves it on its
+    isospectral orbit (a sphere of fixed radius in the Bloch ball), steered by the action a."""
+    fig = Figure(figsize=(7.0, 2.9))
+    ax_v, ax_b = fig.subplots(1, 2, gridspec_kw={"wspace": 0.08})
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.88)
+
+    # --- left: point latent ----------------------------------------------------------------
+    fig.text(0.02, 0.96, "Point latent (vector JEPA)", fontweight="bold", fontsize=8, va="top")
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 1, 6)
+    ctx = np.stack([0.8 + 2.2 * t, 1.4 + 0.9 * np.sin(2.4 * t)], -1)
+    ax_v.plot(ctx[:, 0], ctx[:, 1], color="#999999", lw=0.8, zorder=1)
+    ax_v.scatter(ctx[:, 0], ctx[:, 1], s=10, color="#777777", zorder=2)
+    ax_v.annotate(r"$z_t = E_\theta(o_{\leq t})$", ctx[-1], xytext=(-6, -22), textcoords="offset points",
+                  fontsize=7, ha="center")
+    ax_v.text(ctx[0, 0] - 0.1, ctx[0, 1] + 0.3, "context", fontsize=6.5, color="#555555", ha="center")
+    # two hidden modes (e.g. v > 0 and v < 0) compatible with the same context
+    modes = [np.array([5.6, 3.45]), np.array([5.9, 0.75])]
+    for m, lab in zip(modes, ("future if $v>0$", "future if $v<0$")):
+        pts = m + 0.22 * rng.standard_normal((9, 2))
+        ax_v.scatter(pts[:, 0], pts[:, 1], s=12, facecolor="none", edgecolor=ACCENT, lw=0.7, zorder=2)
+        ax_v.text(m[0] + 0.45, m[1] + (0.5 if m[1] > 2 else -0.75), lab, fontsize=6.5, color=ACCENT, ha="center")
+    z_hat = 0.5 * (modes[0] + modes[1]) + np.array([-0.1, 0.0])
+    ax_v.add_patch(FancyArrowPatch(ctx[-1], z_hat, arrowstyle="-|>", mutation_scale=8, color=VECTOR,
+                                   lw=1.1, connectionstyle="arc3,rad=-0.15", zorder=3))
+    ax_v.scatter([z_hat[0]], [z_hat[1]], s=36, marker="X", color=VECTOR, zorder=4)
+    ax_v.annotate(r"$\hat z_{t+k}$: one point," "\n" "between the modes", z_hat, xytext=(8, -2),
+                  textcoords="offset points", fontsize=6.5, color=VECTOR, va="center")
+    ax_v.text(0.02, 0.02, "uncertainty has no place to live;\nblind rollout drifts point to point",
+              transform=ax_v.transAxes, fontsize=6.5, color="#444444", va="bottom")
+    ax_v.set_xlim(0.2, 8.2)
+    ax_v.set_ylim(-0.6, 4.6)
+
+    # --- right: belief latent on an isospectral orbit ------------------------------------
+    fig.text(0.52, 0.96, "Belief latent (UWM-JEPA)", fontweight="bold", fontsize=8, va="top")
+    _sphere_outline(ax_b, 1.0, "#888888", 0.8)  # pure states
+    r0 = 0.62
+    ax_b.add_patch(Circle((0, 0), r0, color=ACCENT, alpha=0.07, lw=0, zorder=0))
+    _sphere_outline(ax_b, r0, ACCENT, 1.0, z=1)  # the orbit {U rho U^dagger}: |r| fixed
+    ax_b.scatter([0], [0], s=8, color="#555555", zorder=3)
+    ax_b.annotate(r"$I/d$", (0, 0), xytext=(-0.3, -0.36), fontsize=6.5, color="#555555", ha="center", va="top",
+                  arrowprops={"arrowstyle": "-", "color": "#888888", "lw": 0.5, "shrinkA": 1, "shrinkB": 2})
+    start = r0 * np.array([0.2, -0.9, 0.35]) / np.linalg.norm([0.2, -0.9, 0.35])
+    h0, h1 = np.array([0.0, 0.0, 1.0]), np.array([0.6, 0.6, 0.0])  # H(a) = H0 + a H1 as rotation axes
+    for a in (-2, -1, 0, 1, 2):
+        h = h0 + 0.5 * a * h1
+        traj = np.array([_rotate(start, h, s) for s in np.linspace(0, 1.5, 60)])
+        xy, depth = _project(traj)
+        col = ACCENT if a == 0 else ("#56B4E9" if a > 0 else "#0B4F7C")
+        ax_b.plot(xy[:, 0], xy[:, 1], color=col, lw=1.0, alpha=1.0 if depth[-1] >= 0 else 0.55, zorder=4)
+        ax_b.add_patch(FancyArrowPatch(xy[-3], xy[-1], arrowstyle="-|>", mutation_scale=7, color=col, lw=0,
+                                       zorder=5))
+        radial = xy[-1] / np.linalg.norm(xy[-1])
+        ax_b.annotate(f"$a={a:+d}$" if a else "$a=0$", xy[-1], xytext=tuple(9 * radial), textcoords="offset points",
+                      fontsize=6, color=col, va="center", ha="left" if radial[0] > 0.3 else "center")
+    p0, _ = _project(start)
+    ax_b.scatter([p0[0]], [p0[1]], s=22, color=ACCENT, edgecolor="white", lw=0.6, zorder=6)
+    ax_b.annotate(r"$\rho_t$", p0, xytext=(-10, -4), textcoords="offset points", fontsize=7.5, color=ACCENT,
+                  ha="right", va="center")
+    ax_b.text(1.12, 0.93, "pure states\n(Bloch sphere)", fontsize=6.5, color="#666666", ha="left", va="top")
+    ax_b.text(1.12, 0.25, "isospectral orbit\n" r"$\{U\rho_t U^\dagger\}$: spectrum," "\npurity, entropy fixed",
+              fontsize=6.5, color=ACCENT, ha="left", va="top")
+    ax_b.text(1.12, -0.55, r"$U(a)=e^{-i(H_0+aH_1)\Delta t}$" "\nactions steer the\ntrajectory on the orbit",
+              fontsize=6.5, color="#333333", ha="left", va="top")
+    ax_b.set_xlim(-1.15, 2.25)
+    ax_b.set_ylim(-1.22, 1.22)
+    ax_b.set_aspect("equal", adjustable="box")
+    for ax in (ax_v, ax_b):
+        ax.set_xticks([])
+        ax.set_yticks([])
+        for sp in ax.spines.values():
+            sp.set_visible(False)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Fig. 1b: architecture
+
+
+def _box(ax, xy, w, h, text, fc, fontsize=7.0, ec=EDGE, lw=0.7, ls="-", **kw):
+    """Rounded box centred at xy with centred text; returns its (left, right, bottom, top)."""
+    x, y = xy
+    ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.02,rounding_size=0.12",
+                                fc=fc, ec=ec, lw=lw, ls=ls, zorder=2))
+    ax.text(x, y, text, ha="center", va="center", fontsize=fontsize, zorder=3, linespacing=1.35, **kw)
+    return x - w / 2, x + w / 2, y - h / 2, y + h / 2
+
+
+def _arrow(ax, p, q, text=None, offset=(0, 0.16), color=EDGE, ls="-", fontsize=7.0, rad=0.0, lw=0.9, **kw):
+    ax.add_patch(FancyArrowPatch(p, q, arrowstyle="-|>", mutation_scale=8, color=color, lw=lw, ls=ls,
+                                 shrinkA=0, shrinkB=0, connectionstyle=f"arc3,rad={rad}", zorder=1))
+    if text:
+        mx, my = (p[0] + q[0]) / 2 + offset[0], (p[1] + q[1]) / 2 + offset[1]
+        ax.text(mx, my, text, ha="center", va="bottom", fontsize=fontsize, color=color, zorder=3, **kw)
+
+
+def architecture_figure() -> Figure:
+    """Fig. 1b. Online branch: o<=t -> filter E_theta -> rho_t -> unitary predictor (actions in)
+    -> Tr_env -> g_phi -> h_hat. Target branch: o<=t+k -> EMA encoder E_xi -> Tr_env -> g_phi ->
+    sg[h+]. Both meet in the JEPA loss; the EMA update links E_theta to E_xi."""
+    fig = Figure(figsize=(7.0, 2.75))
+    ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
+    ax.set_xlim(0, 14.2)
+    ax.set_ylim(0, 5.6)
+    ax.axis("off")
+    yt, yb, bh = 3.55, 1.05, 1.15  # online row, target row, box height
+
+    # online branch
+    o1 = _box(ax, (0.85, yt), 1.35, 0.8, "observations\n" r"$o_{\leq t}$", "white")
+    e1 = _box(ax, (3.25, yt), 2.75, bh,
+              r"online encoder $E_\theta$" "\n" r"filter from $I/16$: $\rho \leftarrow$"
+              "\n" r"$(K(o){\otimes}I)\,\rho\,(K(o){\otimes}I)^\dagger/\mathrm{tr}$", ONLINE)
+    p1 = _box(ax, (6.85, yt), 2.6, bh,
+              "unitary predictor\n" r"$U(a)=e^{-i(H_0+aH_1)\Delta t}$" "\n"
+              r"$\hat\rho_{t+k}=U_{t+k-1}\cdots U_t\,\rho_t\,U_t^\dagger\cdots$", PREDICT)
+    t1 = _box(ax, (9.45, yt), 1.0, 0.7, r"$\mathrm{Tr}_{\mathrm{env}}$", "white")
+    g1 = _box(ax, (10.9, yt), 0.85, 0.7, r"$g_\phi$", ONLINE)
+    act = _box(ax, (6.85, 5.1), 2.6, 0.5, r"actions $a_t,\ldots,a_{t+k-1}$", "white", fontsize=6.8)
+    _arrow(ax, (o1[1], yt), (e1[0], yt))
+    _arrow(ax, (e1[1], yt), (p1[0], yt), r"$\rho_t$", fontsize=7.5)
+    _arrow(ax, (6.85, act[2]), (6.85, p1[3]))
+    _arrow(ax, (p1[1], yt), (t1[0], yt), r"$\hat\rho_{t+k}$", fontsize=7.5, offset=(0, 0.14))
+    _arrow(ax, (t1[1], yt), (g1[0], yt))
+    ax.text((e1[1] + p1[0]) / 2, yt - 0.12, r"$16{\times}16$", fontsize=6, color="#666666", ha="center", va="top")
+    ax.text((t1[1] + g1[0]) / 2, yt - 0.12, r"$8{\times}8$", fontsize=6, color="#666666", ha="center", va="top")
+
+    # target branch (no predictor: the EMA encoder has seen the future)
+    o2 = _box(ax, (0.85, yb), 1.35, 0.8, "observations\n" r"$o_{\leq t+k}$", "white")
+    e2 = _box(ax, (3.25, yb), 2.75, 0.9, r"EMA target encoder $E_\xi$" "\n(same filter, no gradient)", TARGET)
+    t2 = _box(ax, (9.45, yb), 1.0, 0.7, r"$\mathrm{Tr}_{\mathrm{env}}$", "white")
+    g2 = _box(ax, (10.9, yb), 0.85, 0.7, r"$g_\phi$", TARGET)
+    _arrow(ax, (o2[1], yb), (e2[0], yb))
+    _arrow(ax, (e2[1], yb), (t2[0], yb), r"$\tilde\rho_{t+k}$", fontsize=7.5)
+    _arrow(ax, (t2[1], yb), (g2[0], yb))
+    ax.plot([10.9, 10.9], [g2[3] + 0.05, g1[2] - 0.05], color="#777777", lw=0.6, ls=(0, (1, 1.5)), zorder=1)
+    ax.text(10.98, (yt + yb) / 2, "shared", fontsize=6, color="#777777", ha="left", va="center", rotation=90)
+
+    # EMA update E_theta -> E_xi
+    _arrow(ax, (2.3, e1[2]), (2.3, e2[3]), color=ACCENT, ls=(0, (3, 2)), lw=0.9)
+    ax.text(2.2, (e1[2] + e2[3]) / 2, "EMA\n" r"$\xi \leftarrow \tau\xi+(1-\tau)\theta$" "\n" r"$\tau=0.99$",
+            fontsize=6.5, color=ACCENT, ha="right", va="center", linespacing=1.3)
+
+    # loss
+    lx, ly = 13.0, (yt + yb) / 2
+    loss = _box(ax, (lx, ly), 2.2, 1.15, "JEPA loss\n" r"$\|\hat h_{t+k}-\mathrm{sg}[h^+_{t+k}]\|^2$", LOSS)
+    _arrow(ax, (g1[1], yt), (lx, loss[3]), None, rad=-0.25)
+    ax.text(12.35, yt + 0.12, r"$\hat h_{t+k}$", fontsize=7.5, ha="left", va="bottom")
+    _arrow(ax, (g2[1], yb), (lx, loss[2]), None, rad=0.25, ls=(0, (3, 2)))
+    ax.text(11.45, yb - 0.12, r"$\mathrm{sg}[h^+_{t+k}]$", fontsize=7.5, ha="left", va="top")
+    # stop-gradient mark on the target edge
+    sx, sy = 12.25, yb + 0.3
+    ax.plot([sx - 0.12, sx + 0.04], [sy - 0.14, sy + 0.14], color="#B00000", lw=1.2, zorder=4)
+    ax.plot([sx - 0.02, sx + 0.14], [sy - 0.14, sy + 0.14], color="#B00000", lw=1.2, zorder=4)
+    ax.text(sx + 0.3, sy - 0.08, "stop-gradient", fontsize=6, color="#B00000", ha="left", va="top")
+
+    ax.text(0.15, yt + 0.85, "online branch (trained)", fontsize=6.5, color="#1F5F8B", ha="left",
+            fontweight="bold")
+    ax.text(0.15, yb - 0.75, "target branch", fontsize=6.5, color="#555555", ha="left", fontweight="bold")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# notebook 00: orbit picture and Theorem S1 check
+
+
+def orbit_figure(orbit: dict) -> Figure:
+    """Qubit picture of Theorem S1 from ``data["orbit"]``: (a) the unitary orbit of rho (sphere of
+    radius |r_rho|) in the Bloch ball, sigma off it, the nearest orbit point U* rho U*^dagger =
+    orbit projection, the geodesic from rho to it; (b) loss vs angle to r_sigma on the orbit:
+    Haar samples on the analytic curve, minimum = closed form; (c) the optimiser's loss minus
+    the closed form per iteration for d = 2, 4, 16 (quadratic convergence to rounding)."""
+    fig = Figure(figsize=(7.0, 2.45))
+    gs = fig.add_gridspec(1, 3, width_ratios=(1.15, 1.0, 1.0), left=0.0, right=0.985, bottom=0.17, top=0.89,
+                          wspace=0.38)
+    ax3 = fig.add_subplot(gs[0], projection="3d")
+    ax_a = fig.add_subplot(gs[1])
+    ax_p = fig.add_subplot(gs[2])
+
+    r_rho, r_sig = np.array(orbit["rho"]), np.array(orbit["sigma"])
+    opt = np.array(orbit["optimum"])
+    samples, s_loss = np.array(orbit["samples"]), np.array(orbit["sample_loss"])
+    cf = orbit["closed_form"]
+
+    # (a) Bloch ball: unit sphere (pure states), orbit sphere of radius |r_rho|
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 37), np.linspace(0, np.pi, 19))
+    sph = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+    ax3.plot_wireframe(*sph, color="#CCCCCC", lw=0.25, rstride=3, cstride=3)
+    ax3.plot_surface(*(orbit["radius_rho"] * sph), color=ACCENT, alpha=0.12, lw=0, shade=False)
+    ax3.scatter(*samples[::3].T, s=0.8, color=ACCENT, alpha=0.5, depthshade=False)
+    geo = np.array(orbit["geodesic"]["bloch"])
+    ax3.plot(*geo.T, color="black", lw=1.0)
+    ax3.plot(*np.stack([np.zeros(3), r_sig]).T, color=VECTOR, lw=0.5, ls=(0, (1, 1.5)))
+    ax3.scatter(*r_rho, color=ACCENT, s=18, depthshade=False, label=r"$\rho$")
+    ax3.scatter(*r_sig, color=VECTOR, s=18, marker="s", depthshade=False, label=r"$\sigma$ (off the orbit)")
+    ax3.scatter(*opt, color="black", s=40, marker="*", depthshade=False,
+                label=r"$U^\star\rho U^{\star\dagger}$ = orbit projection")
+    ax3.set_xlim(-1, 1)
+    ax3.set_ylim(-1, 1)
+    ax3.set_zlim(-1, 1)
+    ax3.set_box_aspect((1, 1, 1), zoom=1.1)
+    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
+        axis.set_ticks([-1, 0, 1])
+        axis.pane.set_alpha(0.0)
+    ax3.tick_params(labelsize=5, pad=-4)
+    ax3.view_init(elev=22, azim=150)
+    ax3.set_title(r"(a) unitary orbit of $\rho$ (qubit, Bloch ball)", fontsize=7, pad=-2)
+    ax3.legend(loc="lower left", bbox_to_anchor=(0.0, -0.12), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
+
+    # (b) loss vs angle on the orbit
+    unit = r_sig / np.linalg.norm(r_sig)
+    ang = np.arccos(np.clip(samples @ unit / np.linalg.norm(samples, axis=1), -1, 1))
+    ax_a.plot(orbit["angle_curve"]["angle"], orbit["angle_curve"]["loss"], color="black", lw=0.9,
+              label=r"$(|r|^2+|r_\sigma|^2-2|r||r_\sigma|\cos\theta)/2$")
+    ax_a.scatter(ang, s_loss, s=2, color=ACCENT, alpha=0.6, lw=0, label=r"$U\rho U^\dagger$, Haar-random $U$",
+                 zorder=3)
+    ax_a.axhline(cf, color=VECTOR, lw=0.9, ls=(0, (3, 2)),
+                 label=r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")
+    ax_a.set_xlabel(r"angle $\theta$ between $r$ and $r_\sigma$ (rad)")
+    ax_a.set_ylabel(r"$\|U\rho U^\dagger-\sigma\|_F^2$")
+    ax_a.set_xlim(0, np.pi)
+    ax_a.set_ylim(0, None)
+    ax_a.legend(loc="lower right", fontsize=5.5, handlelength=1.4)
+    ax_a.set_title("(b) loss on the orbit", fontsize=7, loc="left")
+
+    # (c) convergence of the optimiser to the closed form
+    for tr in orbit["traces"]:
+        gap = np.abs(np.array(tr["loss_minus_closed"]))
+        ax_p.plot(np.arange(len(gap)), np.maximum(gap, 1e-18), color=DIM_COLORS.get(tr["d"], "#555555"),
+                  marker="o", ms=2, lw=0.8, label=f"$d={tr['d']}$")
+    ax_p.axhspan(1e-18, 1e-15, color="#EEEEEE", lw=0, zorder=0)
+    ax_p.text(0.98, 0.02, "float64 rounding", transform=ax_p.transAxes, fontsize=5.5, color="#777777",
+              ha="right", va="bottom")
+    ax_p.set_yscale("log")
+    ax_p.set_ylim(1e-18, 3.0)
+    ax_p.set_xlabel("Newton iteration (one random start)")
+    ax_p.set_ylabel(r"|loss $-$ closed form|")
+    ax_p.legend(loc="upper right", fontsize=5.5)
+    ax_p.set_title("(c) descent to the bound", fontsize=7, loc="left")
+    return fig
+
+
+def _floor(x, lo: float = 1e-18) -> np.ndarray:
+    return np.maximum(np.asarray(x, dtype=float), lo)
+
+
+def theorem_figure(data: dict) -> Figure:
+    """Theorem S1 across random pairs, from ``uwm.theorem.compute``'s payload: (a) numerical
+    minimum over U(d) vs the closed form (on y = x); (b) histogram of |numerical - closed| and
+    |loss(U*) - closed|, per d; (c) Corollary S1: Haar-random unitaries all lie above the bound."""
+    rows = data["rows"]
+    tol = data["config"]["tolerances"]
+    fig = Figure(figsize=(7.0, 2.35))
+    ax_s, ax_h, ax_c = fig.subplots(1, 3)
+    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.19, top=0.88, wspace=0.42)
+    dims = sorted({r["d"] for r in rows})
+    cf_all = _floor([r["closed_form"] for r in rows])
+    lo, hi = cf_all.min() / 3, max(cf_all.max(), max(r["haar_loss_mean"] for r in rows)) * 3
+
+    for d in dims:
+        rs = [r for r in rows if r["d"] == d]
+        col = DIM_COLORS.get(d, "#555555")
+        cf = _floor([r["closed_form"] for r in rs])
+        ax_s.scatter(cf, _floor([r["numerical_min"] for r in rs]), s=5, color=col, alpha=0.8, lw=0,
+                     label=f"$d={d}$ ({len(rs)})")
+        ax_c.scatter(cf, _floor([r["haar_loss_min"] for r in rs]), s=5, color=col, alpha=0.8, lw=0,
+                     label=f"$d={d}$")
+    for ax in (ax_s, ax_c):
+        ax.plot([lo, hi], [lo, hi], color="black", lw=0.7, zorder=0)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(lo, hi)
+        ax.set_xlabel(r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")
+    ax_s.set_ylabel(r"numerical $\min_U \|U\rho U^\dagger-\sigma\|_F^2$")
+    ax_s.legend(loc="upper left", fontsize=5.5, markerscale=1.5, handletextpad=0.2)
+    ax_s.set_title("(a) optimiser vs closed form", fontsize=7, loc="left")
+    ax_c.set_ylabel(r"best of Haar-random $U$")
+    ax_c.set_title("(c) no unitary beats the bound", fontsize=7, loc="left")
+    ax_c.text(0.97, 0.04, "all points on or above $y=x$\n(Corollary S1)", transform=ax_c.transAxes,
+              fontsize=5.5, ha="right", va="bottom")
+
+    # (b) error histograms on a log axis (exact zeros shown at 1e-18)
+    errs_num = {d: _floor([r["abs_err"] for r in rows if r["d"] == d]) for d in dims}
+    errs_al = _floor([r["aligned_abs_err"] for r in rows])
+    edges = np.logspace(-18, -4, 29)
+    for d in dims:
+        ax_h.hist(errs_num[d], bins=edges, histtype="step", color=DIM_COLORS.get(d, "#555555"), lw=1.0,
+                  label=f"optimiser, $d={d}$")
+    ax_h.hist(errs_al, bins=edges, histtype="stepfilled", color="#BBBBBB", alpha=0.6, lw=0,
+              label=r"$U^\star$ (all $d$)", zorder=0)
+    ax_h.axvline(tol["numerical_abs"], color=VECTOR, lw=0.8, ls=(0, (3, 2)))
+    ax_h.text(tol["numerical_abs"] / 1.5, ax_h.get_ylim()[1] * 0.97, "pass\nthreshold", fontsize=5.5,
+              color=VECTOR, ha="right", va="top")
+    ax_h.set_xscale("log")
+    ax_h.set_xlabel("|loss − closed form|")
+    ax_h.set_ylabel("pairs")
+    ax_h.legend(loc="center right", bbox_to_anchor=(1.0, 0.55), fontsize=5.5, handlelength=1.2)
+    ax_h.set_title("(b) absolute error", fontsize=7, loc="left")
+    return fig

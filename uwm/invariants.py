@@ -1,0 +1,88 @@
+"""Experiment 01: the joint-state invariants of a trained predictor under 30-step blind rollout.
+
+Unitary conjugation preserves the joint spectrum, purity and entropy exactly (paper eq. 6);
+the reduced state's need not be preserved. We roll encoded contexts of the counterfactual-
+trained UWM-JEPA (the model of notebook 05, same seeds: one training, two uses) 30 steps
+under random actions, in complex64 and in complex128, and record per step the drift of every
+invariant from step 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from . import density as dm
+from . import experiments as ex
+from .env import sample_actions, trajectories
+from .evaluate import EVAL_SEED, encode
+
+REQUIRED = ("rows", "config", "steps")
+N_STEPS = 30
+
+
+def _trajectory(model, rho0, actions, dtype) -> dict:
+    """Per-step invariants of ρ_k = U(a_{k−1})⋯U(a_0) ρ_0 (⋯)† in `dtype`."""
+    H = model.predictor.hamiltonians().detach().to(dtype)
+    U = dm.unitary(H, model.cfg.dt, upcast=dtype == torch.complex64)  # exact in either dtype
+    rho = rho0.to(dtype)
+    lam0 = dm.spectrum(rho)
+    p0, s0 = dm.purity(rho), dm.von_neumann_entropy(rho)
+    rs0 = dm.partial_trace_env(rho)
+    out = {k: [] for k in ("spectrum_drift", "purity", "entropy", "purity_drift", "entropy_drift",
+                           "hs_from_start", "reduced_purity", "reduced_entropy",
+                           "reduced_hs_from_start", "trace_error", "min_eigenvalue")}
+    for k in range(N_STEPS + 1):
+        if k:
+            Uk = U[torch.from_numpy(actions[:, k - 1])]
+            rho = Uk @ rho @ Uk.mH
+        rs = dm.partial_trace_env(rho)
+        lam = dm.spectrum(rho)
+        row = {"spectrum_drift": (lam - lam0).abs().amax(-1), "purity": dm.purity(rho),
+               "entropy": dm.von_neumann_entropy(rho),
+               "purity_drift": (dm.purity(rho) - p0).abs(),
+               "entropy_drift": (dm.von_neumann_entropy(rho) - s0).abs(),
+               "hs_from_start": dm.hs_distance(rho, rho0.to(dtype)),
+               "reduced_purity": dm.purity(rs), "reduced_entropy": dm.von_neumann_entropy(rs),
+               "reduced_hs_from_start": dm.hs_distance(rs, rs0),
+               "trace_error": (dm.trace(rho).real - 1).abs(), "min_eigenvalue": lam[..., -1]}
+        for key, v in row.items():
+            v = v.double().numpy()
+            agg = v.min() if key == "min_eigenvalue" else (v.max() if "drift" in key or "error" in key else v.mean())
+            out[key].append(float(agg))
+    return out
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    cfgs = [ex.base_config(prof, model="uwm", target="counterfactual", seed=s) for s in seeds]
+    runs = ex.train.train_many(cfgs, jobs)
+    n = 64 if profile == "paper" else 16
+    rows = []
+    for cfg, (model, record) in zip(cfgs, runs):
+        rng = np.random.default_rng(EVAL_SEED + 30 + cfg.seed)
+        env = cfg.env
+        b = trajectories(env, n, env.context_len, rng)
+        with torch.no_grad():
+            rho0 = encode(model, b.tokens, b.actions[:, : env.t_now])
+            actions = sample_actions(rng, (n, N_STEPS))
+            for name, dtype in (("complex64", torch.complex64), ("complex128", torch.complex128)):
+                tr = _trajectory(model, rho0, actions, dtype)
+                rows.append({"seed": cfg.seed, "dtype": name, "n_states": n,
+                             "max_spectrum_drift": max(tr["spectrum_drift"]),
+                             "max_purity_drift": max(tr["purity_drift"]),
+                             "max_entropy_drift": max(tr["entropy_drift"]),
+                             "h1_h0_ratio": record["h1_h0_ratio"], "per_step": tr})
+    return {"config": {"train": cfgs[0].to_dict(), "n_states": n, "n_steps": N_STEPS,
+                       "actions": "uniform random"},
+            "seeds": seeds, "steps": list(range(N_STEPS + 1)), "rows": rows}
+
+
+def summary(data: dict) -> dict:
+    """Max drifts per dtype over seeds, and the paper's bound for comparison."""
+    out = {}
+    for dtype in ("complex64", "complex128"):
+        rs = [r for r in data["rows"] if r["dtype"] == dtype]
+        out[dtype] = {k: max(r[k] for r in rs) for k in
+                      ("max_spectrum_drift", "max_purity_drift", "max_entropy_drift")}
+    return out

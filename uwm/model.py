@@ -1,0 +1,247 @@
+"""UWM-JEPA: a density-matrix latent filtered by K(o) ⊗ I_env and rolled forward by U(a).
+
+The model (SPEC §2, paper §2 and §4):
+
+- **Encoder E_θ** (a belief filter). Start at ρ = I/16. At an observed step,
+  ρ ← (K(o) ⊗ I) ρ (K(o) ⊗ I)† / tr(·) with K(o) = exp(A_o), A_o Hermitian: positive by
+  construction. Between steps the state moves by a unitary conjugation under the encoder's own
+  action-conditioned generator. A masked step makes no measurement.
+- **Predictor P_k**: U(a) = exp(−i(H0 + a·H1)Δt); the five U(a) are computed once per
+  forward pass and gathered per sample per step; ρ̂_{t+k} = U(a_{t+k−1})…U(a_t) ρ_t (…)†.
+- **Readout**: ρ_S = Tr_env ρ, its 63 real degrees of freedom (deviation from I/8, scaled),
+  then the projection head g_φ.
+- **Target**: an EMA copy E_ξ of the encoder; h⁺ = g_φ(Tr_env E_ξ(o≤t+k)) under stop-gradient.
+
+Speed note: because ρ_0 ∝ I and every step is a sandwich M ρ M†, the filter state after T
+steps is ρ_T = A A† / tr(A A†) with A = M_{T−1} ⋯ M_0. The encoder therefore multiplies one
+16×16 matrix per step (a tree of batched products) instead of four; `tests/test_model.py`
+checks this against the step-by-step filter of `uwm.density`.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from . import density as dm
+from .env import ACTIONS, EnvConfig
+
+
+@dataclass(frozen=True)
+class UWMConfig:
+    """UWM-JEPA shapes and initialisation (SPEC §2; 'choose' items documented here)."""
+
+    d_sys: int = 8
+    """system dimension (fact)"""
+    d_env: int = 2
+    """environment dimension (fact)"""
+    dt: float = 1.0
+    """Δt in U = exp(−iHΔt); only H·Δt matters, so Δt = 1 (choose)"""
+    k_init_scale: float = 0.5
+    """std of the entries of A_o, K(o) = exp(A_o) (choose; SPEC §8: 0.5 keeps the filter alive)"""
+    h0_init_scale: float = 0.1
+    """std of the entries of H0 and of the encoder's generators (choose)"""
+    h1_init_scale: float = 0.1
+    """std of the entries of H1 (choose; the ‖H1‖/‖H0‖ curve depends on it, notebook 05)"""
+    feature_scale: float = 8.0
+    """the 63 features are d_sys·(ρ_S − I/8): trained states sit close to I/8 (choose)"""
+    head_hidden: int = 64
+    """hidden width of g_φ (choose; sets the parameter match with LSTM-JEPA-CF)"""
+    head_out: int = 12
+    """output width of g_φ, equal to the LSTM-JEPA's latent (choose)"""
+    encoder_actions: bool = True
+    """the encoder's between-observation unitary is action-conditioned (choose)"""
+    head: str = "mlp"
+    """g_φ: mlp (63→head_hidden→head_out) | linear (63→head_out) | none (identity) (choose)"""
+    target_head: str = "online"
+    """online: h⁺ = sg[g_φ(·)] with the online φ, as the paper's formula reads | ema: the target
+    branch uses an EMA copy of g_φ, BYOL-style (choose)"""
+    dtype: str = "complex64"
+    """complex dtype of the density matrices"""
+
+
+def _trace(rho: torch.Tensor) -> torch.Tensor:
+    """tr ρ as a (…, 1, 1) real tensor, ready to divide by."""
+    return torch.diagonal(rho, dim1=-2, dim2=-1).sum(-1).real[..., None, None]
+
+
+def _chain(G: torch.Tensor) -> torch.Tensor:
+    """Ordered product G[..., T−1, :, :] ⋯ G[..., 0, :, :] by a balanced tree of batched matmuls.
+
+    No rescaling is needed: every factor has spectral norm ≤ 1 (unitaries, and K(o) normalised
+    to largest eigenvalue 1), so products cannot overflow."""
+    while G.shape[-3] > 1:
+        if G.shape[-3] % 2:
+            eye = torch.eye(G.shape[-1], dtype=G.dtype).expand(*G.shape[:-3], 1, *G.shape[-2:])
+            G = torch.cat([G, eye], -3)
+        G = G[..., 1::2, :, :] @ G[..., 0::2, :, :]  # later @ earlier
+    return G[..., 0, :, :]
+
+
+class Generator(nn.Module):
+    """A Hermitian d×d matrix from its d² real degrees of freedom (one tensor, `uwm.density`
+    order: diagonal, then real and imaginary upper triangle)."""
+
+    def __init__(self, d: int, scale: float, n: int | None = None):
+        super().__init__()
+        self.d = d
+        self.theta = nn.Parameter(scale * torch.randn((d * d,) if n is None else (n, d * d)))
+
+    def forward(self) -> torch.Tensor:
+        return dm.hermitian_from_vector(self.theta, self.d)
+
+
+class ActionUnitary(nn.Module):
+    """U(a) = exp(−i(H0 + a·H1)Δt) for the five actions, computed once per call."""
+
+    def __init__(self, d: int, h0_scale: float, h1_scale: float, dt: float, actions: bool = True):
+        super().__init__()
+        self.H0 = Generator(d, h0_scale)
+        self.H1 = Generator(d, h1_scale) if actions else None
+        self.dt = dt
+        self.register_buffer("a", torch.tensor(ACTIONS, dtype=torch.float32), persistent=False)
+
+    def hamiltonians(self, h1_scale: float = 1.0) -> torch.Tensor:
+        H0 = self.H0()
+        if self.H1 is None:
+            return H0.expand(len(self.a), *H0.shape)
+        return H0 + (h1_scale * self.a)[:, None, None] * self.H1()  # (5, d, d)
+
+    def forward(self, h1_scale: float = 1.0, exact: bool = True) -> torch.Tensor:
+        """(5, d, d) unitaries. `exact` exponentiates in complex128 (unitary to float32
+        rounding, for evaluation); training uses complex64 directly (|U†U − I| ~ 1e-6)."""
+        return dm.unitary(self.hamiltonians(h1_scale), self.dt, upcast=exact)
+
+    def ratio(self) -> float:
+        """‖H1‖_F / ‖H0‖_F, the paper's action-term size."""
+        if self.H1 is None:
+            return 0.0
+        with torch.no_grad():
+            return float(torch.linalg.matrix_norm(self.H1()) / torch.linalg.matrix_norm(self.H0()))
+
+
+class UWMEncoder(nn.Module):
+    """E_θ: tokens (B, T) and actions (B, T−1) → ρ (B, 16, 16) Hermitian, PSD, tr = 1."""
+
+    def __init__(self, cfg: UWMConfig, env: EnvConfig):
+        super().__init__()
+        self.cfg, self.mask_token = cfg, env.mask_token
+        self.A = Generator(cfg.d_sys, cfg.k_init_scale, n=env.n_bins)  # A_o, one per bin
+        self.dyn = ActionUnitary(cfg.d_sys * cfg.d_env, cfg.h0_init_scale, cfg.h0_init_scale,
+                                 cfg.dt, actions=cfg.encoder_actions)
+
+    def measurement_ops(self) -> torch.Tensor:
+        """(vocab, 16, 16): K(o) ⊗ I_env for each bin, and the identity for the mask token.
+
+        K(o) = exp(A_o) / λ_max(exp(A_o)), from the eigendecomposition of A_o: the filter is
+        invariant to the scale of K, and the normalisation bounds every product by 1."""
+        lam, V = torch.linalg.eigh(self.A())  # (16, 8), (16, 8, 8)
+        K = (V * torch.exp(lam - lam.amax(-1, keepdim=True)).to(V.dtype)[..., None, :]) @ V.mH
+        eye = torch.eye(self.cfg.d_sys, dtype=K.dtype)[None]
+        return dm.lift(torch.cat([K, eye], 0), self.cfg.d_env)
+
+    def ops(self, exact: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """(K table (vocab, 16, 16), U table (5, 16, 16)): computed once per step."""
+        return self.measurement_ops(), self.dyn(exact=exact)
+
+    def step_ops(self, tokens, actions, ops=None) -> torch.Tensor:
+        """(B, T, 16, 16): M_j = U(a_j) K(o_j) for j < T−1 and M_{T−1} = K(o_{T−1})."""
+        K, U = ops if ops is not None else self.ops()
+        K, U = K[tokens], U[actions]  # (B, T, 16, 16), (B, T−1, 16, 16)
+        return torch.cat([U @ K[:, :-1], K[:, -1:]], 1)
+
+    def forward(self, tokens, actions, ops=None) -> torch.Tensor:
+        A = _chain(self.step_ops(tokens, actions, ops))  # (B, 16, 16)
+        rho = A @ A.mH
+        return rho / _trace(rho)  # ρ_0 = I/16 ⇒ ρ_T ∝ A A†
+
+    def prefixes(self, tokens, actions, starts: list[int]) -> list[torch.Tensor]:
+        """States E(o≤s) for every s in `starts`, by one sequential scan (evaluation)."""
+        K, U = self.ops(exact=True)
+        K, U = K[tokens], U[actions]
+        out, A = {}, torch.eye(K.shape[-1], dtype=K.dtype).expand(K.shape[0], -1, -1)
+        for j in range(max(starts) + 1):
+            A = K[:, j] @ A  # after measuring o_j
+            if j in starts:
+                rho = A @ A.mH
+                out[j] = rho / _trace(rho)
+            if j < U.shape[1]:
+                A = U[:, j] @ A
+            A = A / torch.view_as_real(A).square().sum((-3, -2, -1)).sqrt()[:, None, None]
+        return [out[s] for s in starts]
+
+
+class UWMJEPA(nn.Module):
+    """Online encoder, unitary predictor, reduced readout + g_φ, and the EMA target encoder."""
+
+    kind = "uwm"
+
+    def __init__(self, cfg: UWMConfig = UWMConfig(), env: EnvConfig = EnvConfig()):
+        super().__init__()
+        self.cfg = cfg
+        self.encoder = UWMEncoder(cfg, env)
+        self.predictor = ActionUnitary(cfg.d_sys * cfg.d_env, cfg.h0_init_scale,
+                                       cfg.h1_init_scale, cfg.dt)
+        n_feat = cfg.d_sys**2 - 1  # 63 real degrees of freedom of ρ_S
+        if cfg.head == "none":  # the loss reads the 63 features directly
+            self.head = nn.Identity()
+        elif cfg.head == "linear":
+            self.head = nn.Linear(n_feat, cfg.head_out)
+        else:
+            self.head = nn.Sequential(nn.Linear(n_feat, cfg.head_hidden), nn.GELU(),
+                                      nn.Linear(cfg.head_hidden, cfg.head_out))
+        self.target_encoder = copy.deepcopy(self.encoder).requires_grad_(False)
+        self.target_head = copy.deepcopy(self.head).requires_grad_(False) if cfg.target_head == "ema" else None
+        self.latent_dim = n_feat
+
+    # -- the JEPA interface shared with the vector baselines (uwm.baselines) ------------------
+    def step_operators(self) -> dict:
+        """Once per optimisation step: the encoder's K(o) and U_enc(a) tables and the
+        predictor's five U(a), the latter two from one batched matrix exponential."""
+        H = torch.cat([self.encoder.dyn.hamiltonians(), self.predictor.hamiltonians()], 0)
+        U = dm.unitary(H, self.cfg.dt, upcast=False)  # (10, 16, 16)
+        return {"encoder": (self.encoder.measurement_ops(), U[:5]), "predictor": U[5:]}
+
+    def encode(self, tokens, actions, target: bool = False, ops=None) -> torch.Tensor:
+        if target:
+            return self.target_encoder(tokens, actions)
+        return self.encoder(tokens, actions, None if ops is None else ops["encoder"])
+
+    def predict(self, rho, actions, h1_scale: float = 1.0, ops=None) -> torch.Tensor:
+        """P_k: roll ρ (B,16,16) forward under action indices (B, k)."""
+        U = self.predictor(h1_scale) if ops is None else ops["predictor"]
+        W = _chain(U[actions])  # U(a_{t+k−1}) ⋯ U(a_t), gathered per sample per step
+        return W @ rho @ W.mH
+
+    def predict_steps(self, rho, actions, h1_scale: float = 1.0) -> list[torch.Tensor]:
+        """[ρ̂_{t+1}, …, ρ̂_{t+k}] for evaluation at several horizons."""
+        U = self.predictor(h1_scale)[actions]
+        out = []
+        for j in range(actions.shape[1]):
+            rho = U[:, j] @ rho @ U[:, j].mH
+            out.append(rho)
+        return out
+
+    def latent(self, rho) -> torch.Tensor:
+        """(B, 63) real features of Tr_env ρ: what the probes and g_φ read."""
+        return self.cfg.feature_scale * dm.features(dm.partial_trace_env(rho, self.cfg.d_env))
+
+    def project_online(self, rho) -> torch.Tensor:
+        return self.head(self.latent(rho))
+
+    def project_target(self, rho) -> torch.Tensor:
+        with torch.no_grad():  # sg[g_φ(Tr_env E_ξ(o≤t+k))]: no gradient reaches the target
+            return (self.target_head or self.head)(self.latent(rho))
+
+    def target_modules(self):
+        pairs = [(self.encoder, self.target_encoder)]
+        return pairs + ([(self.head, self.target_head)] if self.target_head is not None else [])
+
+    def action_ratio(self) -> float:
+        return self.predictor.ratio()
+
+    def commutator_ratio(self) -> float:
+        with torch.no_grad():
+            return float(dm.commutator_ratio(self.predictor.H0(), self.predictor.H1()))

@@ -1,0 +1,87 @@
+"""Frozen-latent probes and collapse diagnostics (scikit-learn and scipy, no hand-written fits).
+
+Every linear probe standardises its features first (SPEC §8: density-matrix features are tiny
+deviations from I/8, and an L2-regularised fit on raw features underfits them). The
+regularisation strengths are module constants so that each data file can record them.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats
+from sklearn.linear_model import LogisticRegression, Ridge
+from sklearn.metrics import r2_score
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+RIDGE_ALPHA = 1.0
+"""Ridge penalty of every regression probe (on standardised features)."""
+LOGISTIC_C = 1.0
+"""Inverse L2 penalty of every classification readout (on standardised features)."""
+PROBE_SETTINGS = {"regression": f"StandardScaler + Ridge(alpha={RIDGE_ALPHA})",
+                  "classification": f"StandardScaler + LogisticRegression(C={LOGISTIC_C})"}
+
+
+def ridge_probe(X_train, y_train):
+    """A fitted linear regression probe (standardise → ridge)."""
+    return make_pipeline(StandardScaler(), Ridge(alpha=RIDGE_ALPHA)).fit(X_train, y_train)
+
+
+def r2(probe, X, y) -> float:
+    """Held-out R², averaged uniformly over outputs when y has several columns."""
+    return float(r2_score(y, probe.predict(X)))
+
+
+def linear_probe_r2(X_train, y_train, X_test, y_test) -> float:
+    return r2(ridge_probe(X_train, y_train), X_test, y_test)
+
+
+def logistic_readout(X_train, y_train):
+    """A fitted linear classifier (standardise → logistic regression)."""
+    clf = LogisticRegression(C=LOGISTIC_C, max_iter=2000)
+    return make_pipeline(StandardScaler(), clf).fit(X_train, y_train)
+
+
+def readout_report(clf, X, y) -> dict:
+    """Accuracy, predicted-class counts and the mean |logit margin| of a binary readout."""
+    pred = clf.predict(X)
+    margin = clf.decision_function(X)
+    return {"accuracy": float((pred == y).mean()),
+            "predicted_counts": [int((pred == c).sum()) for c in (0, 1)],
+            "mean_abs_margin": float(np.abs(margin).mean())}
+
+
+def top1_retrieval(pred, candidates) -> float:
+    """Share of rows i whose nearest candidate (Euclidean) is candidates[i]."""
+    pred, candidates = np.asarray(pred, float), np.asarray(candidates, float)
+    d = ((pred[:, None, :] - candidates[None, :, :]) ** 2).sum(-1)
+    return float((d.argmin(1) == np.arange(len(pred))).mean())
+
+
+def effective_rank(Z) -> float:
+    """exp(entropy) of the normalised covariance spectrum (Roy & Vetterli 2007)."""
+    Z = np.asarray(Z, float)
+    lam = np.clip(np.linalg.eigvalsh(np.cov(Z.T)), 0, None)
+    if lam.sum() <= 0:
+        return 0.0
+    p = lam / lam.sum()
+    p = p[p > 0]
+    return float(np.exp(-(p * np.log(p)).sum()))
+
+
+def mean_pairwise_distance(Z) -> float:
+    Z = np.asarray(Z, float)
+    d = np.sqrt(((Z[:, None, :] - Z[None, :, :]) ** 2).sum(-1))
+    n = len(Z)
+    return float(d.sum() / (n * (n - 1)))
+
+
+def welch(a, b) -> dict:
+    """Welch's unequal-variance t-test (scipy)."""
+    res = stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False)
+    return {"t": float(res.statistic), "p": float(res.pvalue)}
+
+
+def mean_std(x) -> tuple[float, float]:
+    """Mean and sample standard deviation (ddof = 1, as the paper's ± over seeds)."""
+    x = np.asarray(x, float)
+    return float(x.mean()), float(x.std(ddof=1)) if len(x) > 1 else 0.0

@@ -1,0 +1,171 @@
+"""One figure style for every notebook, byte-stable figure files, Markdown + LaTeX tables.
+
+Never selects a backend: notebooks use the inline one, unit tests set Agg in conftest.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+from pathlib import Path
+
+from .provenance import atomic_write_bytes, atomic_write_text
+
+# Okabe-Ito palette (colour-blind safe); one colour per model across all figures.
+COLORS = {
+    "uwm": "#0072B2",            # blue
+    "lstm": "#D55E00",           # vermillion
+    "lstm_residual": "#E69F00",  # orange: the LSTM family stays warm
+    "gru": "#009E73",            # bluish green
+    "ortho": "#CC79A7",          # reddish purple
+    "mlp": "#56B4E9",            # sky blue
+    "supervised": "#000000",     # black
+    "baseline": "#999999",       # grey: no-predictor / majority-class references
+}
+
+# Two-column paper: a column is ~3.4 in wide, text is ~7 in.
+COLUMN_WIDTH = 3.4
+TEXT_WIDTH = 7.0
+
+RC = {
+    "font.family": "DejaVu Sans",  # bundled with matplotlib: no findfont fallbacks
+    "font.size": 7,
+    "axes.titlesize": 8,
+    "axes.labelsize": 7,
+    "xtick.labelsize": 6,
+    "ytick.labelsize": 6,
+    "legend.fontsize": 6,
+    "legend.frameon": False,
+    "figure.titlesize": 8,
+    "figure.figsize": (COLUMN_WIDTH, 2.4),
+    "figure.dpi": 150,
+    "axes.linewidth": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "lines.linewidth": 1.0,
+    "lines.markersize": 3,
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
+    "grid.linewidth": 0.4,
+    "pdf.fonttype": 42,  # embed TrueType: text stays editable/searchable
+    "svg.hashsalt": "uwm",  # fixed SVG ids
+    "savefig.dpi": 200,
+}
+
+# Metadata that would otherwise change on every save (dates, software strings).
+_METADATA = {"pdf": {"CreationDate": None}, "png": {"Software": None}, "svg": {"Date": None}}
+
+
+def apply() -> None:
+    """Set the shared rcParams (call once at the top of every notebook)."""
+    import matplotlib as mpl
+    from cycler import cycler
+
+    mpl.rcParams.update(RC)
+    mpl.rcParams["axes.prop_cycle"] = cycler(color=list(COLORS.values()))
+
+
+def _check_stem(name: str) -> None:
+    if not name or "/" in name or "\\" in name or Path(name).suffix in {".pdf", ".png", ".svg", ".md", ".tex"}:
+        raise ValueError(f"figure/table name must be a bare stem like 'fig2_binding', got {name!r}")
+
+
+def save_figure(fig, name: str, figures_dir: str | os.PathLike, formats=("pdf", "png")) -> list[Path]:
+    """Write `figures_dir/name.pdf` and `name.png` (dpi 200), byte-identical across runs."""
+    _check_stem(name)
+    out = []
+    for fmt in formats:
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=200, metadata=_METADATA.get(fmt, {}),
+                    bbox_inches="tight", pad_inches=0.02)
+        out.append(atomic_write_bytes(Path(figures_dir) / f"{name}.{fmt}", buf.getvalue()))
+    return out
+
+
+# --------------------------------------------------------------------------- numbers
+
+def _fixed(x: float, digits: int) -> str:
+    s = f"{x:.{digits}f}"
+    return s[1:] if s.startswith("-") and float(s) == 0 else s  # no "-0.000"
+
+
+def fmt_pm(mean, std, digits: int = 3) -> str:
+    """"0.901 ± 0.032"; just the mean when `std` is None."""
+    if std is None:
+        return _fixed(float(mean), digits)
+    return f"{_fixed(float(mean), digits)} ± {_fixed(float(std), digits)}"
+
+
+def fmt_pm_tex(mean, std, digits: int = 3) -> str:
+    """"$0.901 \\pm 0.032$" (math mode, so minus signs are real minus signs)."""
+    if std is None:
+        return f"${_fixed(float(mean), digits)}$"
+    return f"${_fixed(float(mean), digits)} \\pm {_fixed(float(std), digits)}$"
+
+
+# --------------------------------------------------------------------------- tables
+
+_TEX_SPECIAL = {
+    "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+}
+# Symbols our cells use; mapped to math so the .tex compiles without extra packages.
+_TEX_SYMBOLS = {
+    "±": r"$\pm$", "−": r"$-$", "×": r"$\times$", "≈": r"$\approx$", "≤": r"$\leq$",
+    "≥": r"$\geq$", "→": r"$\rightarrow$", "‖": r"$\|$", "Δ": r"$\Delta$", "ρ": r"$\rho$",
+    "σ": r"$\sigma$", "τ": r"$\tau$", "λ": r"$\lambda$", "²": r"$^2$", "†": r"$^\dagger$",
+}
+_NUM = r"[+\-−]?(?:\d+\.?\d*|\.\d+)(?:[eE][+\-]?\d+)?%?"
+_NUMERIC_CELL = re.compile(rf"^{_NUM}(?: ± {_NUM})?$")
+
+
+def tex_escape(text: str) -> str:
+    """Escape LaTeX specials and map the few unicode symbols we use to math."""
+    return "".join(_TEX_SPECIAL.get(c) or _TEX_SYMBOLS.get(c) or c for c in str(text))
+
+
+def _tex_cell(cell: str) -> str:
+    cell = str(cell)
+    if _NUMERIC_CELL.match(cell):  # "-0.042 ± 0.086" -> "$-0.042 \pm 0.086$"
+        body = cell.replace("−", "-").replace("±", r"\pm").replace("%", r"\%")
+        return f"${body}$"
+    return tex_escape(cell)
+
+
+def _md_cell(cell: str) -> str:
+    return str(cell).replace("|", r"\|").replace("\n", " ")
+
+
+def write_table(name: str, header: list[str], rows: list[list[str]],
+                figures_dir: str | os.PathLike, caption: str = "") -> list[Path]:
+    """Write `name.md` (GitHub pipe table, caption bold on the first line) and `name.tex`
+    (booktabs tabular, cells escaped). Cells are strings, formatted by the caller."""
+    _check_stem(name)
+    header = [str(h) for h in header]
+    rows = [[str(c) for c in r] for r in rows]
+    for i, r in enumerate(rows):
+        if len(r) != len(header):
+            raise ValueError(f"row {i} of table {name!r} has {len(r)} cells, header has {len(header)}")
+
+    md = []
+    if caption:
+        md += [f"**{_md_cell(caption)}**", ""]
+    md.append("| " + " | ".join(_md_cell(h) for h in header) + " |")
+    md.append("|" + "|".join("---" for _ in header) + "|")
+    md += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
+
+    numeric = [bool(rows) and all(_NUMERIC_CELL.match(r[j]) for r in rows) for j in range(len(header))]
+    align = "".join("r" if n else "l" for n in numeric)
+    tex = ["% Generated by uwm.style.write_table; do not edit by hand. Needs \\usepackage{booktabs}."]
+    if caption:
+        tex.append("% " + caption.replace("\n", " "))
+    tex += [f"\\begin{{tabular}}{{{align}}}", r"\toprule",
+            " & ".join(tex_escape(h) for h in header) + r" \\", r"\midrule"]
+    tex += [" & ".join(_tex_cell(c) for c in r) + r" \\" for r in rows]
+    tex += [r"\bottomrule", r"\end{tabular}"]
+
+    d = Path(figures_dir)
+    return [atomic_write_text(d / f"{name}.md", "\n".join(md) + "\n"),
+            atomic_write_text(d / f"{name}.tex", "\n".join(tex) + "\n")]
+

@@ -1,0 +1,361 @@
+"""One training loop for every JEPA in the package, and the supervised control's loop.
+
+A run is fully described by a frozen `TrainConfig`. `train(cfg)` returns the trained model and a
+JSON-able record; `get_or_train(cfg)` caches both on disk under a key made from the config
+and the source code of the modules the result depends on, so an unchanged run is never
+trained twice and an interrupted `make data` resumes where it stopped.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from . import paths, provenance
+from .baselines import SupervisedControl, VectorConfig, VectorJEPA, parameter_counts
+from .env import EnvConfig, counterfactual, sample_actions, trajectories
+from .model import UWMConfig, UWMJEPA
+
+MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "supervised")
+TARGETS = ("teacher", "counterfactual", "passive", "label")
+REGULARISERS = ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")
+
+
+class TrainingDiverged(RuntimeError):
+    """The loss turned NaN or infinite."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run (SPEC §2 defaults: 5000 steps, batch 8, Adam, lr 3e-4, wd 1e-5, τ 0.99)."""
+
+    model: str = "uwm"
+    """uwm | lstm | gru | ortho | mlp | supervised"""
+    target: str = "counterfactual"
+    """teacher (EMA encoder on the observed future) | counterfactual (EMA encoder on
+    o≤t ‖ Sim(s_t, ã), predictor fed ã) | passive (a = 0 everywhere) | label (supervised control)"""
+    regulariser: str = "ema_only"
+    """none (stop-gradient target = online encoder, τ = 0) | contrastive (τ = 0 plus InfoNCE) |
+    ema_only | ema_vicreg | ema_barlow | ema_logdet (EMA target τ plus the named term)"""
+    steps: int = 5000
+    """optimisation steps (fact)"""
+    batch: int = 8
+    """batch size (fact)"""
+    lr: float = 3e-4
+    """Adam learning rate (fact for the JEPAs; the supervised control uses 1e-3)"""
+    weight_decay: float = 1e-5
+    """Adam's (coupled, L2) weight decay (fact)"""
+    tau: float = 0.99
+    """EMA rate ξ ← τξ + (1−τ)θ (fact)"""
+    horizon: int = 5
+    """trained horizon k (fact)"""
+    reg_weight: float = 0.1
+    """weight of the regulariser term (choose)"""
+    loss_norm: str = "l2"
+    """none: ‖ĥ − sg[h⁺]‖² as written | l2: the same on L2-normalised ĥ and h⁺ (BYOL's form).
+    Without it every model here collapses by shrinking g_φ's output scale within a few hundred
+    steps (loss → 1e-9, notebook 02 reports the unnormalised runs) (choose)"""
+    seed: int = 42
+    """seeds torch and the trajectory generator"""
+    threads: int = 1
+    """torch threads: results are bit-identical only at a fixed count (SPEC §7)"""
+    log_every: int = 50
+    """loss-curve resolution (steps)"""
+    env: EnvConfig = field(default_factory=EnvConfig)
+    """the simulator"""
+    uwm: UWMConfig = field(default_factory=UWMConfig)
+    """UWM-JEPA shapes (used when model = uwm)"""
+    vector: VectorConfig = field(default_factory=VectorConfig)
+    """vector-JEPA shapes (used for lstm / gru / ortho / mlp / supervised; encoder is set from model)"""
+
+    def __post_init__(self):
+        checks = [
+            (self.model in MODELS, f"unknown model {self.model!r}; choose one of {', '.join(MODELS)}"),
+            (self.target in TARGETS, f"unknown target {self.target!r}; choose one of {', '.join(TARGETS)}"),
+            (self.regulariser in REGULARISERS,
+             f"unknown regulariser {self.regulariser!r}; choose one of {', '.join(REGULARISERS)}"),
+            (self.steps > 0, f"steps must be positive, got {self.steps}"),
+            (self.batch > 1, f"batch must be at least 2, got {self.batch}"),
+            (self.lr > 0, f"lr must be positive, got {self.lr}"),
+            (self.horizon > 0, f"horizon must be positive, got {self.horizon}"),
+            (self.loss_norm in ("none", "l2"), f"unknown loss_norm {self.loss_norm!r}; choose none or l2"),
+            ((self.model == "supervised") == (self.target == "label"),
+             "the supervised control trains on target 'label', and only it does"),
+        ]
+        for ok, msg in checks:
+            if not ok:
+                raise ValueError(msg)
+
+    @property
+    def ema_tau(self) -> float:
+        return 0.0 if self.regulariser in ("none", "contrastive") else self.tau
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict) -> "TrainConfig":
+        d = dict(d)
+        d["env"] = EnvConfig(**d["env"])
+        d["uwm"] = UWMConfig(**d["uwm"])
+        d["vector"] = VectorConfig(**d["vector"])
+        return TrainConfig(**d)
+
+
+def build_model(cfg: TrainConfig):
+    """The model a config names, freshly initialised from the current torch seed."""
+    if cfg.model == "uwm":
+        return UWMJEPA(cfg.uwm, cfg.env)
+    if cfg.model == "supervised":
+        return SupervisedControl(cfg.vector.hidden, cfg.env)
+    return VectorJEPA(replace(cfg.vector, encoder=cfg.model), cfg.env)
+
+
+# -- regularisers on the online prediction ĥ (B, d) and the target h⁺ (B, d) ------------------
+def _vicreg(h, h_plus):
+    std = torch.sqrt(h.var(0) + 1e-4)
+    c = torch.cov(h.T)
+    off = c - torch.diag(torch.diag(c))
+    return F.relu(1 - std).mean() + (off**2).sum() / h.shape[1]
+
+
+def _barlow(h, h_plus, lam=5e-3):
+    z1 = (h - h.mean(0)) / (h.std(0) + 1e-4)
+    z2 = (h_plus - h_plus.mean(0)) / (h_plus.std(0) + 1e-4)
+    c = z1.T @ z2 / h.shape[0]
+    on = ((1 - torch.diag(c)) ** 2).sum()
+    return on + lam * ((c - torch.diag(torch.diag(c))) ** 2).sum()
+
+
+def _logdet(h, h_plus, eps=1e-3):
+    c = torch.cov(h.T) + eps * torch.eye(h.shape[1])
+    return -torch.logdet(c) / h.shape[1]
+
+
+def _infonce(h, h_plus, temperature=0.1):
+    logits = -torch.cdist(h, h_plus) ** 2 / temperature
+    return F.cross_entropy(logits, torch.arange(len(h)))
+
+
+REG_TERMS = {"ema_vicreg": _vicreg, "ema_barlow": _barlow, "ema_logdet": _logdet,
+             "contrastive": _infonce}
+
+
+def jepa_batch(cfg: TrainConfig, rng: np.random.Generator):
+    """Tensors for one JEPA step: online context, fed actions, target sequence, and the batch.
+
+    teacher: the target encoder reads the observed future, the predictor the true actions.
+    counterfactual: fresh ã per batch; the target reads o≤t ‖ Sim(s_t, ã), the predictor ã.
+    passive: the spring runs with a = 0; the predictor is fed zero actions."""
+    e, k = cfg.env, cfg.horizon
+    t = e.t_now
+    if cfg.target == "counterfactual":
+        b = trajectories(e, cfg.batch, t + 1, rng)
+        fed = sample_actions(rng, (cfg.batch, k))
+        full = counterfactual(e, b, t, fed, rng)
+    else:
+        full = trajectories(e, cfg.batch, t + k + 1, rng, passive=cfg.target == "passive")
+        fed = full.actions[:, t : t + k]
+    T = torch.from_numpy
+    return (T(full.tokens[:, : t + 1]), T(full.actions[:, :t]), T(np.ascontiguousarray(fed)),
+            T(full.tokens[:, : t + k + 1]), T(full.actions[:, : t + k]))
+
+
+def ema_update(model, tau: float):
+    """ξ ← τξ + (1−τ)θ for every (online, target) pair of the model."""
+    with torch.no_grad():
+        for online, target in model.target_modules():
+            for p, q in zip(online.parameters(), target.parameters()):
+                q.mul_(tau).add_(p.detach(), alpha=1 - tau)
+
+
+def _progress(cfg: TrainConfig, quiet: bool):
+    return tqdm(range(cfg.steps), desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
+                file=sys.stderr, disable=quiet or None, leave=False, mininterval=1.0)
+
+
+def train(cfg: TrainConfig, quiet: bool = False):
+    """Train one model; returns (model, record). Raises TrainingDiverged on a NaN/inf loss."""
+    provenance.set_determinism(cfg.seed, cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    model = build_model(cfg)
+    if cfg.model == "supervised":
+        return _train_supervised(cfg, model, rng, quiet)
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad],
+                           lr=cfg.lr, weight_decay=cfg.weight_decay)
+    reg = REG_TERMS.get(cfg.regulariser)
+    curve, ratio_curve, t0 = [], [], time.perf_counter()
+    for step in _progress(cfg, quiet):
+        ctx_tok, ctx_act, fed, tgt_tok, tgt_act = jepa_batch(cfg, rng)
+        # Step 0. the five U(a) (and the K(o) table), once per step
+        ops = model.step_operators()
+        # Step 1. encode the context (online) and the target sequence (EMA, no gradient)
+        z_t = model.encode(ctx_tok, ctx_act, ops=ops)
+        with torch.no_grad():
+            z_plus = model.encode(tgt_tok, tgt_act, target=cfg.ema_tau > 0, ops=ops)
+        # Step 2. predict k steps ahead: ρ̂_{t+k} = U(a_{t+k−1})⋯U(a_t) ρ_t (⋯)†
+        z_hat = model.predict(z_t, fed, ops=ops)
+        # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
+        h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
+        if cfg.loss_norm == "l2":
+            h_hat, h_plus = F.normalize(h_hat, dim=-1), F.normalize(h_plus, dim=-1)
+        loss = ((h_hat - h_plus) ** 2).sum(-1).mean()
+        if reg is not None:
+            loss = loss + cfg.reg_weight * reg(h_hat, h_plus)
+        if not torch.isfinite(loss):
+            raise TrainingDiverged(f"the loss became {loss.item()} at step {step} "
+                                   f"({cfg.model}, lr {cfg.lr}); no record was written")
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
+        ema_update(model, cfg.ema_tau)
+        # Step 5. log
+        if step % cfg.log_every == 0 or step == cfg.steps - 1:
+            curve.append([step, loss.item()])
+            if cfg.model == "uwm":
+                ratio_curve.append([step, model.action_ratio()])
+    record = _record(cfg, model, curve, time.perf_counter() - t0)
+    if cfg.model == "uwm":
+        record["h1_h0_ratio"] = model.action_ratio()
+        record["commutator_ratio"] = model.commutator_ratio()
+        record["ratio_curve"] = ratio_curve
+    return model, record
+
+
+def supervised_batch(cfg: TrainConfig, rng, n: int | None = None, actions: str = "correct"):
+    """Context tokens, then K masked steps with their actions, and the label 1[v_{t+K} > 0]."""
+    from .env import indicator_set, perturbed_actions
+
+    e, t, K = cfg.env, cfg.env.t_now, cfg.env.horizon
+    ind = indicator_set(e, n or cfg.batch, rng)
+    tok = ind.context.tokens.copy()
+    tok[:, t + 1 :] = e.mask_token  # the future is never observed
+    act = ind.context.actions[:, : t + K].copy()
+    act[:, t:] = perturbed_actions(actions, act[:, t:], rng)
+    return torch.from_numpy(tok), torch.from_numpy(act), torch.from_numpy(ind.labels).float()
+
+
+def _train_supervised(cfg, model, rng, quiet):
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    curve, t0 = [], time.perf_counter()
+    for step in _progress(cfg, quiet):
+        tok, act, y = supervised_batch(cfg, rng)
+        loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
+        if not torch.isfinite(loss):
+            raise TrainingDiverged(f"the loss became {loss.item()} at step {step}; no record was written")
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        if step % cfg.log_every == 0 or step == cfg.steps - 1:
+            curve.append([step, loss.item()])
+    return model, _record(cfg, model, curve, time.perf_counter() - t0)
+
+
+def _record(cfg, model, curve, wall):
+    return {"config": cfg.to_dict(), "seed": cfg.seed, "parameters": parameter_counts(model),
+            "loss_curve": curve, "final_loss": curve[-1][1], "wall_time_s": wall,
+            "provenance": provenance.provenance(cfg.to_dict(), [cfg.seed], "run", wall,
+                                                "uwm.train")}
+
+
+# -- checkpoints and the run cache ------------------------------------------------------------
+_CODE = ("env.py", "density.py", "model.py", "baselines.py", "train.py")
+
+
+def code_version() -> str:
+    """Hash of the sources a trained run depends on: editing them invalidates the cache."""
+    h = hashlib.sha256()
+    for name in _CODE:
+        h.update((Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()[:12]
+
+
+def run_key(cfg: TrainConfig) -> str:
+    blob = json.dumps(cfg.to_dict(), sort_keys=True) + code_version()
+    return f"{cfg.model}-{cfg.target}-{cfg.regulariser}-s{cfg.seed}-" + hashlib.sha256(
+        blob.encode()).hexdigest()[:12]
+
+
+def save_run(model, record: dict, out: Path) -> None:
+    """Write `model.pt` (tensors only) and `record.json` atomically into folder `out`."""
+    import io
+
+    out.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    torch.save({"state_dict": model.state_dict(), "config": record["config"]}, buf)
+    provenance.atomic_write_bytes(out / "model.pt", buf.getvalue())
+    provenance.atomic_write_json(out / "record.json", record)  # written last: marks completion
+
+
+def load_run(out: Path):
+    """Load a saved run. `weights_only=True`: a checkpoint can never execute code."""
+    ckpt = torch.load(Path(out) / "model.pt", weights_only=True)
+    cfg = TrainConfig.from_dict(ckpt["config"])
+    model = build_model(cfg)
+    model.load_state_dict(ckpt["state_dict"])
+    record = json.loads((Path(out) / "record.json").read_text())
+    return model.eval(), record
+
+
+def cache_dir() -> Path:
+    """The run cache: `runs/` at the repo root, or $UWM_RUNS (smoke runs and tests use their
+    own folder so they never mix with paper-profile runs)."""
+    import os
+
+    return Path(os.environ.get("UWM_RUNS") or paths.ROOT / "runs")
+
+
+def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True):
+    """The trained (model, record) for `cfg`, from the run cache when it is there."""
+    folder = (cache or cache_dir()) / run_key(cfg)
+    if (folder / "record.json").exists():
+        return load_run(folder)
+    model, record = train(cfg, quiet=quiet)
+    save_run(model, record, folder)
+    return model.eval(), record
+
+
+def _train_one(cfg: TrainConfig, cache: Path | None):
+    get_or_train(cfg, cache)
+    return run_key(cfg)
+
+
+RUNNER = {"jobs": 1, "scheduler": None}
+"""Defaults of `train_many`, set once per experiment by `uwm.experiments.run_experiment`."""
+
+
+def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | None = None,
+               scheduler: str | None = None) -> list:
+    """Train every config not yet cached, `jobs` at a time (joblib; one torch thread each),
+    or on a Dask cluster through joblib's Dask backend when `scheduler` is an address.
+    Returns the (model, record) pairs in order, loaded from the cache."""
+    jobs = RUNNER["jobs"] if jobs is None else jobs
+    scheduler = RUNNER["scheduler"] if scheduler is None else scheduler
+    todo = [c for c in dict.fromkeys(cfgs) if not ((cache or cache_dir()) / run_key(c) / "record.json").exists()]
+    if todo and (jobs > 1 or scheduler):
+        import joblib
+
+        if scheduler:
+            from dask.distributed import Client
+
+            client = Client(scheduler)
+            with joblib.parallel_backend("dask", scheduler_host=scheduler):
+                joblib.Parallel()(joblib.delayed(_train_one)(c, cache) for c in todo)
+            client.close()
+        else:
+            joblib.Parallel(n_jobs=jobs, backend="loky")(
+                joblib.delayed(_train_one)(c, cache) for c in todo)
+    else:
+        for c in tqdm(todo, desc="runs", file=sys.stderr, disable=None, leave=False):
+            _train_one(c, cache)
+    return [load_run((cache or cache_dir()) / run_key(c)) for c in cfgs]
