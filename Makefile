@@ -93,7 +93,7 @@ define newline
 
 endef
 
-data: $(STAMP)  ## retrain every experiment (paper profile, hours), then make figures
+data: $(STAMP)  ## retrain every experiment (paper profile, minutes on 2 cores), then make figures
 	$(foreach e,$(EXPERIMENTS),$(PY) -m uwm run $(e) --profile paper --out $(DATA) --jobs $(JOBS)$(newline))
 	@$(MAKE) --no-print-directory figures
 
@@ -113,7 +113,7 @@ smoke: $(SMOKE)  ## every notebook end to end on tiny budgets, into build/smoke/
 
 $(BUILD)/smoke/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D) $(BUILD)/smoke/data $(BUILD)/smoke/figures
-	$(QUIET_ENV) $(PAPERMILL) $< $@.tmp.ipynb $(SMOKE_PARAMS)
+	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(PAPERMILL) $< $@.tmp.ipynb $(SMOKE_PARAMS)
 	mv $@.tmp.ipynb $@
 
 # The audit reads the smoke data of 00-06, plus the committed paper numbers.

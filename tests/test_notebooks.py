@@ -117,6 +117,7 @@ def test_notebooks_smoke(tmp_path, monkeypatch):
     import papermill as pm
 
     monkeypatch.setenv("TQDM_DISABLE", "1")  # the kernels inherit the environment
+    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))  # never the paper-profile run cache
     data, figures, executed = tmp_path / "data", tmp_path / "figures", tmp_path / "executed"
     for d in (data, figures, executed):
         d.mkdir()

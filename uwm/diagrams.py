@@ -2,8 +2,9 @@
 
 ``concept_figure`` and ``architecture_figure`` need no data. ``orbit_figure`` and
 ``theorem_figure`` read the payload of ``uwm.theorem.compute`` (``data["orbit"]`` and the whole
-dict). Every function returns a ``matplotlib.figure.Figure`` built without pyplot (no global
-state, nothing shown, nothing saved: the notebook saves through ``uwm.style.save_figure``).
+dict). Every function returns a ``matplotlib.figure.Figure`` already released by pyplot (nothing
+shown twice, nothing saved: the notebook shows it as the cell's value and saves it through
+``uwm.style.save_figure``).
 Only patches, lines, annotations and mathtext; fonts come from the shared rcParams.
 """
 
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Ellipse, FancyArrowPatch, FancyBboxPatch
+from matplotlib.patches import Circle, FancyArrowPatch, FancyBboxPatch
 
 # one colour per Hilbert-space dimension in the theorem panels (Okabe-Ito, distinct from the
 # model colours of uwm.style)
@@ -23,6 +24,17 @@ LOSS = "#F6D3D0"  # loss fill
 EDGE = "#333333"
 ACCENT = "#0072B2"  # UWM blue
 VECTOR = "#D55E00"  # vector-latent vermillion
+
+
+def _figure(figsize) -> Figure:
+    """A figure made by pyplot (so the notebook's inline backend can render it when it is the
+    cell's value) and at once released by pyplot (so it is shown once, not a second time at the
+    end of the cell, and never accumulates). The backend is whatever the caller has."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=figsize)
+    plt.close(fig)
+    return fig
 
 
 # ---------------------------------------------------------------------------------------------
@@ -66,7 +78,7 @@ def concept_figure() -> Figure:
     """Fig. 1a. Left: a vector-latent JEPA predicts one point, between the futures the context
     allows. Right: UWM-JEPA's latent is a mixed state; the unitary predictor moves it on its
     isospectral orbit (a sphere of fixed radius in the Bloch ball), steered by the action a."""
-    fig = Figure(figsize=(7.0, 2.9))
+    fig = _figure(figsize=(7.0, 2.9))
     ax_v, ax_b = fig.subplots(1, 2, gridspec_kw={"wspace": 0.08})
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.88)
 
@@ -164,7 +176,7 @@ def architecture_figure() -> Figure:
     """Fig. 1b. Online branch: o<=t -> filter E_theta -> rho_t -> unitary predictor (actions in)
     -> Tr_env -> g_phi -> h_hat. Target branch: o<=t+k -> EMA encoder E_xi -> Tr_env -> g_phi ->
     sg[h+]. Both meet in the JEPA loss; the EMA update links E_theta to E_xi."""
-    fig = Figure(figsize=(7.0, 2.75))
+    fig = _figure(figsize=(7.0, 2.75))
     ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
     ax.set_xlim(0, 14.2)
     ax.set_ylim(0, 5.6)
@@ -235,7 +247,7 @@ def orbit_figure(orbit: dict) -> Figure:
     orbit projection, the geodesic from rho to it; (b) loss vs angle to r_sigma on the orbit:
     Haar samples on the analytic curve, minimum = closed form; (c) the optimiser's loss minus
     the closed form per iteration for d = 2, 4, 16 (quadratic convergence to rounding)."""
-    fig = Figure(figsize=(7.0, 2.45))
+    fig = _figure(figsize=(7.0, 2.45))
     gs = fig.add_gridspec(1, 3, width_ratios=(1.15, 1.0, 1.0), left=0.0, right=0.985, bottom=0.17, top=0.89,
                           wspace=0.38)
     ax3 = fig.add_subplot(gs[0], projection="3d")
@@ -263,14 +275,20 @@ def orbit_figure(orbit: dict) -> Figure:
     ax3.set_xlim(-1, 1)
     ax3.set_ylim(-1, 1)
     ax3.set_zlim(-1, 1)
-    ax3.set_box_aspect((1, 1, 1), zoom=1.1)
+    ax3.set_box_aspect((1, 1, 1), zoom=1.35)
     for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
-        axis.set_ticks([-1, 0, 1])
+        axis.set_ticks([])
         axis.pane.set_alpha(0.0)
-    ax3.tick_params(labelsize=5, pad=-4)
+        axis.line.set_alpha(0.0)
+    ax3.grid(False)
+    for k, lab in enumerate("xyz"):  # Bloch axes through the centre
+        e = np.zeros(3)
+        e[k] = 1.15
+        ax3.plot(*np.stack([-e, e]).T, color="#999999", lw=0.4)
+        ax3.text(*(1.25 * e), f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
     ax3.view_init(elev=22, azim=150)
     ax3.set_title(r"(a) unitary orbit of $\rho$ (qubit, Bloch ball)", fontsize=7, pad=-2)
-    ax3.legend(loc="lower left", bbox_to_anchor=(0.0, -0.12), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
+    ax3.legend(loc="lower left", bbox_to_anchor=(0.02, -0.16), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
 
     # (b) loss vs angle on the orbit
     unit = r_sig / np.linalg.norm(r_sig)
@@ -285,7 +303,7 @@ def orbit_figure(orbit: dict) -> Figure:
     ax_a.set_ylabel(r"$\|U\rho U^\dagger-\sigma\|_F^2$")
     ax_a.set_xlim(0, np.pi)
     ax_a.set_ylim(0, None)
-    ax_a.legend(loc="lower right", fontsize=5.5, handlelength=1.4)
+    ax_a.legend(loc="upper left", fontsize=5.5, handlelength=1.4)
     ax_a.set_title("(b) loss on the orbit", fontsize=7, loc="left")
 
     # (c) convergence of the optimiser to the closed form
@@ -315,7 +333,7 @@ def theorem_figure(data: dict) -> Figure:
     |loss(U*) - closed|, per d; (c) Corollary S1: Haar-random unitaries all lie above the bound."""
     rows = data["rows"]
     tol = data["config"]["tolerances"]
-    fig = Figure(figsize=(7.0, 2.35))
+    fig = _figure(figsize=(7.0, 2.35))
     ax_s, ax_h, ax_c = fig.subplots(1, 3)
     fig.subplots_adjust(left=0.075, right=0.99, bottom=0.19, top=0.88, wspace=0.42)
     dims = sorted({r["d"] for r in rows})
@@ -358,7 +376,7 @@ def theorem_figure(data: dict) -> Figure:
     ax_h.text(tol["numerical_abs"] / 1.5, ax_h.get_ylim()[1] * 0.97, "pass\nthreshold", fontsize=5.5,
               color=VECTOR, ha="right", va="top")
     ax_h.set_xscale("log")
-    ax_h.set_xlabel("|loss − closed form|")
+    ax_h.set_xlabel("|loss − closed form|  (exact 0 at 1e-18)")
     ax_h.set_ylabel("pairs")
     ax_h.legend(loc="center right", bbox_to_anchor=(1.0, 0.55), fontsize=5.5, handlelength=1.2)
     ax_h.set_title("(b) absolute error", fontsize=7, loc="left")

@@ -54,7 +54,8 @@ class UWMConfig:
     encoder_actions: bool = True
     """the encoder's between-observation unitary is action-conditioned (choose)"""
     head: str = "mlp"
-    """g_φ: mlp (63→head_hidden→head_out) | linear (63→head_out) | none (identity) (choose)"""
+    """g_φ: mlp (63→head_hidden→head_out) | linear (63→head_out) | residual (63 → 63, identity
+    at initialisation) | none (identity) (choose)"""
     target_head: str = "online"
     """online: h⁺ = sg[g_φ(·)] with the online φ, as the paper's formula reads | ema: the target
     branch uses an EMA copy of g_φ, BYOL-style (choose)"""
@@ -135,12 +136,14 @@ class UWMEncoder(nn.Module):
     def measurement_ops(self) -> torch.Tensor:
         """(vocab, 16, 16): K(o) ⊗ I_env for each bin, and the identity for the mask token.
 
-        K(o) = exp(A_o) / λ_max(exp(A_o)), from the eigendecomposition of A_o: the filter is
-        invariant to the scale of K, and the normalisation bounds every product by 1."""
-        lam, V = torch.linalg.eigh(self.A())  # (16, 8), (16, 8, 8)
-        K = (V * torch.exp(lam - lam.amax(-1, keepdim=True)).to(V.dtype)[..., None, :]) @ V.mH
-        eye = torch.eye(self.cfg.d_sys, dtype=K.dtype)[None]
-        return dm.lift(torch.cat([K, eye], 0), self.cfg.d_env)
+        K(o) = exp(A_o − λ_max(A_o)): the filter is invariant to the scale of K, so the shift
+        (detached) changes nothing but bounds every product by 1. (An eigh-based exponential
+        is cheaper but its complex backward rejects the eigenvectors' phase freedom.)"""
+        A = self.A()  # (16 bins, 8, 8) Hermitian
+        shift = torch.linalg.eigvalsh(A).amax(-1).detach()
+        eye = torch.eye(self.cfg.d_sys, dtype=A.dtype)
+        K = torch.linalg.matrix_exp(A - shift[:, None, None] * eye)
+        return dm.lift(torch.cat([K, eye[None]], 0), self.cfg.d_env)
 
     def ops(self, exact: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """(K table (vocab, 16, 16), U table (5, 16, 16)): computed once per step."""
@@ -173,6 +176,19 @@ class UWMEncoder(nn.Module):
         return [out[s] for s in starts]
 
 
+class Residual(nn.Module):
+    """g(x) = x + W2 σ(W1 x + b1) + b2 with W2, b2 = 0 at initialisation."""
+
+    def __init__(self, d: int, hidden: int):
+        super().__init__()
+        self.f = nn.Sequential(nn.Linear(d, hidden), nn.GELU(), nn.Linear(hidden, d))
+        nn.init.zeros_(self.f[2].weight)
+        nn.init.zeros_(self.f[2].bias)
+
+    def forward(self, x):
+        return x + self.f(x)
+
+
 class UWMJEPA(nn.Module):
     """Online encoder, unitary predictor, reduced readout + g_φ, and the EMA target encoder."""
 
@@ -187,6 +203,8 @@ class UWMJEPA(nn.Module):
         n_feat = cfg.d_sys**2 - 1  # 63 real degrees of freedom of ρ_S
         if cfg.head == "none":  # the loss reads the 63 features directly
             self.head = nn.Identity()
+        elif cfg.head == "residual":  # identity at initialisation: x + W2 σ(W1 x), W2 = 0
+            self.head = Residual(n_feat, cfg.head_hidden)
         elif cfg.head == "linear":
             self.head = nn.Linear(n_feat, cfg.head_out)
         else:

@@ -396,7 +396,7 @@ def compute(profile: str = "paper", seeds: list[int] | None = None, jobs: int = 
     - seeds: one or more seeds (default [0]); every seed gets its own set of pairs.
     - jobs: worker processes (results do not depend on it: each pair has its own generator).
 
-    **Returns:** dict with ``config`` (everything that shapes the numbers), ``rows`` (one per
+    **Returns:** dict with ``seeds`` (as used), ``config`` (everything that shapes the numbers), ``rows`` (one per
     pair: the ground truth), ``summary`` (one per d, computed from the rows) and ``orbit``
     (the qubit picture, from the first seed).
     """
@@ -418,6 +418,7 @@ def compute(profile: str = "paper", seeds: list[int] | None = None, jobs: int = 
     else:
         rows = _check_many(tasks)
     return {
+        "seeds": seeds,
         "config": {
             "profile": profile,
             "seeds": seeds,
@@ -451,7 +452,7 @@ def _sci(x, digits: int = 1) -> str:
 def summary_table(data: dict) -> tuple[list[str], list[list[str]]]:
     """Header and rows of table_s0_theorem (one row per d), from ``data["summary"]``."""
     header = ["d", "pairs", "starts/pair", "max |num − closed|", "max rel. err.", "max |U* − closed|",
-              "min (num − closed)", "max S2 mismatch", "starts at min", "held"]
+              "min (num − closed)", "max S2 residual", "starts at min", "held"]
     n_starts = data["config"]["n_starts"]
     rows = []
     for s in data["summary"]:
@@ -466,34 +467,40 @@ def summary_table(data: dict) -> tuple[list[str], list[list[str]]]:
 
 def summary_markdown(data: dict) -> str:
     """Closing paragraph of notebook 00: did Theorem S1 / Corollary S2 hold, in numbers."""
-    summ = data["summary"]
-    rows = data["rows"]
+    summ, rows, cfg = data["summary"], data["rows"], data["config"]
+    tol = cfg["tolerances"]
     held = all(s["held"] for s in summ)
-    tol = data["config"]["tolerances"]
-    per_d = ", ".join(f"d = {s['d']}: {s['n_pairs']}" for s in summ)
     worst = max(summ, key=lambda s: s["max_abs_err"])
     rel = [s["max_rel_err"] for s in summ if s["max_rel_err"] is not None]
-    n_haar = sum(r["n_haar"] for r in rows)
+    starts = sorted(set(cfg["n_starts"].values()))
+    at_min = [s["frac_starts_at_min"] for s in summ]
+    verdict = ("**Theorem S1 and Corollary S2 held in every case we tried.**" if held else
+               "**At least one check of Theorem S1 / Corollary S2 failed** (see the table: a \"NO\" row).")
     lines = [
-        f"**Theorem S1 {'held' if held else 'did NOT hold'} in every case we tried.**" if held else
-        "**Theorem S1 / Corollary S2: at least one check failed** (see the table).",
+        verdict,
         "",
-        f"- Pairs: {len(rows)} ({per_d}), three kinds (full rank, rank-deficient, within 5 % of I/d); "
-        f"closed forms from {min(r['closed_form'] for r in rows):.1e} to {max(r['closed_form'] for r in rows):.2f}.",
-        f"- Numerical minimum over U(d) (best of {', '.join(str(v) for v in data['config']['n_starts'].values())} "
-        f"L-BFGS starts) vs closed form: largest absolute error {worst['max_abs_err']:.1e} (d = {worst['d']}), "
-        f"largest relative error {max(rel):.1e}; pass threshold {tol['numerical_abs']:.0e}." if rel else "",
-        f"- The optimiser never beat the bound by more than rounding: smallest (numerical − closed) = "
-        f"{min(s['min_gap'] for s in summ):.1e}; none of {n_haar} Haar-random unitaries went below it "
-        f"(smallest excess {min(s['min_haar_excess'] for s in summ):.1e}) — Corollary S1.",
+        f"- {len(rows)} random pairs of density matrices ("
+        + ", ".join(f"d = {s['d']}: {s['n_pairs']}" for s in summ)
+        + "), full-rank, rank-deficient and within 5 % of I/d; closed forms from "
+        f"{min(r['closed_form'] for r in rows):.1e} to {max(r['closed_form'] for r in rows):.2f}.",
+        f"- Numerical minimum over U(d) (best of {'/'.join(str(n) for n in starts)} random starts) vs the closed form "
+        f"‖λ↓(ρ) − λ↓(σ)‖²: largest absolute error {worst['max_abs_err']:.1e} (d = {worst['d']}; pass threshold "
+        f"{tol['numerical_abs']:.0e})" + (f", largest relative error {max(rel):.1e}." if rel else "."),
+        ("- No unitary beat the bound by more than rounding (Corollary S1)"
+         if min(min(s["min_gap"], s["min_haar_excess"]) for s in summ) > -tol["gap_neg"]
+         else "- **Some unitary went below the bound** (Corollary S1 violated)")
+        + ": smallest numerical − closed = "
+        f"{min(s['min_gap'] for s in summ):.1e}; the best of {rows[0]['n_haar']} Haar-random unitaries per pair "
+        f"came no closer than {min(s['min_haar_excess'] for s in summ):.1e} above it.",
         f"- The aligning unitary U* attains the closed form to {max(s['max_aligned_abs_err'] for s in summ):.1e}.",
-        f"- {100 * min(s['frac_starts_at_min'] for s in summ):.0f} %–{100 * max(s['frac_starts_at_min'] for s in summ):.0f} % "
-        f"of random starts reached the global minimum (per d), consistent with a landscape without spurious local minima.",
-        f"- Corollary S2: orbit-projected targets have spectrum mismatch ≤ "
-        f"{max(s['max_s2_closed_form'] for s in summ):.1e} and loss at U* ≤ {max(s['max_s2_aligned_loss'] for s in summ):.1e}; "
-        f"the optimiser reaches ≤ {max(s['max_s2_numerical_min'] for s in summ):.1e} against them.",
+        f"- {100 * min(at_min):.0f} % of random starts (worst d) ended at the global minimum"
+        + (": no spurious local minima were met." if min(at_min) == 1 else
+           "; the rest stopped at a saddle or the iteration limit (the numerical minimum is the best start)."),
+        f"- Corollary S2: orbit-projected targets V₊Λ_tV₊† have spectrum mismatch ≤ "
+        f"{max(s['max_s2_closed_form'] for s in summ):.1e}, loss at U* ≤ "
+        f"{max(s['max_s2_aligned_loss'] for s in summ):.1e}, and the optimiser reaches ≤ "
+        f"{max(s['max_s2_numerical_min'] for s in summ):.1e} against them.",
     ]
-    if data.get("profile", data["config"].get("profile")) == "smoke":
-        lines.append("")
-        lines.append("*Smoke profile: a handful of pairs, a pipeline check, not the reported check.*")
-    return "\n".join(line for line in lines if line is not None)
+    if cfg.get("profile") == "smoke" or data.get("profile") == "smoke":
+        lines += ["", "*Smoke profile: a handful of pairs, a pipeline check, not the reported check.*"]
+    return "\n".join(lines)

@@ -60,10 +60,9 @@ class TrainConfig:
     """trained horizon k (fact)"""
     reg_weight: float = 0.1
     """weight of the regulariser term (choose)"""
-    loss_norm: str = "l2"
-    """none: ‖ĥ − sg[h⁺]‖² as written | l2: the same on L2-normalised ĥ and h⁺ (BYOL's form).
-    Without it every model here collapses by shrinking g_φ's output scale within a few hundred
-    steps (loss → 1e-9, notebook 02 reports the unnormalised runs) (choose)"""
+    loss_norm: str = "none"
+    """none: ‖ĥ − sg[h⁺]‖² as the paper writes it | l2: the same on L2-normalised ĥ and h⁺
+    (BYOL's form) (choose)"""
     seed: int = 42
     """seeds torch and the trajectory generator"""
     threads: int = 1
@@ -150,6 +149,13 @@ REG_TERMS = {"ema_vicreg": _vicreg, "ema_barlow": _barlow, "ema_logdet": _logdet
              "contrastive": _infonce}
 
 
+def jepa_loss(h_hat, h_plus, norm: str = "none"):
+    """‖ĥ − sg[h⁺]‖² summed over features, mean over the batch (h⁺ is already detached)."""
+    if norm == "l2":
+        h_hat, h_plus = F.normalize(h_hat, dim=-1), F.normalize(h_plus, dim=-1)
+    return ((h_hat - h_plus) ** 2).sum(-1).mean()
+
+
 def jepa_batch(cfg: TrainConfig, rng: np.random.Generator):
     """Tensors for one JEPA step: online context, fed actions, target sequence, and the batch.
 
@@ -206,10 +212,8 @@ def train(cfg: TrainConfig, quiet: bool = False):
         z_hat = model.predict(z_t, fed, ops=ops)
         # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
         h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
-        if cfg.loss_norm == "l2":
-            h_hat, h_plus = F.normalize(h_hat, dim=-1), F.normalize(h_plus, dim=-1)
-        loss = ((h_hat - h_plus) ** 2).sum(-1).mean()
-        if reg is not None:
+        loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
+        if reg is not None:  # on the raw projections: VICReg's variance hinge needs their scale
             loss = loss + cfg.reg_weight * reg(h_hat, h_plus)
         if not torch.isfinite(loss):
             raise TrainingDiverged(f"the loss became {loss.item()} at step {step} "

@@ -1,0 +1,958 @@
+"""Every data-driven figure and table of notebooks 01–06.
+
+Each ``fig_*`` function takes the loaded data dict of one experiment (``experiments.load``)
+and returns a ``matplotlib.figure.Figure`` built without pyplot: no global state, nothing
+shown, nothing saved (notebooks save through ``uwm.style.save_figure``). Each ``table_*``
+function returns ``(header, rows)`` of strings for ``uwm.style.write_table``.
+
+Rows in the data files are per seed (and per model / variant / condition); every mean ± std
+here is computed from them (sample std, ddof = 1), never read from a pre-averaged field.
+Optional keys are looked up defensively: a missing metric shows as "—" in a table and is
+skipped in a plot. Call ``style.apply()`` first so that the shared rcParams are in force.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from . import style
+
+PAPER_DRIFT_BOUND = 2.4e-7
+"""The paper's largest invariant drift over 30 steps in float32 (Fig. S1 caption)."""
+EXTRAPOLATION_K = 10
+"""Fig. 3B shades k ≥ 10: the paper's high-variance weak-teacher regime."""
+MISSING = "—"
+
+# display names; unknown keys fall back to the key with spaces for underscores
+LABELS = {
+    "uwm": "UWM", "lstm": "LSTM", "gru": "GRU", "ortho": "Ortho-RNN", "mlp": "MLP",
+    "lstm_mlp": "LSTM+MLP", "lstm_residual": "LSTM+residual", "supervised": "supervised",
+    "uwm_cf": "UWM-CF", "lstm_cf": "LSTM-CF", "uwm_teacher": "UWM-TF",
+    "teacher": "teacher-forced", "counterfactual": "counterfactual",
+}
+CONDITIONS = {
+    "target": "target latent", "correct": "correct", "none": "no action",
+    "shuffled_batch": "shuffled (batch)", "shuffled_time": "shuffled (time)", "wrong": "wrong",
+    "reversed": "reversed", "base": "base (H1 = 0)", "negated": "negated",
+}
+MODEL_ORDER = ("uwm", "uwm_cf", "lstm", "lstm_cf", "lstm_mlp", "lstm_residual", "ortho", "gru",
+               "mlp", "uwm_teacher", "supervised")
+INVARIANTS = {"spectrum_drift": "spectrum", "purity_drift": "purity", "entropy_drift": "entropy"}
+_INVARIANT_COLORS = ("#000000", "#E69F00", "#56B4E9")
+_EPS = {"complex64": float(np.finfo(np.float32).eps), "complex128": float(np.finfo(np.float64).eps)}
+_LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
+
+
+# --------------------------------------------------------------------------- data helpers
+
+def _num(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _get(d, *path, default=None):
+    """d[p0][p1]…, accepting int or str keys ("5" for horizon 5); `default` when absent."""
+    for p in path:
+        if not isinstance(d, dict):
+            return default
+        if p in d:
+            d = d[p]
+        elif str(p) in d:
+            d = d[str(p)]
+        else:
+            return default
+    return d
+
+
+def _finite(values) -> np.ndarray:
+    v = np.asarray([_num(x) for x in values], float)
+    return v[np.isfinite(v)]
+
+
+def mean_std(values) -> tuple[float, float | None]:
+    """Mean and sample std (ddof = 1) of the finite values; std None below two values."""
+    v = _finite(values)
+    if v.size == 0:
+        return math.nan, None
+    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else None
+
+
+def _pm(values, digits: int = 3) -> str:
+    m, s = mean_std(values)
+    return MISSING if math.isnan(m) else style.fmt_pm(m, s, digits)
+
+
+def _sci(x, digits: int = 1) -> str:
+    x = _num(x)
+    return MISSING if math.isnan(x) else f"{x:.{digits}e}"
+
+
+def _order(keys, preferred=MODEL_ORDER) -> list:
+    """Unique keys, those in `preferred` first (in its order), the rest as they appear."""
+    keys = list(dict.fromkeys(keys))
+    pref = [k for k in preferred if k in keys]
+    return pref + [k for k in keys if k not in pref]
+
+
+def _groups(rows, key) -> dict:
+    """{value of row[key]: [rows]} in order of appearance (key may be a tuple of keys)."""
+    out: dict = {}
+    for r in rows:
+        k = tuple(r.get(x) for x in key) if isinstance(key, tuple) else r.get(key)
+        out.setdefault(k, []).append(r)
+    return out
+
+
+def _mean_std_by(rows, key, *path) -> dict:
+    """{group: (mean, std, per-seed values)} of the metric at `path` in each row."""
+    out = {}
+    for g, rs in _groups(rows, key).items():
+        vals = [_get(r, *path) for r in rs]
+        out[g] = (*mean_std(vals), vals)
+    return out
+
+
+def _params(p):
+    """Total parameter count from an int or a {"total": …} dict."""
+    return _get(p, "total") if isinstance(p, dict) else p
+
+
+def _count_cell(values) -> str:
+    vals = sorted({int(v) for v in values if v is not None})
+    if not vals:
+        return MISSING
+    return str(vals[0]) if len(vals) == 1 else f"{vals[0]}–{vals[-1]}"
+
+
+def _seeds(data) -> list:
+    return data.get("seeds") or sorted({r.get("seed") for r in data.get("rows", [])})
+
+
+def label(key) -> str:
+    key = str(key)
+    if key in LABELS:
+        return LABELS[key]
+    m = re.fullmatch(r"lstm_cf_h(\d+)", key)
+    if m:
+        return f"LSTM-CF h = {m.group(1)}"
+    return key.replace("_", " ")
+
+
+def cond_label(key) -> str:
+    return CONDITIONS.get(key, str(key).replace("_", " "))
+
+
+def color(key) -> str:
+    """The model colour of `key` (uwm_cf → uwm, lstm_cf_h63 → lstm, …)."""
+    key = str(key)
+    if key in style.COLORS:
+        return style.COLORS[key]
+    for base in ("lstm_residual", "uwm", "lstm", "gru", "ortho", "mlp", "supervised"):
+        if key.startswith(base):
+            return style.COLORS[base]
+    return style.COLORS["baseline"]
+
+
+def _is_teacher(key) -> bool:
+    return "teacher" in str(key)
+
+
+def _fmt_lr(lr) -> str:
+    m, e = f"{_num(lr):.0e}".split("e")
+    return f"{m}e{int(e)}"
+
+
+def _fmt_p(p) -> str:
+    p = _num(p)
+    if math.isnan(p):
+        return "n/a"
+    return f"{p:.2f}" if p >= 0.01 else f"{p:.1e}"
+
+
+# --------------------------------------------------------------------------- plot helpers
+
+def _figure(width, height, nrows=1, ncols=1, **kw):
+    fig = Figure(figsize=(width, height), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes.ravel()
+
+
+def _panel(ax, letter: str, title: str = "") -> None:
+    ax.set_title(f"{letter}  {title}" if title else letter, loc="left", fontweight="bold")
+
+
+def _offsets(n: int, width: float) -> np.ndarray:
+    """Centres of n side-by-side items in a group of total `width` around 0."""
+    return (np.arange(n) - (n - 1) / 2) * (width / max(n, 1))
+
+
+def _errorbar_points(ax, x, values, col, width=0.5, bar=False, marker="o", hatch=None,
+                     label=None, mean_size=4.5, lines_to=None):
+    """Per-seed points (small, spread over `width`) and the mean ± std (ddof = 1) at x.
+
+    bar: draw a light bar to the mean as well. Returns the mean (nan when no data)."""
+    v = _finite(values)
+    if v.size == 0:
+        return math.nan
+    m, s = mean_std(v)
+    if bar:
+        ax.bar(x, m, width=width, color=col, alpha=0.25 if hatch is None else 0.12,
+               edgecolor=col, hatch=hatch, linewidth=0.6, label=label, zorder=1)
+        label = None
+    jit = _offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
+    ax.scatter(x + jit, v, s=6, color=col, alpha=0.75, linewidths=0, zorder=3)
+    face = "white" if hatch else col
+    ax.errorbar([x], [m], yerr=[[s or 0.0], [s or 0.0]], fmt=marker, ms=mean_size, color=col,
+                mfc=face, mec=col, capsize=2, elinewidth=0.8, capthick=0.8, label=label, zorder=4)
+    return m
+
+
+def _line_band(ax, ks, per_seed, col, label=None, ls="-", marker="o", offset=0.0, points=True):
+    """Mean ± std over seeds along k (per_seed: list of per-seed lists aligned with ks).
+    points=False: a plain reference line of the means (no error bars, no seeds)."""
+    arr = np.asarray([[_num(v) for v in row] for row in per_seed], float).reshape(-1, len(ks))
+    if arr.size == 0:
+        return arr
+    x = np.asarray(ks, float) + offset
+    means = np.array([mean_std(arr[:, j])[0] for j in range(len(ks))])
+    stds = np.array([mean_std(arr[:, j])[1] or 0.0 for j in range(len(ks))])
+    if not points:
+        ax.plot(x, means, color=col, ls=ls, marker=marker, ms=2.5, lw=0.8, alpha=0.8, label=label, zorder=2)
+        return arr
+    ax.errorbar(x, means, yerr=stds, color=col, ls=ls, marker=marker, ms=3, capsize=2,
+                elinewidth=0.7, label=label, zorder=3)
+    for row in arr:
+        ax.scatter(x, row, s=4, color=col, alpha=0.45, linewidths=0, zorder=2)
+    return arr
+
+
+def _symlog_if_wide(ax, values, limit=3.0):
+    """Switch to a symlog y axis (linear on [−1, 1]) when |values| exceed `limit`: a blind R²
+    far below zero would otherwise flatten every other curve. Returns True when switched."""
+    v = _finite(np.ravel(values))
+    if v.size and np.abs(v).max() > limit:
+        ax.set_yscale("symlog", linthresh=1.0, linscale=1.0)
+        return True
+    return False
+
+
+def _log_axis(ax, which, lo, hi):
+    """Log scale with plain-number ticks (1, 2, 5, 10, …) between lo and hi."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
+    getattr(ax, f"set_{which}scale")("log")
+    getattr(ax, f"set_{which}lim")(lo, hi)
+    ticks = [m * 10 ** e for e in range(-2, 5) for m in (1, 2, 5) if lo <= m * 10 ** e <= hi]
+    axis = getattr(ax, f"{which}axis")
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_major_formatter(ScalarFormatter())
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _categorical(ax, labels, rotation=0):
+    ax.set_xticks(range(len(labels)))
+    ax.set_xticklabels(labels, rotation=rotation, ha="right" if rotation else "center")
+
+
+def _horizon_axis(ax, ks):
+    ax.set_xticks(list(ks))
+    ax.set_xlabel("rollout horizon k")
+
+
+# ============================================================================ 01 invariants
+
+def _dtype_rows(data, dtype):
+    return [r for r in data["rows"] if r.get("dtype") == dtype]
+
+
+def _steps(data, rows):
+    n = max((len(_get(r, "per_step", "spectrum_drift", default=[])) for r in rows), default=0)
+    steps = data.get("steps") or list(range(n))
+    return np.asarray(steps[:n], float)
+
+
+def _state_panel(ax, data, rows, keys, ylabel, refs=()):
+    """Per-seed lines of per-step joint / reduced quantities (+ dotted reference lines)."""
+    steps = _steps(data, rows)
+    for key, name, col, ls in keys:
+        for i, r in enumerate(rows):
+            y = _get(r, "per_step", key)
+            if y:
+                ax.plot(steps[: len(y)], y, color=col, ls=ls, lw=0.9, alpha=0.85,
+                        label=name if i == 0 else None)
+    for value, name in refs:  # labelled in place: several reference lines share a style
+        ax.axhline(value, color=style.COLORS["baseline"], ls=":", lw=0.8)
+        ax.annotate(name, (1, value), xycoords=("axes fraction", "data"), xytext=(-2, 1.5),
+                    textcoords="offset points", ha="right", va="bottom", fontsize=5,
+                    color="#555555")
+    ax.set_xlabel("blind step")
+    ax.set_ylabel(ylabel)
+
+
+def fig_s1_invariants(data: dict) -> Figure:
+    """Fig. S1: per-step drift of spectrum, purity and entropy (complex64 | complex128, log
+    axis, the paper's 2.4e-7 line and each dtype's machine ε), joint vs reduced purity and
+    entropy, and the HS distance from the start state."""
+    dtypes = _order([r.get("dtype") for r in data["rows"]], ("complex64", "complex128"))
+    fig = Figure(figsize=(5.4, 3.8), layout="constrained")
+    gs = fig.add_gridspec(2, 6)
+    top = [fig.add_subplot(gs[0, 0:3])]
+    top.append(fig.add_subplot(gs[0, 3:6], sharey=top[0]))
+    bottom = [fig.add_subplot(gs[1, 2 * i: 2 * i + 2]) for i in range(3)]
+    for j, (ax, dtype) in enumerate(zip(top, dtypes)):
+        rows = _dtype_rows(data, dtype)
+        steps = _steps(data, rows)
+        for (key, name), col in zip(INVARIANTS.items(), _INVARIANT_COLORS):
+            per = np.asarray([_get(r, "per_step", key, default=[]) for r in rows], float)
+            if per.ndim != 2 or per.shape[1] == 0:
+                continue
+            worst = np.clip(per.max(0), _LOG_FLOOR, None)  # max over seeds, per step
+            ax.plot(steps[1:], worst[1:], color=col, lw=1.0, label=f"{name} (max over seeds)")
+        ax.axhline(PAPER_DRIFT_BOUND, color=style.COLORS["lstm"], ls="--", lw=0.8,
+                   label="paper's bound 2.4e-7")
+        if dtype in _EPS:
+            ax.axhline(_EPS[dtype], color=style.COLORS["baseline"], ls=":", lw=0.8, label="machine ε")
+        ax.set_yscale("log")
+        ax.set_xlabel("blind step")
+        _panel(ax, "AB"[j], dtype)
+        if j == 0:
+            ax.set_ylabel("|invariant(k) − invariant(0)|")
+        else:
+            ax.tick_params(labelleft=False)
+    top[0].legend(loc="lower right", ncols=1, handlelength=1.8)
+    ref = _order(dtypes, ("complex128", "complex64"))[0] if dtypes else None
+    rows = _dtype_rows(data, ref)
+    uwm = _get(data, "config", "train", "uwm", default={}) or {}
+    d_sys, d_env = uwm.get("d_sys"), uwm.get("d_env")
+    joint, red = style.COLORS["uwm"], style.COLORS["lstm_residual"]
+    refs = [(1 / (d_sys * d_env), f"1/{d_sys * d_env}"), (1 / d_sys, f"1/{d_sys}")] if d_sys and d_env else []
+    _state_panel(bottom[0], data, rows, [("purity", "joint ρ", joint, "-"),
+                                         ("reduced_purity", "reduced ρ_S", red, "--")], "purity", refs)
+    refs = [(math.log(d_sys * d_env), f"log {d_sys * d_env}"), (math.log(d_sys), f"log {d_sys}")] if d_sys and d_env else []
+    _state_panel(bottom[1], data, rows, [("entropy", "joint ρ", joint, "-"),
+                                         ("reduced_entropy", "reduced ρ_S", red, "--")],
+                 "von Neumann entropy", refs)
+    _state_panel(bottom[2], data, rows, [("hs_from_start", "joint ρ", joint, "-"),
+                                         ("reduced_hs_from_start", "reduced ρ_S", red, "--")],
+                 "HS distance from step 0")
+    for ax, letter, title in zip(bottom, "CDE", ("purity", "entropy", "distance")):
+        _panel(ax, letter, title)
+        ax.set_title(ref, loc="right", fontsize=5.5, color="#555555")
+    bottom[2].legend(loc="lower right", fontsize=5)  # one legend for C–E (same line styles)
+    return fig
+
+
+def table_s1_invariants(data: dict):
+    """Max drift of each invariant over seeds, states and 30 steps, per dtype."""
+    header = ["dtype", "seeds", "max spectrum drift", "max purity drift", "max entropy drift",
+              "max trace error", "min eigenvalue", f"spectrum drift < {PAPER_DRIFT_BOUND:.1e}"]
+    rows = []
+    for dtype in _order([r.get("dtype") for r in data["rows"]], ("complex64", "complex128")):
+        rs = _dtype_rows(data, dtype)
+        mx = {k: max(_finite([r.get(k) for r in rs]), default=math.nan)
+              for k in ("max_spectrum_drift", "max_purity_drift", "max_entropy_drift")}
+        trace = max((max(_finite(_get(r, "per_step", "trace_error", default=[])), default=math.nan)
+                     for r in rs), default=math.nan)
+        mins = _finite([min(_get(r, "per_step", "min_eigenvalue", default=[math.nan])) for r in rs])
+        below = MISSING if math.isnan(mx["max_spectrum_drift"]) else (
+            "yes" if mx["max_spectrum_drift"] < PAPER_DRIFT_BOUND else "no")
+        rows.append([dtype, str(len({r.get("seed") for r in rs})), _sci(mx["max_spectrum_drift"]),
+                     _sci(mx["max_purity_drift"]), _sci(mx["max_entropy_drift"]), _sci(trace),
+                     _sci(mins.min() if mins.size else math.nan), below])
+    return header, rows
+
+
+# ============================================================================ 02 collapse
+
+def collapse_thresholds(data: dict) -> tuple[float, float]:
+    """(R² threshold, rank threshold) parsed from data["rule"] (0.05, 2 if absent)."""
+    rule = str(data.get("rule", ""))
+    r2 = re.search(r"R²\s*<\s*([\d.]+)", rule)
+    rank = re.search(r"rank\s*<\s*([\d.]+)", rule)
+    return float(r2.group(1)) if r2 else 0.05, float(rank.group(1)) if rank else 2.0
+
+
+def _collapsed(row, r2_min, rank_min) -> bool:
+    if "collapsed" in row:
+        return bool(row["collapsed"])
+    return _num(row.get("probe_r2")) < r2_min or _num(row.get("effective_rank")) < rank_min
+
+
+def fig_s2_collapse(data: dict) -> Figure:
+    """Fig. S2: covariance effective rank vs held-out probe R², one small point per seed,
+    a large marker per model mean, the failure region (R² < 0.05 or rank < 2) shaded."""
+    r2_min, rank_min = collapse_thresholds(data)
+    rows = data["rows"]
+    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.6)
+    ranks = _finite([r.get("effective_rank") for r in rows])
+    r2s = _finite([r.get("probe_r2") for r in rows])
+    x_lo = min(1.0, ranks.min() * 0.8) if ranks.size else 1.0
+    x_hi = max(2 * rank_min, ranks.max() * 1.4) if ranks.size else 100.0
+    y_lo = min(-0.05, r2s.min() - 0.05) if r2s.size else -0.05
+    y_hi = max(1.0, r2s.max() + 0.05) if r2s.size else 1.0
+    shade = dict(color=style.COLORS["baseline"], alpha=0.2, lw=0)
+    # the failure region {R² < r2_min} ∪ {rank < rank_min}: one L-shaped patch
+    ax.fill([x_lo, x_hi, x_hi, rank_min, rank_min, x_lo],
+            [y_lo, y_lo, r2_min, r2_min, y_hi, y_hi], zorder=0, **shade)
+    groups = _groups(rows, "model")
+    for m in _order(groups):
+        rs, col = groups[m], color(m)
+        x = np.clip(_finite([r.get("effective_rank") for r in rs]), x_lo, None)
+        y = _finite([r.get("probe_r2") for r in rs])
+        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
+        ax.scatter(x, y, s=9, color=col, alpha=0.6, linewidths=0, zorder=2)
+        ax.scatter([x.mean()], [y.mean()], s=45, color=col, edgecolors="black", linewidths=0.6,
+                   zorder=3, label=f"{label(m)} ({k}/{len(rs)} collapsed)")
+    _log_axis(ax, "x", x_lo, x_hi)
+    ax.set_ylim(y_lo, y_hi)
+    ax.set_xlabel("covariance effective rank (held-out latents)")
+    ax.set_ylabel("held-out probe R² (v_t)")
+    handles, labels = ax.get_legend_handles_labels()
+    handles.append(Patch(**shade))
+    labels.append(f"failure: R² < {r2_min:g} or rank < {rank_min:g}")
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=5.5)
+    return fig
+
+
+def table_collapse(data: dict):
+    """Per model: probe R², effective rank, pairwise distance, collapsed seeds, parameters."""
+    r2_min, rank_min = collapse_thresholds(data)
+    header = ["model", "probe R²", "effective rank", "pairwise distance", "latent dim",
+              "collapsed seeds", "parameters"]
+    groups = _groups(data["rows"], "model")
+    rows = []
+    for m in _order(groups):
+        rs = groups[m]
+        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
+        rows.append([label(m), _pm([r.get("probe_r2") for r in rs]),
+                     _pm([r.get("effective_rank") for r in rs], 2),
+                     _pm([r.get("pairwise_distance") for r in rs]),
+                     _count_cell([r.get("latent_dim") for r in rs]), f"{k}/{len(rs)}",
+                     _count_cell([_params(r.get("parameters")) for r in rs])])
+    return header, rows
+
+
+def table_s1_anticollapse(data: dict):
+    """Per regulariser of the UWM sweep: probe R² mean ± std, min over seeds, collapsed seeds."""
+    r2_min, rank_min = collapse_thresholds(data)
+    header = ["regulariser", "probe R²", "min probe R²", "effective rank", "collapsed seeds"]
+    sweep = data.get("sweep") or []
+    groups = _groups(sweep, "regulariser")
+    order = _order(groups, tuple(_get(data, "config", "regularisers", default=()) or ()))
+    rows = []
+    for g in order:
+        rs = groups[g]
+        r2 = _finite([r.get("probe_r2") for r in rs])
+        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
+        rows.append([str(g), _pm(r2), f"{r2.min():.3f}" if r2.size else MISSING,
+                     _pm([r.get("effective_rank") for r in rs], 2), f"{k}/{len(rs)}"])
+    return header, rows
+
+
+# ============================================================================ 03 context probe
+
+CONTEXT_ORDER = ("uwm", "lstm", "ortho", "gru", "mlp")
+
+
+def welch_p(data: dict):
+    """(t, p) of the UWM-vs-LSTM Welch test stored in the data (None when absent)."""
+    w = _get(data, "welch", "uwm_vs_lstm", default={}) or {}
+    return w.get("t"), w.get("p")
+
+
+def fig4_context_probe(data: dict) -> Figure:
+    """Fig. 4: held-out probe R² per model, per-seed points and mean ± std; Welch p of UWM vs
+    LSTM (from the data) over a bracket."""
+    groups = _groups(data["rows"], "model")
+    models = _order(groups, CONTEXT_ORDER)
+    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.3)
+    for i, m in enumerate(models):
+        _errorbar_points(ax, i, [r.get("probe_r2") for r in groups[m]], color(m), width=0.6, bar=True)
+    ax.axhline(0, color="black", lw=0.5)
+    _categorical(ax, [label(m) for m in models])
+    ax.set_ylabel("held-out probe R² (v, next step)")
+    _, p = welch_p(data)
+    if "uwm" in models and "lstm" in models:
+        i, j = models.index("uwm"), models.index("lstm")
+        tops = [0.0]
+        for m in ("uwm", "lstm"):
+            v = [r.get("probe_r2") for r in groups[m]]
+            mu, sd = mean_std(v)
+            tops += [_finite(v).max(), mu + (sd or 0.0)]
+        lo, hi = ax.get_ylim()
+        y = max(tops) + 0.05 * (hi - lo)
+        ax.plot([i, i, j, j], [y - 0.02 * (hi - lo), y, y, y - 0.02 * (hi - lo)], color="black", lw=0.6)
+        ax.text((i + j) / 2, y + 0.01 * (hi - lo), f"Welch p = {_fmt_p(p)}", ha="center", va="bottom")
+        ax.set_ylim(lo, max(hi, y + 0.12 * (hi - lo)))
+    n = len(_seeds(data))
+    ax.set_title(f"mean ± std over {n} seeds", loc="right", fontsize=6)
+    return fig
+
+
+def table_context_probe(data: dict):
+    """Per model: probe R² mean ± std, seeds, parameter counts (total and per component)."""
+    groups = _groups(data["rows"], "model")
+    models = _order(groups, CONTEXT_ORDER)
+    parts = _order([k for r in data["rows"] if isinstance(r.get("parameters"), dict)
+                    for k in r["parameters"] if k != "total"], ())
+    header = ["model", "probe R²", "seeds", "parameters"] + [f"{p} params" for p in parts]
+    rows = []
+    for m in models:
+        rs = groups[m]
+        rows.append([label(m), _pm([r.get("probe_r2") for r in rs]), str(len(rs)),
+                     _count_cell([_params(r.get("parameters")) for r in rs])]
+                    + [_count_cell([_get(r, "parameters", p) for r in rs]) for p in parts])
+    return header, rows
+
+
+# ============================================================================ 04 blind rollout
+
+BLIND_ORDER = ("uwm", "lstm_mlp", "lstm_residual")
+
+
+def _blind_color(m) -> str:
+    return style.COLORS["lstm"] if m == "lstm_mlp" else color(m)
+
+
+def _per_seed(rows, key, ks):
+    return [[_get(r, key, k) for k in ks] for r in rows]
+
+
+def _horizons(data, key, metric):
+    ks = data.get(key)
+    if not ks:
+        ks = sorted({int(k) for r in data["rows"] for k in (r.get(metric) or {})})
+    return [int(k) for k in ks]
+
+
+def trained_horizon(data: dict):
+    return _get(data, "config", "train", "horizon")
+
+
+def fig3_blind_rollout(data: dict) -> Figure:
+    """Fig. 3: A, top-1 retrieval vs k per model with each model's no-predictor baseline
+    (dashed) and chance 1/n_candidates; B, ΔR² = teacher − blind vs k, the trained horizon
+    dashed and k ≥ 10 shaded."""
+    groups = _groups(data["rows"], "model")
+    models = _order(groups, BLIND_ORDER)
+    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.4, 1, 2)
+    rk = _horizons(data, "retrieval_horizons", "retrieval")
+    offs = _offsets(len(models), 0.5)
+    for m, off in zip(models, offs):
+        col = _blind_color(m)
+        _line_band(a, rk, _per_seed(groups[m], "retrieval", rk), col, label(m), offset=off)
+        _line_band(a, rk, _per_seed(groups[m], "retrieval_no_predictor", rk), col, ls="--",
+                   marker="s", offset=off, points=False)
+    n = _get(data, "config", "n_candidates")
+    chance = _get(data, "config", "chance", default=(1 / n if n else None))
+    if chance is not None:
+        a.axhline(chance, color=style.COLORS["baseline"], ls=":", lw=0.9)
+    _horizon_axis(a, rk)
+    a.set_ylabel("top-1 retrieval accuracy")
+    _panel(a, "A", "future-latent retrieval")
+    handles, labels = a.get_legend_handles_labels()
+    handles += [Line2D([], [], color="black", ls="--", marker="s", ms=3),
+                Line2D([], [], color=style.COLORS["baseline"], ls=":")]
+    labels += ["no predictor (context latent)", f"chance 1/{n}" if n else "chance"]
+    a.legend(handles, labels, loc="best")
+
+    hk = _horizons(data, "horizons", "delta_r2")
+    drawn = [_line_band(b, hk, _per_seed(groups[m], "delta_r2", hk), _blind_color(m), label(m), offset=off)
+             for m, off in zip(models, offs)]
+    symlog = _symlog_if_wide(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [])
+    b.axhline(0, color="black", lw=0.5)
+    k_train = trained_horizon(data)
+    if k_train is not None:
+        b.axvline(k_train, color="black", ls="--", lw=0.8, label=f"trained horizon k = {k_train}")
+    if hk and max(hk) >= EXTRAPOLATION_K:
+        b.axvspan(EXTRAPOLATION_K - 0.5, max(hk) + 1, color=style.COLORS["baseline"], alpha=0.15,
+                  lw=0, label=f"k ≥ {EXTRAPOLATION_K}: weak-teacher regime")
+        b.set_xlim(min(hk) - 1, max(hk) + 1)
+    _horizon_axis(b, hk)
+    b.set_ylabel("ΔR² = R²(teacher) − R²(blind)" + (" (symlog)" if symlog else ""))
+    _panel(b, "B", "ΔR² under blind rollout (lower is better)")
+    b.legend(loc="best")
+    return fig
+
+
+def table3_delta_r2(data: dict):
+    """ΔR² mean ± std per model (rows) and horizon k (columns)."""
+    groups = _groups(data["rows"], "model")
+    ks = _horizons(data, "horizons", "delta_r2")
+    header = ["model"] + [f"k = {k}" for k in ks]
+    rows = [[label(m)] + [_pm([_get(r, "delta_r2", k) for r in groups[m]]) for k in ks]
+            for m in _order(groups, BLIND_ORDER)]
+    return header, rows
+
+
+def table_blind_r2(data: dict):
+    """Teacher R², blind R², ΔR², retrieval (with the no-predictor baseline) and the mean
+    blind↔target latent distance, per model and k."""
+    groups = _groups(data["rows"], "model")
+    ks = _horizons(data, "horizons", "delta_r2")
+    header = ["model", "k", "teacher R²", "blind R²", "ΔR²", "top-1 retrieval",
+              "no-predictor retrieval", "blind↔target distance"]
+    rows = []
+    for m in _order(groups, BLIND_ORDER):
+        rs = groups[m]
+        for k in ks:
+            rows.append([label(m), str(k)] + [_pm([_get(r, key, k) for r in rs]) for key in
+                        ("teacher_r2", "blind_r2", "delta_r2", "retrieval", "retrieval_no_predictor",
+                         "blind_target_distance")])
+    return header, rows
+
+
+# ============================================================================ 05 action binding
+
+def _protocol_rank(p) -> tuple:
+    p = str(p)
+    return (0 if p == "teacher" else 1 if p.startswith("teacher") else 2 if p == "counterfactual" else 3,)
+
+
+def protocols(data: dict) -> list:
+    """Training protocols in the rows: teacher, its variants, counterfactual, the rest."""
+    ps = list(dict.fromkeys(r.get("protocol") for r in data["rows"]))
+    return sorted(ps, key=_protocol_rank)
+
+
+def protocol_label(data: dict, p, sep="\n") -> str:
+    """'teacher-forced' / 'counterfactual' plus, for variants, H1 init scale and weight decay."""
+    rs = [r for r in data["rows"] if r.get("protocol") == p]
+    base = "teacher-forced" if str(p).startswith("teacher") else label(p)
+    if p in ("teacher", "counterfactual") or not rs:
+        return base
+    h1, wd = rs[0].get("h1_init_scale"), rs[0].get("weight_decay")
+    extra = ", ".join(x for x in (f"H1 init {h1:g}" if h1 is not None else "",
+                                  f"wd {wd:g}" if wd is not None else "") if x)
+    return f"{base}{sep}{extra}" if extra else f"{base}{sep}{str(p).replace('_', ' ')}"
+
+
+def _protocol_colors(ps) -> dict:
+    spare = iter([style.COLORS[k] for k in ("gru", "ortho", "lstm_residual", "mlp", "supervised")])
+    return {p: style.COLORS["uwm"] if p == "counterfactual" else
+            style.COLORS["baseline"] if p == "teacher" else next(spare, "black") for p in ps}
+
+
+def _indicator_models(data) -> list:
+    return _order([r.get("model") for r in data.get("indicator", [])])
+
+
+def _indicator_columns(data) -> list:
+    conds = _get(data, "config", "conditions") or _order(
+        [c for r in data.get("indicator", []) for c in (r.get("conditions") or {})], ())
+    return ["target"] + list(conds)
+
+
+def _indicator_acc(r, c):
+    return _get(r, "target", "accuracy") if c == "target" else _get(r, "conditions", c, "accuracy")
+
+
+def _battery_conditions(data) -> list:
+    return list(_get(data, "config", "battery") or _order(
+        [c for r in data.get("battery", []) for c in (r.get("hs_distance") or {})], ()))
+
+
+def fig2_action_binding(data: dict) -> Figure:
+    """Fig. 2: A, ‖H1‖/‖H0‖ at the end of training per protocol (bars = mean, points = seeds);
+    B, HS distance of the final predicted state to the CF target per test-time condition
+    (seeds joined by thin lines); C, indicator accuracy per condition and model with the
+    majority-class line (the target-latent readout first, for reference)."""
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.7, 1, 3, width_ratios=[1.05, 1.2, 1.55])
+    ps = protocols(data)
+    cols = _protocol_colors(ps)
+    groups = _groups(data["rows"], "protocol")
+    for i, p in enumerate(ps):  # horizontal: the protocol labels are long
+        v = _finite([r.get("h1_h0_ratio") for r in groups[p]])
+        if not v.size:
+            continue
+        mu, sd = mean_std(v)
+        a.barh(i, mu, height=0.6, color=cols[p], alpha=0.3, edgecolor=cols[p], lw=0.6)
+        a.scatter(v, i + _offsets(v.size, 0.35), s=6, color=cols[p], linewidths=0, zorder=3)
+        a.errorbar([mu], [i], xerr=[[sd or 0.0], [sd or 0.0]], fmt="o", ms=4, color=cols[p],
+                   capsize=2, elinewidth=0.8, zorder=4)
+        a.annotate(f"{mu:.2f}", (max(mu + (sd or 0.0), v.max()), i), xytext=(3, 0),
+                   textcoords="offset points", va="center", fontsize=6)
+    a.set_yticks(range(len(ps)))
+    a.set_yticklabels([protocol_label(data, p) for p in ps], fontsize=5.5)
+    a.invert_yaxis()
+    a.set_xlabel("‖H₁‖ / ‖H₀‖ (end of training)")
+    a.set_xlim(0, a.get_xlim()[1] * 1.2)
+    _panel(a, "A", "action term")
+
+    conds = _battery_conditions(data)
+    bgroups = _groups(data.get("battery", []), "model")
+    bmodels = _order(bgroups)
+    offs = _offsets(len(bmodels), 0.45)
+    for m, off in zip(bmodels, offs):
+        col, open_ = color(m), _is_teacher(m)
+        for r in bgroups[m]:
+            y = [_num(_get(r, "hs_distance", k)) for k in conds]
+            b.plot(np.arange(len(conds)) + off, y, color=col, lw=0.5, alpha=0.4, zorder=1)
+        for j, k in enumerate(conds):
+            _errorbar_points(b, j + off, [_get(r, "hs_distance", k) for r in bgroups[m]], col,
+                             width=0.2, hatch="x" if open_ else None,
+                             label=label(m) if j == 0 else None)
+    _categorical(b, [cond_label(k) for k in conds], rotation=35)
+    b.set_ylabel("HS distance to CF target")
+    if len(bmodels) > 1:
+        b.legend(loc="best")
+    _panel(b, "B", "action-control battery")
+
+    columns = _indicator_columns(data)
+    igroups = _groups(data.get("indicator", []), "model")
+    imodels = _indicator_models(data)
+    offs = _offsets(len(imodels), 0.8)
+    w = 0.8 / max(len(imodels), 1)
+    for m, off in zip(imodels, offs):
+        for j, k in enumerate(columns):
+            _errorbar_points(c, j + off, [_indicator_acc(r, k) for r in igroups[m]], color(m), width=w,
+                             bar=True, hatch="///" if _is_teacher(m) else None,
+                             label=label(m) if j == 0 else None, mean_size=3)
+    maj = mean_std([r.get("majority_accuracy") for r in data.get("indicator", [])])[0]
+    if not math.isnan(maj):
+        c.axhline(maj, color="black", ls="--", lw=0.8, label="majority class")
+    c.axvline(0.5, color=style.COLORS["baseline"], ls=":", lw=0.6)
+    _categorical(c, [cond_label(k) for k in columns], rotation=35)
+    c.set_ylim(0, 1.2)  # headroom for the legend
+    c.set_yticks(np.linspace(0, 1, 6))
+    K = _get(data, "config", "counterfactual", "env", "horizon", default="K")
+    c.set_ylabel(f"accuracy on 1[v(t+{K}) > 0]")
+    c.legend(loc="upper center", ncols=len(imodels) + 1, fontsize=5.5, handlelength=1.5,
+             columnspacing=1.0)
+    _panel(c, "C", "hidden-velocity indicator")
+    return fig
+
+
+def fig_ratio_curves(data: dict) -> Figure:
+    """‖H1‖/‖H0‖ over training, one line per protocol and seed (log axis)."""
+    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.6)
+    ps = protocols(data)
+    cols = _protocol_colors(ps)
+    styles = ("-", "--", ":", "-.")
+    seeds = _order([r.get("seed") for r in data["rows"]], ())
+    markers = dict(zip(ps, "osD^v<>"))  # overlapping protocols stay distinguishable
+    for p in ps:
+        for r in (r for r in data["rows"] if r.get("protocol") == p):
+            curve = np.asarray(r.get("ratio_curve") or [], float).reshape(-1, 2)
+            if len(curve):
+                ls = styles[seeds.index(r.get("seed")) % len(styles)]
+                ax.plot(curve[:, 0], curve[:, 1], color=cols[p], ls=ls, marker=markers.get(p, "o"),
+                        ms=2.5, mfc="none", lw=0.9, alpha=0.85)
+    ax.set_yscale("log")
+    ax.set_xlabel("training step")
+    ax.set_ylabel("‖H₁‖ / ‖H₀‖")
+    handles = [Line2D([], [], color=cols[p], lw=1.2, marker=markers.get(p, "o"), ms=3, mfc="none") for p in ps]
+    handles += [Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))]
+    labels = [protocol_label(data, p, sep=", ") for p in ps] + [f"seed {s}" for s in seeds]
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=5.5)
+    return fig
+
+
+def table1_action_controls(data: dict):
+    """HS distance to the CF target per test-time condition (mean ± std over seeds), one column
+    per model in the battery, and the commutator ratio in the last row."""
+    groups = _groups(data.get("battery", []), "model")
+    models = _order(groups)
+    header = ["test-time action condition"] + [f"{label(m)}: HS distance" for m in models]
+    rows = [[cond_label(k)] + [_pm([_get(r, "hs_distance", k) for r in groups[m]], 4) for m in models]
+            for k in _battery_conditions(data)]
+    rows.append(["commutator ‖[H0,H1]‖/(‖H0‖‖H1‖)"]
+                + [_pm([r.get("commutator_ratio") for r in groups[m]], 2) for m in models])
+    return header, rows
+
+
+def table2_indicator(data: dict):
+    """Indicator accuracy per condition (rows) and model (columns): the readout on target
+    latents first, then blind rollouts per action condition, then the majority class."""
+    groups = _groups(data.get("indicator", []), "model")
+    models = _indicator_models(data)
+    header = ["condition"] + [label(m) for m in models]
+    rows = [[cond_label(k) if k != "target" else "target latent (no rollout)"]
+            + [_pm([_indicator_acc(r, k) for r in groups[m]]) for m in models]
+            for k in _indicator_columns(data)]
+    rows.append(["majority class"] + [_pm([r.get("majority_accuracy") for r in groups[m]]) for m in models])
+    return header, rows
+
+
+def _counts(rs, path) -> str:
+    cs = [_get(r, *path) for r in rs]
+    return ", ".join("/".join(str(int(x)) for x in c) if c else MISSING for c in cs)
+
+
+def table_indicator_diagnostics(data: dict):
+    """Per model and condition: accuracy, predicted-class counts per seed, mean |logit margin|,
+    mean latent distance predicted ↔ target, true class counts and majority accuracy."""
+    groups = _groups(data.get("indicator", []), "model")
+    seeds = "/".join(str(s) for s in _seeds(data))
+    header = ["model", "condition", "accuracy", f"predicted 0/1 (seeds {seeds})", "mean |margin|",
+              "latent distance pred↔target", "target-latent spread", f"true 0/1 (seeds {seeds})",
+              "majority accuracy"]
+    rows = []
+    for m in _indicator_models(data):
+        rs = groups[m]
+        for k in _indicator_columns(data):
+            path = ("target",) if k == "target" else ("conditions", k)
+            rows.append([label(m), cond_label(k), _pm([_get(r, *path, "accuracy") for r in rs]),
+                         _counts(rs, (*path, "predicted_counts")),
+                         _pm([_get(r, *path, "mean_abs_margin") for r in rs], 2),
+                         MISSING if k == "target" else
+                         _pm([_get(r, *path, "latent_distance_to_target") for r in rs], 3),
+                         _pm([r.get("target_latent_spread") for r in rs], 3),
+                         _counts(rs, ("class_counts",)), _pm([r.get("majority_accuracy") for r in rs])])
+    return header, rows
+
+
+def table_target_latents(data: dict):
+    """Is the encoder alive? Per model: readout accuracy on its own target latents, their
+    covariance effective rank and spread, parameters."""
+    groups = _groups(data.get("indicator", []), "model")
+    header = ["model", "target-latent accuracy", "target effective rank", "target-latent spread",
+              "majority accuracy", "parameters"]
+    rows = [[label(m), _pm([_get(r, "target", "accuracy") for r in groups[m]]),
+             _pm([r.get("target_effective_rank") for r in groups[m]], 2),
+             _pm([r.get("target_latent_spread") for r in groups[m]], 3),
+             _pm([r.get("majority_accuracy") for r in groups[m]]),
+             _count_cell([_params(r.get("parameters")) for r in groups[m]])]
+            for m in _indicator_models(data)]
+    return header, rows
+
+
+def table_task_diagnostics(data: dict):
+    """The task itself (simulator oracle): label flip share per action perturbation, class
+    balance, majority accuracy, and the accuracy of a readout of the last observed token."""
+    task = data.get("task") or {}
+    header = ["quantity", "value"]
+    rows = [[f"oracle label flips: {cond_label(k)}", f"{_num(v):.3f}"]
+            for k, v in (task.get("oracle_flip_share") or {}).items()]
+    cc = task.get("class_counts")
+    if cc:
+        rows.append(["class counts 0/1", "/".join(str(int(x)) for x in cc)])
+        rows.append(["majority accuracy", f"{max(cc) / sum(cc):.3f}"])
+    if "last_token_accuracy" in task:
+        rows.append(["last-token-only accuracy", f"{_num(task['last_token_accuracy']):.3f}"])
+    if "n" in task:
+        rows.append(["examples", str(task["n"])])
+    return header, rows
+
+
+# ============================================================================ 06 ablations
+
+def _tuning_configs(data) -> list:
+    cfgs = [tuple(t) for t in (_get(data, "config", "tuning") or [])]
+    seen = list(dict.fromkeys((r.get("hidden"), r.get("lr")) for r in data["rows"]))
+    return [c for c in cfgs if c in seen] + [c for c in seen if c not in cfgs]
+
+
+def _tuning_conditions(data) -> list:
+    return list(_get(data, "config", "conditions") or _order(
+        [c for r in data["rows"] for c in (r.get("conditions") or {})], ()))
+
+
+def tuning_label(h, lr) -> str:
+    return f"h = {h}, lr {_fmt_lr(lr)}"
+
+
+def table_s2_lstm_cf_tuning(data: dict):
+    """LSTM-CF per (hidden, lr): target-latent accuracy and blind accuracy per condition."""
+    groups = _groups(data["rows"], ("hidden", "lr"))
+    conds = _tuning_conditions(data)
+    header = ["configuration", "parameters", "target"] + [cond_label(c) for c in conds] + ["majority"]
+    rows = []
+    for h, lr in _tuning_configs(data):
+        rs = groups[(h, lr)]
+        rows.append([tuning_label(h, lr), _count_cell([_params(r.get("parameters")) for r in rs]),
+                     _pm([_get(r, "target", "accuracy") for r in rs])]
+                    + [_pm([_get(r, "conditions", c, "accuracy") for r in rs]) for c in conds]
+                    + [_pm([r.get("majority_accuracy") for r in rs])])
+    return header, rows
+
+
+def table_s3_supervised_control(data: dict):
+    """The supervised recurrent control per hidden size: accuracy with correct / wrong actions."""
+    sup = data.get("supervised") or []
+    groups = _groups(sup, "hidden")
+    header = ["configuration", "parameters", "correct actions", "wrong actions", "correct − wrong"]
+    rows = [[f"h = {h}", _count_cell([_params(r.get("parameters")) for r in groups[h]]),
+             _pm([r.get("correct") for r in groups[h]]), _pm([r.get("wrong") for r in groups[h]]),
+             _pm([_num(r.get("correct")) - _num(r.get("wrong")) for r in groups[h]])]
+            for h in _order(groups, tuple(_get(data, "config", "supervised_hidden") or ()))]
+    return header, rows
+
+
+FULL_STATE = (("target_mean_r2",), ("blind_mean_r2",), ("per_component", "position", "target"),
+              ("per_component", "position", "blind"), ("per_component", "velocity", "target"),
+              ("per_component", "velocity", "blind"), ("blind_velocity_sign_accuracy",),
+              ("target_velocity_sign_accuracy",))
+
+
+def table_full_state(data: dict):
+    """Full-state probe per model: target and blind mean R², per-component R², velocity-sign
+    accuracy after blind rollout (and on target latents)."""
+    fs = data.get("full_state") or []
+    groups = _groups(fs, "model")
+    header = ["model", "target mean R²", "blind mean R²", "position R² target", "position R² blind",
+              "velocity R² target", "velocity R² blind", "blind v-sign acc.", "target v-sign acc."]
+    rows = [[label(m)] + [_pm([_get(r, *path) for r in groups[m]]) for path in FULL_STATE]
+            for m in _order(groups)]
+    return header, rows
+
+
+def fig_s3_ablations(data: dict) -> Figure:
+    """A, LSTM-CF tuning: target-latent and blind accuracies per (h, lr) with the majority line;
+    B, supervised control, correct vs wrong actions; C, full-state probe, target vs blind R²."""
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.5, 1, 3, width_ratios=[1.6, 0.9, 1.1])
+    cfgs = _tuning_configs(data)
+    groups = _groups(data["rows"], ("hidden", "lr"))
+    cols = ["target"] + _tuning_conditions(data)
+    markers = "osvD^<>p"  # every model here is an LSTM-CF: conditions differ by marker
+    offs = _offsets(len(cols), 0.8)
+    for k, (cond, off) in enumerate(zip(cols, offs)):
+        for i, cfg in enumerate(cfgs):
+            _errorbar_points(a, i + off, [_indicator_acc(r, cond) for r in groups[cfg]],
+                             "black" if cond == "target" else style.COLORS["lstm"],
+                             width=0.8 / len(cols), marker=markers[k % len(markers)],
+                             label=cond_label(cond) if i == 0 else None, mean_size=3)
+    maj = mean_std([r.get("majority_accuracy") for r in data["rows"]])[0]
+    if not math.isnan(maj):
+        a.axhline(maj, color=style.COLORS["baseline"], ls="--", lw=0.8, label="majority class")
+    _categorical(a, [tuning_label(*cfg).replace(", ", "\n") for cfg in cfgs])
+    a.set_ylabel("indicator accuracy")
+    a.legend(loc="upper left", ncols=3, fontsize=5.5)
+    a.set_ylim(min(0.3, a.get_ylim()[0]), 1.15)
+    _panel(a, "A", "LSTM-CF tuning")
+
+    sup = _groups(data.get("supervised") or [], "hidden")
+    hs = _order(sup, tuple(_get(data, "config", "supervised_hidden") or ()))
+    for k, (cond, off) in enumerate(zip(("correct", "wrong"), _offsets(2, 0.6))):
+        for i, h in enumerate(hs):
+            _errorbar_points(b, i + off, [r.get(cond) for r in sup[h]], style.COLORS["supervised"],
+                             width=0.3, bar=True, hatch=None if k == 0 else "///",
+                             label=f"{cond} actions" if i == 0 else None, mean_size=3)
+    _categorical(b, [f"h = {h}" for h in hs])
+    b.set_ylim(0, 1.15)
+    b.set_ylabel("accuracy")
+    b.legend(loc="upper left", ncols=2, fontsize=5.5)
+    _panel(b, "B", "supervised control")
+
+    fs = _groups(data.get("full_state") or [], "model")
+    models = _order(fs)
+    keys = ("target_mean_r2", "blind_mean_r2")
+    for k, (key, off) in enumerate(zip(keys, _offsets(2, 0.6))):
+        for i, m in enumerate(models):
+            _errorbar_points(c, i + off, [r.get(key) for r in fs[m]], color(m), width=0.3, bar=True,
+                             hatch=None if k == 0 else "///", mean_size=3)
+    c.axhline(0, color="black", lw=0.5)
+    symlog = _symlog_if_wide(c, [r.get(key) for rs in fs.values() for r in rs for key in keys])
+    _categorical(c, [label(m).replace(" h", "\nh") for m in models])
+    c.set_ylabel("full-state probe mean R²" + (" (symlog)" if symlog else ""))
+    c.legend([Patch(facecolor="grey", alpha=0.4), Patch(facecolor="white", edgecolor="grey", hatch="///")],
+             ["target latents", "blind rollout"], loc="best", fontsize=5.5)
+    _panel(c, "C", "full-state probe")
+    return fig
