@@ -394,3 +394,30 @@ def test_random_unitary_is_haar_like():
     # Haar on U(2): E|U_00|^2 = 1/2 and E U_00 = 0
     assert abs((U[:, 0, 0].abs() ** 2).mean().item() - 0.5) < 0.03
     assert U[:, 0, 0].mean().abs().item() < 0.05
+
+
+# -- the eigh-based exponential of the training path ------------------------------------------
+@pytest.mark.parametrize("c", [1.0, -1j, -0.3j])
+def test_expm_hermitian_matches_matrix_exp_and_gradient(c):
+    import scipy.linalg
+
+    g = torch.Generator().manual_seed(5)
+    H = D.random_hermitian((4,), 16, scale=0.7, dtype=torch.complex128, generator=g)
+    H.requires_grad_(True)
+    Y, R = D.expm_hermitian(H, c), torch.linalg.matrix_exp(c * H)
+    assert (Y - R).abs().max() < 1e-12
+    S = scipy.linalg.expm(c * H[0].detach().numpy())
+    assert abs(Y[0].detach().numpy() - S).max() < 1e-12
+    W = torch.randn(4, 16, 16, dtype=torch.complex128, generator=g)
+    g1, = torch.autograd.grad((Y * W).real.sum() + (Y.abs() ** 2).sum(), H)
+    g2, = torch.autograd.grad((R * W).real.sum() + (R.abs() ** 2).sum(), H)
+    assert (g1 - g2).abs().max() < 1e-10
+
+
+def test_expm_hermitian_gradient_at_degenerate_spectrum():
+    lam = torch.tensor([1.0, 1.0, 2.0, 2.0], dtype=torch.float64)
+    H = torch.diag_embed(lam).to(torch.complex128).requires_grad_(True)
+    W = torch.randn(4, 4, dtype=torch.complex128, generator=torch.Generator().manual_seed(1))
+    g1, = torch.autograd.grad((D.expm_hermitian(H, -1j) * W).real.sum(), H)
+    g2, = torch.autograd.grad((torch.linalg.matrix_exp(-1j * H) * W).real.sum(), H)
+    assert (g1 - g2).abs().max() < 1e-10

@@ -7,6 +7,7 @@ horizons as JSON has them.
 from __future__ import annotations
 
 import inspect
+import zlib
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -20,7 +21,7 @@ UWM_CFG = {"d_sys": 8, "d_env": 2}
 
 
 def _rng(tag: str):
-    return np.random.default_rng(abs(hash(tag)) % 2**32)
+    return np.random.default_rng(zlib.crc32(tag.encode()))  # not hash(): salted per process
 
 
 def _base(name, seeds, profile="paper", **extra):
@@ -182,7 +183,7 @@ def test_figure_returns_figure_with_axes(exp, name, n_axes, seeds, tmp_path):
     fig = getattr(figures, name)(BUILDERS[exp](seeds=seeds))
     assert isinstance(fig, Figure)
     assert len(fig.axes) == n_axes
-    pdf, png = style.save_figure(fig, name, tmp_path)
+    (png,) = style.save_figure(fig, name, tmp_path, formats=("png",))  # draws: layout errors surface
     assert png.stat().st_size > 1000
     assert plt.get_fignums() == [], "figures must not register with pyplot"
 
@@ -270,5 +271,5 @@ def test_report_table_is_markdown():
 
 def test_plotting_code_never_shows_saves_or_picks_a_backend():
     src = inspect.getsource(figures)
-    for bad in ("plt.show", "savefig", "matplotlib.use(", "pyplot"):
+    for bad in ("plt.", "savefig", "matplotlib.use(", "import matplotlib.pyplot", "from matplotlib import pyplot"):
         assert bad not in src, bad

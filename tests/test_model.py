@@ -113,13 +113,18 @@ def test_thirty_step_rollout_preserves_spectrum(model, dtype, tol):
     assert (dm.spectrum(rho) - lam0).abs().max() < tol
 
 
-def test_parameter_match_with_lstm_cf():
-    from uwm.baselines import VectorJEPA, parameter_counts
+def test_parameter_counts():
+    """The authors' LSTM-JEPA-CF to the parameter; UWM-JEPA (no learned head, see UWMConfig.head)
+    has 2048, and the width-12 LSTM of notebook 05 is within 15 % of it (SPEC §3)."""
+    from uwm.action_binding import MATCHED_MLP_HIDDEN
+    from uwm.baselines import VectorConfig, VectorJEPA, parameter_counts
 
     uwm, lstm = parameter_counts(UWMJEPA()), parameter_counts(VectorJEPA())
     assert lstm == {"encoder": 1298, "predictor": 1740, "projection": 1612,
                     "predictor_head": 1612, "total": 6262}
-    assert abs(uwm["total"] - lstm["total"]) / lstm["total"] < 0.15
+    assert uwm == {"encoder": 16 * 64 + 2 * 256, "predictor": 2 * 256, "total": 2048}
+    matched = parameter_counts(VectorJEPA(VectorConfig(mlp_hidden=MATCHED_MLP_HIDDEN)))["total"]
+    assert abs(matched - uwm["total"]) / uwm["total"] < 0.15
 
 
 def test_target_encoder_gets_no_gradient(model):

@@ -35,7 +35,7 @@ def _lstm_cf(prof, hidden, lr, seed):
 
 
 def _supervised(prof, hidden, seed):
-    cfg = ex.base_config(prof, model="supervised", target="label", seed=seed, lr=1e-3, batch=64)
+    cfg = ex.base_config(prof, model="supervised", target="label", seed=seed, batch=64)
     return replace(cfg, vector=replace(cfg.vector, hidden=hidden))
 
 

@@ -28,10 +28,12 @@ CONDITIONS = ("correct", "none", "shuffled_batch", "shuffled_time", "wrong")
 BATTERY = ("correct", "reversed", "base", "wrong", "shuffled_batch", "shuffled_time", "negated")
 TEACHER_VARIANTS = {
     "teacher": {},
-    "teacher_small_h1": {"uwm": {"h1_init_scale": 0.003}, "weight_decay": 1e-3},
+    "teacher_small_h1": {"uwm": {"h1_init_scale": 0.0003}, "weight_decay": 1e-3},
+    "teacher_online_future": {"online_sees_future": True},
 }
-"""Teacher-forced protocols: the faithful one, and one with a tiny H1 initialisation and
-stronger weight decay (does the paper's 0.03 come from the initialisation, not the target?)."""
+"""Teacher-forced protocols (SPEC §8: where could the paper's 0.03 come from?): the faithful
+one; a tiny H1 initialisation (ratio ≈ 0.03 at step 0) with 100× the weight decay; and one in
+which the online encoder also reads the observed future, leaving the predictor nothing to do."""
 
 
 def _uwm(prof, target, seed, overrides=None):
@@ -42,21 +44,38 @@ def _uwm(prof, target, seed, overrides=None):
     return replace(cfg, **overrides)
 
 
+CF_VARIANTS = {
+    "cf_lr3e-4": {"lr": 3e-4},
+    "cf_lr1e-3": {"lr": 1e-3},
+    "cf_mlp_head": {"uwm": {"head": "mlp"}},
+    "cf_large_init": {"uwm": {"h0_init_scale": 0.1, "h1_init_scale": 0.1}},
+}
+"""Counterfactual protocols we tried on the first seed only, kept as evidence for our choices:
+the authors' learning rate, an intermediate one, the paper's projection head g_φ (63→64→12),
+and a 10× larger initialisation of the generators."""
+
+MATCHED_MLP_HIDDEN = 12
+"""The authors' LSTM-JEPA-CF has 6262 parameters, UWM-JEPA 2048; `lstm_cf_matched` shrinks the
+LSTM's three MLPs to width 12 (2258 parameters, +10 % of UWM) for a comparison within 15 %."""
+
+
 def configs(prof, seeds):
     cf = [_uwm(prof, "counterfactual", s) for s in seeds]
     teacher = {v: [_uwm(prof, "teacher", s, o) for s in seeds] for v, o in TEACHER_VARIANTS.items()}
     lstm = [ex.base_config(prof, model="lstm", target="counterfactual", seed=s) for s in seeds]
-    return cf, teacher, lstm
+    small = [replace(c, vector=replace(c.vector, mlp_hidden=MATCHED_MLP_HIDDEN)) for c in lstm]
+    variants = {v: [_uwm(prof, "counterfactual", seeds[0], o)] for v, o in CF_VARIANTS.items()}
+    return cf, {**teacher, **variants}, lstm, small
 
 
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
     seeds = list(seeds or prof.seeds3)
-    cf, teacher, lstm = configs(prof, seeds)
-    every = cf + [c for v in teacher.values() for c in v] + lstm
+    cf, protocols, lstm, small = configs(prof, seeds)
+    every = cf + [c for v in protocols.values() for c in v] + lstm + small
     runs = dict(zip(every, ex.train.train_many(every, jobs)))
     rows = []
-    for name, cfgs in [("counterfactual", cf), *teacher.items()]:
+    for name, cfgs in [("counterfactual", cf), *protocols.items()]:
         for cfg in cfgs:
             model, rec = runs[cfg]
             rows.append({"model": "uwm", "protocol": name, "seed": cfg.seed,
@@ -66,14 +85,15 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                          "parameters": rec["parameters"]["total"], "final_loss": rec["final_loss"]})
     indicator, battery = [], []
     n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
-    for label, cfgs in (("uwm_cf", cf), ("lstm_cf", lstm), ("uwm_teacher", teacher["teacher"])):
+    groups = [("uwm_cf", cf), ("lstm_cf", lstm), ("lstm_cf_matched", small)]
+    for label, cfgs in groups + [(f"uwm_{v}", c) for v, c in protocols.items()]:
         for cfg in cfgs:
             model, rec = runs[cfg]
             res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed, conditions=CONDITIONS)
             Z, _ = evaluate.context_latents(model, cfg.env, prof.n_eval, seed=5, target=True)
             indicator.append({"model": label, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
                               "target_effective_rank": probes.effective_rank(Z), **res})
-            if cfg.model == "uwm":
+            if label in ("uwm_cf", "uwm_teacher"):
                 battery.append({"model": label, "seed": cfg.seed,
                                 "commutator_ratio": rec["commutator_ratio"],
                                 "hs_distance": evaluate.hs_battery(model, cfg.env, n_ev, cfg.seed, BATTERY)})
@@ -81,7 +101,8 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     task = {"oracle_flip_share": evaluate.oracle_flip_shares(env),
             **evaluate.label_diagnostics(env)}
     return {"config": {"counterfactual": cf[0].to_dict(), "lstm": lstm[0].to_dict(),
-                       "teacher_variants": TEACHER_VARIANTS, "conditions": list(CONDITIONS),
+                       "teacher_variants": TEACHER_VARIANTS, "cf_variants": CF_VARIANTS,
+                       "matched_mlp_hidden": MATCHED_MLP_HIDDEN, "conditions": list(CONDITIONS),
                        "battery": list(BATTERY), "n_train": n_tr, "n_eval": n_ev,
                        "readout": probes.PROBE_SETTINGS["classification"]},
             "seeds": seeds, "rows": rows, "indicator": indicator, "battery": battery, "task": task}

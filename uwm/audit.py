@@ -25,7 +25,7 @@ relation holds on some seeds / horizons / configurations only). What "partly" me
 claim is the middle sentence of its rule:
 
 - theorem: the closed form is matched for some matrix sizes d, not all;
-- invariants: the drift is at rounding level (≤ n_steps · machine epsilon) but above the
+- invariants: the drift is at rounding level (≤ n_steps · d · machine epsilon) but above the
   paper's float32 bound;
 - reduced-state: the reduced state moves beyond rounding on some seeds only;
 - long-horizon: only one of "ΔR² grows" / "blind R² falls" from k = 1 to the longest horizon;
@@ -51,7 +51,8 @@ claim is the middle sentence of its rule:
 - indicator-lstm-cf: LSTM-CF fails on some seeds only, or fails without the one-class collapse;
 - lstm-cf-tuning: no configuration solves the task blind, but none shows the "decodable target,
   failing blind rollout" pattern (or a configuration of the paper is absent);
-- supervised-control: some hidden sizes solve the task action-sensitively, not all;
+- supervised-control: some hidden sizes solve the task action-sensitively, not all (or a hidden
+  size of the paper is absent);
 - full-state-probe: UWM-CF's blind velocity sign beats LSTM-CF, but its blind R² is not
   positive or LSTM-CF does not lose more than UWM-CF under blind rollout;
 - ladder rungs: some supporting claims reproduced (or partly), not all.
@@ -75,6 +76,7 @@ import inspect
 import json
 import math
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -198,7 +200,10 @@ class Paper:
             if r is None:
                 parts.append(f"{label} (missing from paper_reported.json)")
                 continue
-            parts.append(f"{label} {self.text(pid)}".strip())
+            if label.startswith("/") and parts:  # "/": same item as the previous one
+                parts[-1] += f" / {self.text(pid)}"
+            else:
+                parts.append(f"{label} {self.text(pid)}".strip())
             numbers[pid] = {k: r[k] for k in ("mean", "std", "value", "range", "relation", "n_seeds") if k in r}
             numbers[pid]["where"] = r.get("where", "")
         text = "; ".join(p for p in parts if p)
@@ -275,7 +280,9 @@ def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
         diff = a.mean() - b.mean()
         hit = {"two-sided": diff != 0, "greater": diff > 0, "less": diff < 0}[alternative]
         return 0.0 if hit else 1.0
-    return float(stats.ttest_ind(a, b, equal_var=False, alternative=alternative).pvalue)
+    with warnings.catch_warnings():  # near-identical seeds: scipy warns, the p-value is still right
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(stats.ttest_ind(a, b, equal_var=False, alternative=alternative).pvalue)
 
 
 def _above_rate(acc: float, n: int, rate: float) -> bool:
@@ -383,18 +390,28 @@ def _eps(dtype: str) -> float:
     return float(np.finfo(np.float32 if "64" in dtype and "128" not in dtype else np.float64).eps)
 
 
+def _rounding_bound(D: Data, dtype: str) -> float:
+    """n_steps · d · eps: each rollout step is a product of d × d matrices, whose entries carry up to
+    d roundings each (the standard γ_d bound), and the errors of the steps add up."""
+    n_steps = D.get("invariants", "config.n_steps")
+    uwm = _dig(D.get("invariants"), "config.train.uwm") or {}
+    d = uwm.get("d_sys", 0) * uwm.get("d_env", 0)
+    if not isinstance(n_steps, int) or not d:
+        raise Missing("invariants.json has no config.n_steps or config.train.uwm d_sys / d_env")
+    return n_steps * d * _eps(dtype)
+
+
 @_claim("invariants", "the unitary predictor preserves the joint-state spectrum, purity and entropy "
         "under a 30-step blind rollout to numerical precision", "01_invariants",
-        evidence=("invariants",), paper=(("max drift", "invariants.max_drift"),
-                                         ("claim map", "invariants.max_drift_claim_map")))
+        evidence=("invariants",), paper=(("§3: drift", "invariants.max_drift"),
+                                         ("claim map:", "invariants.max_drift_claim_map")))
 def _invariants(D: Data, P: Paper) -> Finding:
     """Reproduced when, on every seed, the largest drift of the joint spectrum and purity over
-    the rollout stays within rounding (n_steps × machine epsilon of the dtype) in complex64 and
-    complex128, and the complex64 drift is below the paper's float32 bound. Partly when the drift
-    is within rounding but above the paper's bound. Not reproduced when it exceeds rounding (the
-    predictor dissipates). Entropy drift is reported, not judged: −log λ amplifies the rounding of
-    near-zero eigenvalues without bound."""
-    n_steps = D.get("invariants", "config.n_steps")
+    the rollout stays within rounding (n_steps × d × machine epsilon of the dtype, d = d_total)
+    in complex64 and complex128, and the complex64 drift is below the paper's float32 bound.
+    Partly when the drift is within rounding but above the paper's bound. Not reproduced when it
+    exceeds rounding (the predictor dissipates). Entropy drift is reported, not judged: −log λ
+    amplifies the rounding of near-zero eigenvalues without bound."""
     rows = D.rows("invariants")
     by = {}
     for r in rows:
@@ -406,7 +423,7 @@ def _invariants(D: Data, P: Paper) -> Finding:
     for dtype, rs in sorted(by.items()):
         drift = max(max(r["max_spectrum_drift"], r["max_purity_drift"]) for r in rs)
         ent = max((r.get("max_entropy_drift", float("nan")) for r in rs), default=float("nan"))
-        bound = n_steps * _eps(dtype)
+        bound = _rounding_bound(D, dtype)
         within &= drift <= bound
         numbers[dtype] = {"max_drift": drift, "rounding_bound": bound, "max_entropy_drift": ent}
         parts.append(f"{dtype}: max spectrum/purity drift {_f(drift)} (rounding bound {_f(bound)}), entropy {_f(ent)}")
@@ -414,10 +431,10 @@ def _invariants(D: Data, P: Paper) -> Finding:
     below_paper = numbers["complex64"]["max_drift"] < paper_bound
     seeds = sorted({r.get("seed") for r in rows})
     verdict = NOT_REPRODUCED if not within else REPRODUCED if below_paper else PARTLY
-    reason = ("drift exceeds n_steps × eps: not rounding" if not within else
+    reason = ("drift exceeds n_steps × d × eps: not rounding" if not within else
               "within rounding and below the paper's float32 bound" if below_paper else
               "within rounding, but the complex64 drift is above the paper's float32 bound")
-    return Finding(verdict, "; ".join(parts), reason, numbers, seeds,
+    return Finding(verdict, "; ".join(parts) + f" ({_seeds_text(seeds)})", reason, numbers, seeds,
                    [_cmp(P, "invariants.max_drift", [numbers["complex64"]["max_drift"]], "max drift, complex64")])
 
 
@@ -426,10 +443,9 @@ def _invariants(D: Data, P: Paper) -> Finding:
         note="§3 and claim ladder rung 3: partial trace is not unitary; no number given")
 def _reduced_state(D: Data, P: Paper) -> Finding:
     """Reproduced when, on every seed, the reduced state's purity moves by more than the rounding
-    bound (n_steps × machine epsilon) during the rollout while the joint spectrum stays within
+    bound (n_steps × d × machine epsilon) during the rollout while the joint spectrum stays within
     it. Partly when this holds on some seeds. Not reproduced when the reduced purity is conserved
     too (then the guarantee would transfer)."""
-    n_steps = D.get("invariants", "config.n_steps")
     rows = [r for r in D.rows("invariants") if isinstance(_dig(r, "per_step.reduced_purity"), list)]
     if not rows:
         raise Missing("invariants.json rows have no `per_step.reduced_purity`")
@@ -440,7 +456,7 @@ def _reduced_state(D: Data, P: Paper) -> Finding:
             best[s] = r
     ok, moves = 0, {}
     for s, r in best.items():
-        bound = n_steps * _eps(r.get("dtype", "complex64"))
+        bound = _rounding_bound(D, r.get("dtype", "complex64"))
         rp = r["per_step"]["reduced_purity"]
         move = max(abs(v - rp[0]) for v in rp)
         joint = max(r.get("max_spectrum_drift", 0.0), r.get("max_purity_drift", 0.0))
@@ -460,7 +476,7 @@ def _collapsed(r: dict, r2_min: float, rank_min: float) -> bool:
 
 @_claim("collapse-rule", "under the paper's failure rule UWM-JEPA and LSTM-JEPA do not collapse and "
         "sit above the GRU, orthogonal-RNN and MLP encoders", "02_collapse", evidence=("collapse",),
-        paper=(("rule: R²", "collapse.r2_threshold"), ("or", "collapse.rank_threshold")),
+        paper=(("rule:", "collapse.r2_threshold"), ("or", "collapse.rank_threshold")),
         note="Fig. S2: UWM and LSTM both non-collapsed and high-probe, GRU fails by rank, MLP by probe")
 def _collapse_rule(D: Data, P: Paper) -> Finding:
     """Applies the paper's rule (collapsed when probe R² or effective rank is below the paper's
@@ -495,8 +511,9 @@ def _collapse_rule(D: Data, P: Paper) -> Finding:
 
 
 @_claim("anti-collapse", "UWM-JEPA stays non-collapsed under all six anti-collapse protocols", "02_collapse",
-        evidence=("collapse",), paper=tuple((reg, f"anti_collapse.{reg}") for reg in
-                                            ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")))
+        evidence=("collapse",),
+        paper=tuple((reg, f"anti_collapse.{reg}") for reg in
+                    ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")))
 def _anti_collapse(D: Data, P: Paper) -> Finding:
     """Applies the paper's collapse rule to every seed of every protocol of Table S1. Reproduced
     when no run collapses and every protocol of the paper is in the data. Partly when some runs
@@ -583,7 +600,7 @@ def _blind(D: Data, key: str) -> dict:
 @_claim("delta-r2", "under blind rollout UWM-JEPA loses less probe R² than the matched LSTM-JEPA at the "
         "short horizons k = 1 and k = 3", "04_blind_rollout", evidence=("blind_rollout",),
         paper=(("UWM k=1", "delta_r2.uwm.k1"), ("k=3", "delta_r2.uwm.k3"), ("LSTM k=1", "delta_r2.lstm.k1"),
-               ("k=3", "delta_r2.lstm.k3"), ("UWM bound", "abstract.delta_r2.uwm_bound")))
+               ("k=3", "delta_r2.lstm.k3"), ("abstract: UWM loses", "abstract.delta_r2.uwm_bound")))
 def _delta_r2(D: Data, P: Paper) -> Finding:
     """Reproduced when UWM's mean ΔR² (teacher − blind) is below the plain-MLP LSTM-JEPA's at both
     k = 1 and k = 3 (Table 3's headline), below the paper's bound ("fewer than ten points") at both,
@@ -605,7 +622,8 @@ def _delta_r2(D: Data, P: Paper) -> Finding:
     below_resid = all(mean["uwm"][k] < mean["lstm_residual"][k] for k in ks) if resid else True
     if not main:
         verdict = NOT_REPRODUCED
-        reason = "plain LSTM loses as little or less at k = " + ", ".join(k for k in ks if mean["uwm"][k] >= mean["lstm_mlp"][k])
+        worse = [k for k in ks if mean["uwm"][k] >= mean["lstm_mlp"][k]]
+        reason = "plain LSTM loses as little or less at k = " + ", ".join(worse)
     else:
         verdict = REPRODUCED if small and below_resid else PARTLY
         reason = "; ".join(["UWM below plain LSTM at k = " + ", ".join(ks),
@@ -644,12 +662,14 @@ def _retrieval(D: Data, P: Paper) -> Finding:
         verdict = PARTLY
     else:
         verdict = NOT_REPRODUCED
-    reason = "; ".join(x for x in [f"UWM above {' and '.join(lstms)} at {len(wins)} of {len(ks)} horizons",
-                                   "above its no-predictor baseline" if beats_base else "not above its no-predictor baseline at every k",
-                                   "" if len(lstms) == 2 else "one LSTM variant absent"] if x)
-    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {_pm(ret[m][k].values())}" for k in sorted(ret[m], key=int)) for m in ret)
+    reason = "; ".join(x for x in [
+        f"UWM above {' and '.join(lstms)} at {len(wins)} of {len(ks)} horizons",
+        "above its no-predictor baseline" if beats_base else "not above its no-predictor baseline at every k",
+        "" if len(lstms) == 2 else "one LSTM variant absent"] if x)
+    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {_pm(ret[m][k].values())}" for k in sorted(ret[m], key=int))
+                     for m in ret)
     if bmean:
-        ours += "; UWM no predictor " + ", ".join(f"k={k} {_f(v)}" for k, v in sorted(bmean.items(), key=lambda kv: int(kv[0])))
+        ours += "; UWM no predictor " + ", ".join(f"k={k} {_f(bmean[k])}" for k in sorted(bmean, key=int))
     seeds = sorted({s for h in ret.values() for v in h.values() for s in v})
     return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason,
                    {"mean_retrieval": mean, "no_predictor": bmean}, seeds)
@@ -675,7 +695,8 @@ def _long_horizon(D: Data, P: Paper) -> Finding:
     verdict = REPRODUCED if grows and falls else PARTLY if grows or falls else NOT_REPRODUCED
     ours = (f"UWM ΔR² k={k0} {_pm(dr[k0].values())}, k={kmax} {_pm(dr[kmax].values())}; "
             f"blind R² k={k0} {_pm(blind[k0].values())}, k={kmax} {_pm(blind[kmax].values())}")
-    reason = f"ΔR² {'grows' if grows else 'does not grow'}, blind R² {'falls' if falls else 'does not fall'} from k = {k0} to {kmax}"
+    reason = (f"ΔR² {'grows' if grows else 'does not grow'}, blind R² {'falls' if falls else 'does not fall'} "
+              f"from k = {k0} to {kmax}")
     seeds = sorted(dr[kmax])
     return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason, {}, seeds,
                    [_cmp(P, f"delta_r2.uwm.k{kmax}", dr[kmax])] if f"delta_r2.uwm.k{kmax}" in P.rows else [])
@@ -795,7 +816,8 @@ def _action_controls(D: Data, P: Paper) -> Finding:
     mean = {pk: _ms(v.values())[0] for pk, v in vals.items()}
     strong = ("wrong", "shuffled", "negated")
     main = all(mean["correct"] < mean[k] for k in strong)
-    smallest = all(mean["correct"] < mean[k] for k in keys if k != "correct") and all(k in keys for k in ("reversed", "base"))
+    smallest = (all(mean["correct"] < mean[k] for k in keys if k != "correct")
+                and all(k in keys for k in ("reversed", "base")))
     per_seed = all(vals["correct"][s] < vals[k][s] for k in strong for s in vals["correct"] if s in vals[k])
     verdict = NOT_REPRODUCED if not main else REPRODUCED if smallest and per_seed else PARTLY
     reason = ("correct not below " + ", ".join(k for k in strong if mean["correct"] >= mean[k]) if not main else
@@ -818,7 +840,8 @@ def _indicator_rows(D: Data, name: str, key: str, model: str | None = None, **ma
 
 def _acc(r: dict, paper_key: str):
     """Accuracy of a paper condition (correct / none / shuffled / wrong) in an indicator row."""
-    k = _first_key(r["conditions"], SHUFFLED if paper_key == "shuffled" else ("none", "no_action") if paper_key == "none" else (paper_key,))
+    keys = {"shuffled": SHUFFLED, "none": ("none", "no_action")}.get(paper_key, (paper_key,))
+    k = _first_key(r["conditions"], keys)
     v = _dig(r["conditions"].get(k, {}), "accuracy") if k else None
     return float(v) if isinstance(v, (int, float)) else None
 
@@ -869,7 +892,8 @@ def _indicator_uwm(D: Data, P: Paper) -> Finding:
     rows = [r for r in rows if _acc(r, "correct") is not None]
     if not rows:
         raise Missing("action_binding.json has no `indicator` rows of uwm_cf with a correct-action accuracy")
-    above = [_above_rate(_acc(r, "correct"), _n_eval(r, D, "action_binding"), _majority(r, "action_binding")) for r in rows]
+    above = [_above_rate(_acc(r, "correct"), _n_eval(r, D, "action_binding"), _majority(r, "action_binding"))
+             for r in rows]
     text, vals = _conditions_text(rows)
     sens = "wrong" in vals and all(vals["correct"][s] > vals["wrong"][s] for s in vals["correct"] if s in vals["wrong"])
     order_keys = [k for k in ("correct", "none", "shuffled", "wrong") if k in vals]
@@ -901,7 +925,7 @@ def _one_class(r: dict) -> bool | None:
 @_claim("indicator-lstm-cf", "the parameter-matched LSTM-JEPA-CF stays at majority-class accuracy under every "
         "action condition, below UWM-JEPA-CF", "05_action_binding", evidence=("action_binding",),
         paper=(("every condition", "indicator.lstm_cf.correct"), ("class counts", "indicator.class0"),
-               ("/", "indicator.class1"), ("predicted class 0", "indicator.lstm_cf.predicted_class0")))
+               ("/", "indicator.class1"), ("predicted as class 0:", "indicator.lstm_cf.predicted_class0")))
 def _indicator_lstm(D: Data, P: Paper) -> Finding:
     """A seed of LSTM-JEPA-CF "fails" when no action condition's accuracy is significantly above its
     majority-class rate (one-sided binomial test). Reproduced when every seed fails with all its
@@ -972,7 +996,8 @@ def _lstm_tuning(D: Data, P: Paper) -> Finding:
             solves.append(f"h={h}")
         if all(tgt_ok) and 2 * sum(blind_ok) < len(rs):
             pattern.append(f"h={h}")
-        tgt_text = _pm(t for t in tgt if isinstance(t, (int, float))) if any(isinstance(t, (int, float)) for t in tgt) else "—"
+        tgt_num = [t for t in tgt if isinstance(t, (int, float))]
+        tgt_text = _pm(tgt_num) if tgt_num else "—"
         parts.append(f"h={h}, lr {lr}: target {tgt_text}, correct {_pm(_acc(r, 'correct') for r in rs)}")
     wanted = {(P.row(pid).get("hidden"), P.row(pid).get("lr")) for pid in P.rows
               if pid.startswith("lstm_cf_tuning.h") and pid.endswith(".target")}
@@ -1010,7 +1035,8 @@ def _supervised(D: Data, P: Paper) -> Finding:
     some do. Not reproduced when none does. The majority rate is the row's own when recorded,
     else the indicator task's rate from the LSTM-CF tuning rows of the same seed (same simulator
     and label)."""
-    rows = [r for r in D.rows("ablations", "supervised") if "hidden" in r and isinstance(r.get("correct"), (int, float))]
+    rows = [r for r in D.rows("ablations", "supervised")
+            if "hidden" in r and isinstance(r.get("correct"), (int, float))]
     if not rows:
         raise Missing("ablations.json has no `supervised` rows with hidden and correct")
     n = _dig(D.get("ablations"), "config.n_eval")
@@ -1028,7 +1054,8 @@ def _supervised(D: Data, P: Paper) -> Finding:
             rate = r.get("majority_accuracy", tuning.get(r.get("seed")))
             if not isinstance(rate, (int, float)):
                 raise Missing("ablations.json gives no majority-class rate for the supervised control")
-            good &= _above_rate(r["correct"], n, rate) and isinstance(r.get("wrong"), (int, float)) and r["correct"] > r["wrong"]
+            sens = isinstance(r.get("wrong"), (int, float)) and r["correct"] > r["wrong"]
+            good &= _above_rate(r["correct"], n, rate) and sens
         ok.append(good)
         wrong = [r["wrong"] for r in rs if isinstance(r.get("wrong"), (int, float))]
         parts.append(f"h={h}: correct {_pm(r['correct'] for r in rs)}, wrong {_pm(wrong) if wrong else '—'}")
@@ -1050,7 +1077,8 @@ def _supervised(D: Data, P: Paper) -> Finding:
 @_claim("full-state-probe", "on a full-state probe the separation appears after blind rollout: UWM-JEPA-CF keeps "
         "the velocity sign, LSTM-CF loses it although its target latents are decodable", "06_ablations",
         evidence=("ablations",),
-        paper=(("UWM-CF blind R²", "full_state.uwm_cf.blind_mean_r2"), ("sign", "full_state.uwm_cf.blind_velocity_sign"),
+        paper=(("UWM-CF blind R²", "full_state.uwm_cf.blind_mean_r2"),
+               ("sign", "full_state.uwm_cf.blind_velocity_sign"),
                ("LSTM-CF h=63 target R²", "full_state.lstm_cf_h63.target_mean_r2"),
                ("blind sign", "full_state.lstm_cf_h63.blind_velocity_sign")))
 def _full_state(D: Data, P: Paper) -> Finding:
@@ -1077,14 +1105,16 @@ def _full_state(D: Data, P: Paper) -> Finding:
     reason = "; ".join([("UWM-CF blind sign above " if sign else "UWM-CF blind sign not above ") + ", ".join(lstms),
                         "blind R² positive" if positive else "blind R² not positive",
                         f"{ref} loses more from target to blind" if loses_more else f"{ref} does not lose more"])
-    ours = "; ".join(f"{m}: target R² {_pm(d['target_mean_r2'].values())}, blind R² {_pm(d['blind_mean_r2'].values())}, "
+    ours = "; ".join(f"{m}: target R² {_pm(d['target_mean_r2'].values())}, "
+                     f"blind R² {_pm(d['blind_mean_r2'].values())}, "
                      f"blind sign {_pm(d['blind_velocity_sign_accuracy'].values())}" for m, d in g.items())
     seeds = sorted({r.get("seed") for r in rows})
     comparison = [_cmp(P, "full_state.uwm_cf.blind_mean_r2", g["uwm_cf"]["blind_mean_r2"]),
                   _cmp(P, "full_state.uwm_cf.blind_velocity_sign", g["uwm_cf"]["blind_velocity_sign_accuracy"])]
     if "lstm_cf_h63" in g:
-        comparison += [_cmp(P, "full_state.lstm_cf_h63.target_mean_r2", g["lstm_cf_h63"]["target_mean_r2"]),
-                       _cmp(P, "full_state.lstm_cf_h63.blind_velocity_sign", g["lstm_cf_h63"]["blind_velocity_sign_accuracy"])]
+        h63 = g["lstm_cf_h63"]
+        comparison += [_cmp(P, "full_state.lstm_cf_h63.target_mean_r2", h63["target_mean_r2"]),
+                       _cmp(P, "full_state.lstm_cf_h63.blind_velocity_sign", h63["blind_velocity_sign_accuracy"])]
     return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason, {"mean": mean}, seeds, comparison)
 
 
@@ -1121,7 +1151,8 @@ def _uwm_configs(D: Data) -> list[tuple[str, dict]]:
         if isinstance(cfg, dict) and cfg.get("model") == "uwm":
             out.append((f"{name}.json {path}", cfg))
     if not out:
-        raise Missing("no UWM training config in collapse.json (config.train) or action_binding.json (config.counterfactual)")
+        raise Missing("no UWM training config in collapse.json (config.train) or "
+                      "action_binding.json (config.counterfactual)")
     return out
 
 
@@ -1135,7 +1166,8 @@ def _jepa_check(D: Data, P: Paper) -> Finding:
     items, core_ok, all_ok = [], True, True
     d_sys, d_env, tau = P.num("setup.d_sys"), P.num("setup.d_env"), P.num("setup.tau")
     for where, cfg in _uwm_configs(D):
-        ema = isinstance(cfg.get("tau"), (int, float)) and cfg["tau"] > 0 and cfg.get("regulariser") not in ("none", "contrastive")
+        ema = (isinstance(cfg.get("tau"), (int, float)) and cfg["tau"] > 0
+               and cfg.get("regulariser") not in ("none", "contrastive"))
         latent = cfg.get("target") in ("teacher", "counterfactual", "passive")
         dims = _dig(cfg, "uwm.d_sys") == d_sys and _dig(cfg, "uwm.d_env") == d_env
         tau_ok = isinstance(cfg.get("tau"), (int, float)) and math.isclose(cfg["tau"], tau)
@@ -1168,7 +1200,7 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
         "context length": (env.get("context_len"), P.num("setup.context_len")),
         "horizon K": (env.get("horizon"), P.num("setup.indicator_horizon")),
         "action strength": (env.get("action_strength"), P.num("setup.action_strength")),
-        "counterfactual target": (cfg.get("target"), "counterfactual"),
+        "target": (cfg.get("target"), "counterfactual"),
     }
     try:
         from .env import ACTIONS
@@ -1180,14 +1212,15 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
     verdict = NOT_REPRODUCED if not partial else REPRODUCED if all(same.values()) else PARTLY
     ours = ", ".join(f"{k} {a}" + ("" if same[k] else f" (paper {b})") for k, (a, b) in checks.items())
     diff = [k for k, v in same.items() if not v]
-    return Finding(verdict, ours, "implementation check: " + ("the paper's testbed" if not diff else "differs in " + ", ".join(diff)))
+    return Finding(verdict, ours, "implementation check: "
+                   + ("the paper's testbed" if not diff else "differs in " + ", ".join(diff)))
 
 
 # ----------------------------------------------------------------------------- the ladder
 
 _rung("ladder-1", "UWM-JEPA is a JEPA-family model (encoder, EMA target, latent loss, stop-gradient, frozen probes)",
       supports=(), evidence=("collapse", "action_binding"), check=_jepa_check,
-      paper=(("d_sys", "setup.d_sys"), ("d_env", "setup.d_env")),
+      paper=(("", "setup.d_sys"), ("", "setup.d_env")),
       note="definitional (claim ladder rung 1; Table S4 row 'UWM-JEPA')")
 _rung("ladder-2", "its unitary predictor preserves the joint-state spectral invariants under blind rollout",
       supports=("theorem", "invariants"), paper=(("drift", "invariants.max_drift"),),
@@ -1322,6 +1355,8 @@ def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
             seeds |= set(sub["ours"].get("seeds", []))
         sub_text = "; ".join(f"{s}: {done[s]['verdict']}" for s in c.supports)
         own_text = own.ours if own is not None and own.ours != "—" else ""
+        if own is not None:
+            out["check"] = own_text or "—"  # the implementation check alone
         out["ours"]["text"] = "; ".join(x for x in (own_text, sub_text) if x) or "—"
         out["ours"]["seeds"] = sorted(seeds, key=str)
     out["profile"] = _joint_profile(profiles)
@@ -1329,8 +1364,8 @@ def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
 
     missing = [name for name, v, _ in parts if v == NO_DATA]
     if missing:
-        out["reason"] = own_reason if not c.is_rung else "; ".join(
-            ["no data for " + ", ".join(missing)] + ([own_reason] if own is not None and own.verdict == NO_DATA else []))
+        own_missing = [own_reason] if own is not None and own.verdict == NO_DATA else []
+        out["reason"] = own_reason if not c.is_rung else "; ".join(["no data for " + ", ".join(missing)] + own_missing)
         return out
     smoke = any("smoke" in p for p in profiles) or any(v == SMOKE for _, v, _ in parts)
     computed = _combine([r for _, _, r in parts])
@@ -1370,7 +1405,8 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     **Returns:** a list of dicts with `id`, `claim`, `paper` {text, numbers}, `ours` {text,
     numbers, seeds}, `rule`, `verdict`, `reason`, `profile`, `notebook`, `evidence`, and for
     rungs `supports`; `rule_says` holds what the rule computed when `verdict` is a no-data
-    marker (smoke data); `comparison` lists paper-vs-ours per quantity where they match.
+    marker (smoke data); `comparison` lists paper-vs-ours per quantity where they match; `check`
+    holds a definitional rung's implementation check alone.
     """
     wanted = list(ORDERED if ids is None else ids)
     need = set(wanted) | {s for i in wanted if i in REGISTRY for s in REGISTRY[i].supports}
@@ -1405,19 +1441,19 @@ def paper_checks(reference_dir=None) -> list[dict]:
     add(f"Welch p of the context probe (UWM vs LSTM, Fig. 4), stated as {P.text('context_probe.welch_p')}",
         f"the paper gives no per-seed values; from its rounded means and stds ({u['n_seeds']} + {l['n_seeds']} seeds) "
         f"Welch's test gives p = {p:.3f}; from the authors' per-seed result files it is "
-        f"{P.text('context_probe.welch_p_from_seeds')} (SPEC §6)", round(p, 2) == stated)
+        f"{P.text('context_probe.welch_p_from_seeds')} (SPEC §6)", abs(p - stated) <= 0.01)
     n0, n1 = P.num("indicator.class0"), P.num("indicator.class1")
     maj = n0 / (n0 + n1)
     lstm = P.num("indicator.lstm_cf.correct")
-    add("LSTM-JEPA-CF's 0.530 in every condition (Table 2) is the majority-class share",
+    add(f"LSTM-JEPA-CF's {lstm:.3f} in every condition (Table 2) is the majority-class share",
         f"{int(n0)}/{int(n0 + n1)} = {maj:.3f}", math.isclose(round(maj, 3), lstm))
     m255 = P.num("lstm_cf_tuning.h255.correct")
-    add("LSTM-CF h = 255 at 0.470 ± 0.000 in every blind condition (Table S2)",
+    add(f"LSTM-CF h = 255 at {P.text('lstm_cf_tuning.h255.correct')} in every blind condition (Table S2)",
         f"{int(n1)}/{int(n0 + n1)} = {n1 / (n0 + n1):.3f}: every example in the minority class, "
         f"if the same 500 examples are used", math.isclose(round(n1 / (n0 + n1), 3), m255))
     gap = P.num("indicator.uwm_cf.correct") - P.num("indicator.uwm_cf.wrong")
     add(f"'correct exceeds wrong by {P.text('indicator.correct_minus_wrong')}' (§4.5)",
-        f"Table 2: {P.text('indicator.uwm_cf.correct')} − {P.text('indicator.uwm_cf.wrong')} = {gap:.3f}",
+        f"Table 2: {P.num('indicator.uwm_cf.correct'):.3f} − {P.num('indicator.uwm_cf.wrong'):.3f} = {gap:.3f}",
         round(100 * gap) == P.num("indicator.correct_minus_wrong"))
     k1, k3 = P.num("delta_r2.lstm.k1"), P.num("delta_r2.lstm.k3")
     add("the abstract's 'vector-latent baselines lose forty-one and sixty-eight' points",
@@ -1429,13 +1465,13 @@ def paper_checks(reference_dir=None) -> list[dict]:
     add("UWM 'loses fewer than ten points of R²' at short horizons (abstract, §5)",
         f"Table 3: k = 1, 3, 5 give {', '.join(f'{v:.3f}' for v in uk)}", all(v < bound for v in uk))
     a, b = P.num("invariants.max_drift"), P.num("invariants.max_drift_claim_map")
-    add("the invariant drift bound", f"§3 and Fig. S1 state below {P.text('invariants.max_drift')}; the claim map "
+    add("the invariant drift bound", f"§3 and Fig. S1 state a drift {P.text('invariants.max_drift')}; the claim map "
         f"(Table S4) states {P.text('invariants.max_drift_claim_map')}, a tighter bound than the one measured", b >= a)
     n, e = P.row("anti_collapse.none"), P.row("anti_collapse.ema_only")
     add("Table S1 rows 'none' (stop-gradient only) and 'ema_only'",
         f"identical to three decimals ({n['text']} and {e['text']})", None)
-    add("future-latent retrieval (Fig. 3A)", "no value is stated in the text or any table; the claim rests on the figure",
-        None)
+    add("future-latent retrieval (Fig. 3A)",
+        "no value is stated in the text or any table; the claim rests on the figure", None)
     return out
 
 
@@ -1451,8 +1487,9 @@ def ledger(reference_dir=None) -> list[str]:
         "(std 0); no result file backs it.",
         "The anti-collapse table (Table S1) has no result file behind it.",
         f"All {len(tables)} tables ({', '.join(tables)}) are typed by hand in the LaTeX source.",
-        f"The abstract's 'vector-latent baselines lose forty-one and sixty-eight' points of R² are one model's "
-        f"numbers: LSTM ΔR² at k = 1 and k = 3 ({P.text('delta_r2.lstm.k1')}, {P.text('delta_r2.lstm.k3')}, Table 3).",
+        "The abstract's 'vector-latent baselines lose forty-one and sixty-eight' points of R² are one model's "
+        f"numbers: LSTM ΔR² at k = 1 and k = 3 ({P.text('delta_r2.lstm.k1')}, "
+        f"{P.text('delta_r2.lstm.k3')}, Table 3).",
         f"Their 'Welch {P.text('context_probe.welch_p')}' label is typed; recomputed from their five + five "
         f"per-seed values it is {P.text('context_probe.welch_p_from_seeds')}.",
         f"The claim map's planning micro-task ({P.text('planning.over_chance')}) has no experiment, figure or "
@@ -1513,8 +1550,8 @@ def rung_markdown(claims: list[dict], rung: str) -> str:
     lines = [f"**{rung}: {r['claim']}.** Paper: {r['paper']['text']}.",
              "", f"Verdict: {_verdict_cell(r)}.", "", f"Rule: {r['rule']}", ""]
     sub = [by[s] for s in r.get("supports", []) if s in by]
-    if rung in ("ladder-1", "ladder-8"):
-        lines += [f"Implementation check: {r['ours']['text']}", ""]
+    if "check" in r:
+        lines += [f"Implementation check: {r['check']}", ""]
     if sub:
         lines.append(markdown(sub))
     rows = [x for s in sub for x in s.get("comparison", [])]

@@ -31,7 +31,9 @@ def _cmd_train(args) -> int:
 
     try:
         cfg = train.TrainConfig(model=args.model, target=args.target, regulariser=args.regulariser,
-                                steps=args.steps, batch=args.batch, lr=args.lr, seed=args.seed,
+                                steps=args.steps, batch=args.batch,
+                                lr=train.default_lr(args.model) if args.lr is None else args.lr,
+                                seed=args.seed,
                                 threads=args.threads)
     except ValueError as e:
         raise UsageError(str(e))
@@ -112,7 +114,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--regulariser", default="ema_only", help=f"one of {', '.join(REGULARISERS)}")
     t.add_argument("--steps", type=int, default=5000, help="optimisation steps (default 5000)")
     t.add_argument("--batch", type=int, default=8, help="batch size (default 8)")
-    t.add_argument("--lr", type=float, default=3e-4, help="learning rate (default 3e-4)")
+    t.add_argument("--lr", type=float, default=None,
+                   help="learning rate (default: 3e-3 for uwm, 1e-3 supervised, else 3e-4)")
     t.add_argument("--seed", type=int, default=42, help="seed (default 42)")
     t.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     t.add_argument("--out", required=True, help="folder for record.json and model.pt")

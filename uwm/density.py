@@ -185,6 +185,40 @@ def unitary_eig(H: torch.Tensor, dt=1.0) -> torch.Tensor:
     return (V * phase[..., None, :]) @ dagger(V)
 
 
+class _ExpmHermitian(torch.autograd.Function):
+    """exp(c·H) for Hermitian H and a complex scalar c, through eigh, with the Daleckii–Krein
+    backward: for f(H) = V f(Λ) V†, ∂L/∂H = V (conj(Γ) ∘ (V† G V)) V† with
+    Γ_ij = (f(λ_i) − f(λ_j)) / (λ_i − λ_j), and f'(λ) where the two are (nearly) equal. It never
+    differentiates the eigenvectors themselves, so their phase freedom cannot upset it."""
+
+    @staticmethod
+    def forward(ctx, H, c):
+        lam, V = torch.linalg.eigh(H)
+        f = torch.exp(c * lam.to(H.dtype))  # (..., d)
+        ctx.save_for_backward(lam, V, f)
+        ctx.c = c
+        return (V * f[..., None, :]) @ V.mH
+
+    @staticmethod
+    def backward(ctx, G):
+        lam, V, f = ctx.saved_tensors
+        c = ctx.c
+        dl = lam[..., :, None] - lam[..., None, :]
+        close = dl.abs() < 1e-6 * (1 + lam.abs().amax(-1, keepdim=True)[..., None])
+        mid = 0.5 * (lam[..., :, None] + lam[..., None, :])
+        safe = torch.where(close, torch.ones_like(dl), dl)
+        gamma = torch.where(close, c * torch.exp(c * mid.to(f.dtype)),
+                            (f[..., :, None] - f[..., None, :]) / safe.to(f.dtype))
+        return V @ (gamma.conj() * (V.mH @ G @ V)) @ V.mH, None
+
+
+def expm_hermitian(H: torch.Tensor, c: complex = 1.0) -> torch.Tensor:
+    """exp(c·H) of a Hermitian H (..., d, d) for a scalar c, via eigh (fast and exactly
+    unitary for imaginary c). The models' training path uses it; it is tested against
+    ``torch.linalg.matrix_exp`` and ``scipy.linalg.expm`` in ``tests/test_density.py``."""
+    return _ExpmHermitian.apply(H, complex(c))
+
+
 def lift(K: torch.Tensor, d_env: int = D_ENV) -> torch.Tensor:
     """System operator to joint operator, K -> K (x) I_env (system index first).
 

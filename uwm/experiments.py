@@ -54,7 +54,9 @@ def get_profile(name: str) -> Profile:
 
 
 def base_config(prof: Profile, **overrides) -> train.TrainConfig:
-    """The default training run of a profile, with overrides (model, target, seed, …)."""
+    """The default training run of a profile, with overrides (model, target, seed, …).
+    The learning rate defaults to `train.default_lr(model)`."""
+    overrides.setdefault("lr", train.default_lr(overrides.get("model", "uwm")))
     cfg = train.TrainConfig(steps=prof.steps, **overrides)
     if cfg.model == "supervised":
         cfg = replace(cfg, steps=prof.supervised_steps)

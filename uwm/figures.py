@@ -135,6 +135,11 @@ def _seeds(data) -> list:
     return data.get("seeds") or sorted({r.get("seed") for r in data.get("rows", [])})
 
 
+VARIANTS = {"small_h1": "small H1", "online_future": "online sees future", "large_init": "large init",
+            "mlp_head": "MLP head", "lr1e-3": "lr 1e-3", "lr3e-4": "lr 3e-4", "matched": "matched"}
+"""Display names of protocol / model suffixes (uwm_cf_large_init → "UWM-CF (large init)")."""
+
+
 def label(key) -> str:
     key = str(key)
     if key in LABELS:
@@ -142,6 +147,10 @@ def label(key) -> str:
     m = re.fullmatch(r"lstm_cf_h(\d+)", key)
     if m:
         return f"LSTM-CF h = {m.group(1)}"
+    for base in ("uwm_teacher", "uwm_cf", "lstm_cf"):  # longest first
+        if key.startswith(base + "_"):
+            rest = key[len(base) + 1:]
+            return f"{LABELS[base]} ({VARIANTS.get(rest, rest.replace('_', ' '))})"
     return key.replace("_", " ")
 
 
@@ -396,7 +405,7 @@ def fig_s2_collapse(data: dict) -> Figure:
     x_lo = min(1.0, ranks.min() * 0.8) if ranks.size else 1.0
     x_hi = max(2 * rank_min, ranks.max() * 1.4) if ranks.size else 100.0
     y_lo = min(-0.05, r2s.min() - 0.05) if r2s.size else -0.05
-    y_hi = max(1.0, r2s.max() + 0.05) if r2s.size else 1.0
+    y_hi = max(1.02, r2s.max() + 0.05) if r2s.size else 1.02
     shade = dict(color=style.COLORS["baseline"], alpha=0.2, lw=0)
     # the failure region {R² < r2_min} ∪ {rank < rank_min}: one L-shaped patch
     ax.fill([x_lo, x_hi, x_hi, rank_min, rank_min, x_lo],
@@ -611,37 +620,77 @@ def table_blind_r2(data: dict):
 
 # ============================================================================ 05 action binding
 
-def _protocol_rank(p) -> tuple:
+def _family(p) -> str:
+    """'teacher' or 'counterfactual' (cf_* variants count as counterfactual)."""
     p = str(p)
-    return (0 if p == "teacher" else 1 if p.startswith("teacher") else 2 if p == "counterfactual" else 3,)
+    return "teacher" if p.startswith("teacher") else "counterfactual" if p.startswith(("cf", "counterfactual")) else p
+
+
+def _protocol_rank(p) -> tuple:
+    fam = _family(p)
+    return ({"teacher": 0, "counterfactual": 1}.get(fam, 2), p not in ("teacher", "counterfactual"))
 
 
 def protocols(data: dict) -> list:
-    """Training protocols in the rows: teacher, its variants, counterfactual, the rest."""
+    """Training protocols in the rows: teacher, its variants, counterfactual, its variants, the rest."""
     ps = list(dict.fromkeys(r.get("protocol") for r in data["rows"]))
     return sorted(ps, key=_protocol_rank)
 
 
+_OVERRIDE_NAMES = {"h1_init_scale": "H1 init", "h0_init_scale": "H0 init", "weight_decay": "wd", "lr": "lr",
+                   "online_sees_future": "online sees future", "head": "head"}
+
+
+def _overrides(data, p) -> dict:
+    cfg = data.get("config") or {}
+    for key in ("teacher_variants", "cf_variants", "variants"):
+        if isinstance(cfg.get(key), dict) and p in cfg[key]:
+            flat = {}
+            for k, v in (cfg[key][p] or {}).items():  # {"uwm": {"h1_init_scale": …}, "weight_decay": …}
+                flat.update(v if isinstance(v, dict) else {k: v})
+            return flat
+    return {}
+
+
 def protocol_label(data: dict, p, sep="\n") -> str:
-    """'teacher-forced' / 'counterfactual' plus, for variants, H1 init scale and weight decay."""
+    """'teacher-forced' / 'counterfactual', plus what a variant changes (from the config's
+    variant overrides, else H1 init and weight decay from the rows) and its seed count."""
     rs = [r for r in data["rows"] if r.get("protocol") == p]
-    base = "teacher-forced" if str(p).startswith("teacher") else label(p)
+    fam = _family(p)
+    base = "teacher-forced" if fam == "teacher" else label(fam)
     if p in ("teacher", "counterfactual") or not rs:
         return base
-    h1, wd = rs[0].get("h1_init_scale"), rs[0].get("weight_decay")
-    extra = ", ".join(x for x in (f"H1 init {h1:g}" if h1 is not None else "",
-                                  f"wd {wd:g}" if wd is not None else "") if x)
-    return f"{base}{sep}{extra}" if extra else f"{base}{sep}{str(p).replace('_', ' ')}"
+    over = _overrides(data, p) or {k: rs[0][k] for k in ("h1_init_scale", "weight_decay") if k in rs[0]}
+    parts = [_OVERRIDE_NAMES.get(k, k.replace("_", " ")) + ("" if v is True else f" {v:g}" if isinstance(v, float)
+             else f" {v}") for k, v in over.items()]
+    extra = ", ".join(parts) or str(p).replace("_", " ")
+    n = len({r.get("seed") for r in rs})
+    return f"{base}{sep}{extra}" + (f" ({n} seed{'s' if n > 1 else ''})" if n < len(_seeds(data)) else "")
+
+
+_CYCLE = ("#000000", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#0072B2", "#999999")
 
 
 def _protocol_colors(ps) -> dict:
-    spare = iter([style.COLORS[k] for k in ("gru", "ortho", "lstm_residual", "mlp", "supervised")])
-    return {p: style.COLORS["uwm"] if p == "counterfactual" else
-            style.COLORS["baseline"] if p == "teacher" else next(spare, "black") for p in ps}
+    """Family colours for bar charts: teacher grey, counterfactual UWM blue."""
+    return {p: style.COLORS["uwm"] if _family(p) == "counterfactual" else style.COLORS["baseline"] for p in ps}
+
+
+FIG2_MODELS = ("uwm_cf", "lstm_cf", "lstm_cf_matched", "uwm_teacher")
+"""Fig. 2C and Table 2: the paper's comparison (UWM-CF vs LSTM-CF), the parameter-matched LSTM
+and the teacher-forced UWM; every other model in the data goes to `table_indicator_all`."""
+
+
+def _main_models(data) -> list:
+    ms = _indicator_models(data)
+    main = [m for m in FIG2_MODELS if m in ms]
+    return main or ms
 
 
 def _indicator_models(data) -> list:
-    return _order([r.get("model") for r in data.get("indicator", [])])
+    """The paper's models first, then the variants alphabetically (next to their base)."""
+    ms = _order([r.get("model") for r in data.get("indicator", [])], FIG2_MODELS)
+    return [m for m in ms if m in FIG2_MODELS] + sorted(m for m in ms if m not in FIG2_MODELS)
 
 
 def _indicator_columns(data) -> list:
@@ -673,7 +722,9 @@ def fig2_action_binding(data: dict) -> Figure:
         if not v.size:
             continue
         mu, sd = mean_std(v)
-        a.barh(i, mu, height=0.6, color=cols[p], alpha=0.3, edgecolor=cols[p], lw=0.6)
+        variant = p not in ("teacher", "counterfactual")
+        a.barh(i, mu, height=0.6, color=cols[p], alpha=0.15 if variant else 0.3, edgecolor=cols[p], lw=0.6,
+               hatch="///" if variant else None)
         a.scatter(v, i + _offsets(v.size, 0.35), s=6, color=cols[p], linewidths=0, zorder=3)
         a.errorbar([mu], [i], xerr=[[sd or 0.0], [sd or 0.0]], fmt="o", ms=4, color=cols[p],
                    capsize=2, elinewidth=0.8, zorder=4)
@@ -694,7 +745,8 @@ def fig2_action_binding(data: dict) -> Figure:
         col, open_ = color(m), _is_teacher(m)
         for r in bgroups[m]:
             y = [_num(_get(r, "hs_distance", k)) for k in conds]
-            b.plot(np.arange(len(conds)) + off, y, color=col, lw=0.5, alpha=0.4, zorder=1)
+            b.plot(np.arange(len(conds)) + off, y, color=col, lw=0.5, alpha=0.3 if open_ else 0.45,
+                   ls="--" if open_ else "-", zorder=1)
         for j, k in enumerate(conds):
             _errorbar_points(b, j + off, [_get(r, "hs_distance", k) for r in bgroups[m]], col,
                              width=0.2, hatch="x" if open_ else None,
@@ -707,13 +759,13 @@ def fig2_action_binding(data: dict) -> Figure:
 
     columns = _indicator_columns(data)
     igroups = _groups(data.get("indicator", []), "model")
-    imodels = _indicator_models(data)
+    imodels = _main_models(data)
     offs = _offsets(len(imodels), 0.8)
     w = 0.8 / max(len(imodels), 1)
     for m, off in zip(imodels, offs):
         for j, k in enumerate(columns):
             _errorbar_points(c, j + off, [_indicator_acc(r, k) for r in igroups[m]], color(m), width=w,
-                             bar=True, hatch="///" if _is_teacher(m) else None,
+                             bar=True, hatch="///" if _is_teacher(m) else "..." if m.endswith("matched") else None,
                              label=label(m) if j == 0 else None, mean_size=3)
     maj = mean_std([r.get("majority_accuracy") for r in data.get("indicator", [])])[0]
     if not math.isnan(maj):
@@ -724,34 +776,37 @@ def fig2_action_binding(data: dict) -> Figure:
     c.set_yticks(np.linspace(0, 1, 6))
     K = _get(data, "config", "counterfactual", "env", "horizon", default="K")
     c.set_ylabel(f"accuracy on 1[v(t+{K}) > 0]")
-    c.legend(loc="upper center", ncols=len(imodels) + 1, fontsize=5.5, handlelength=1.5,
-             columnspacing=1.0)
+    c.legend(loc="upper center", ncols=3, fontsize=5.5, handlelength=1.5, columnspacing=1.0)
     _panel(c, "C", "hidden-velocity indicator")
     return fig
 
 
 def fig_ratio_curves(data: dict) -> Figure:
-    """‖H1‖/‖H0‖ over training, one line per protocol and seed (log axis)."""
-    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.6)
+    """‖H1‖/‖H0‖ over training, one panel per target family (teacher-forced | counterfactual),
+    one colour per protocol, one line style per seed (log axis)."""
     ps = protocols(data)
-    cols = _protocol_colors(ps)
+    fams = _order([_family(p) for p in ps], ("teacher", "counterfactual"))
+    fig, axes = _figure(style.TEXT_WIDTH * 0.75, 2.6, 1, len(fams), sharey=True)
     styles = ("-", "--", ":", "-.")
     seeds = _order([r.get("seed") for r in data["rows"]], ())
-    markers = dict(zip(ps, "osD^v<>"))  # overlapping protocols stay distinguishable
-    for p in ps:
-        for r in (r for r in data["rows"] if r.get("protocol") == p):
-            curve = np.asarray(r.get("ratio_curve") or [], float).reshape(-1, 2)
-            if len(curve):
-                ls = styles[seeds.index(r.get("seed")) % len(styles)]
-                ax.plot(curve[:, 0], curve[:, 1], color=cols[p], ls=ls, marker=markers.get(p, "o"),
-                        ms=2.5, mfc="none", lw=0.9, alpha=0.85)
-    ax.set_yscale("log")
-    ax.set_xlabel("training step")
-    ax.set_ylabel("‖H₁‖ / ‖H₀‖")
-    handles = [Line2D([], [], color=cols[p], lw=1.2, marker=markers.get(p, "o"), ms=3, mfc="none") for p in ps]
-    handles += [Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))]
-    labels = [protocol_label(data, p, sep=", ") for p in ps] + [f"seed {s}" for s in seeds]
-    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=5.5)
+    for j, (ax, fam) in enumerate(zip(axes, fams)):
+        mine = [p for p in ps if _family(p) == fam]
+        handles = []
+        for p, col in zip(mine, _CYCLE):
+            for r in (r for r in data["rows"] if r.get("protocol") == p):
+                curve = np.asarray(r.get("ratio_curve") or [], float).reshape(-1, 2)
+                if len(curve):
+                    ls = styles[seeds.index(r.get("seed")) % len(styles)]
+                    ax.plot(curve[:, 0], curve[:, 1], color=col, ls=ls, marker="o", ms=2, lw=0.9, alpha=0.85)
+            handles.append(Line2D([], [], color=col, lw=1.2, marker="o", ms=2))
+        ax.set_yscale("log")
+        ax.set_xlabel("training step")
+        if j == 0:
+            ax.set_ylabel("‖H₁‖ / ‖H₀‖")
+        _panel(ax, "AB"[j] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
+        ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="best", fontsize=5)
+    fig.legend([Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))],
+               [f"seed {s}" for s in seeds], loc="outside lower center", ncols=len(seeds), fontsize=5.5)
     return fig
 
 
@@ -772,12 +827,25 @@ def table2_indicator(data: dict):
     """Indicator accuracy per condition (rows) and model (columns): the readout on target
     latents first, then blind rollouts per action condition, then the majority class."""
     groups = _groups(data.get("indicator", []), "model")
-    models = _indicator_models(data)
+    models = _main_models(data)
     header = ["condition"] + [label(m) for m in models]
     rows = [[cond_label(k) if k != "target" else "target latent (no rollout)"]
             + [_pm([_indicator_acc(r, k) for r in groups[m]]) for m in models]
             for k in _indicator_columns(data)]
     rows.append(["majority class"] + [_pm([r.get("majority_accuracy") for r in groups[m]]) for m in models])
+    return header, rows
+
+
+def table_indicator_all(data: dict):
+    """Every model (protocol variant) in the indicator rows: seeds, target-latent and blind
+    accuracy per condition, and the majority class."""
+    groups = _groups(data.get("indicator", []), "model")
+    cols = _indicator_columns(data)
+    header = ["model", "seeds"] + [cond_label(k) for k in cols] + ["majority class", "parameters"]
+    rows = [[label(m), str(len(groups[m]))] + [_pm([_indicator_acc(r, k) for r in groups[m]]) for k in cols]
+            + [_pm([r.get("majority_accuracy") for r in groups[m]]),
+               _count_cell([_params(r.get("parameters")) for r in groups[m]])]
+            for m in _indicator_models(data)]
     return header, rows
 
 

@@ -41,10 +41,14 @@ class UWMConfig:
     """Δt in U = exp(−iHΔt); only H·Δt matters, so Δt = 1 (choose)"""
     k_init_scale: float = 0.5
     """std of the entries of A_o, K(o) = exp(A_o) (choose; SPEC §8: 0.5 keeps the filter alive)"""
-    h0_init_scale: float = 0.1
-    """std of the entries of H0 and of the encoder's generators (choose)"""
-    h1_init_scale: float = 0.1
-    """std of the entries of H1 (choose; the ‖H1‖/‖H0‖ curve depends on it, notebook 05)"""
+    h0_init_scale: float = 0.01
+    """std of the entries of H0 and of the encoder's generators (choose). Near-identity
+    unitaries at initialisation: at 0.1 a random 16×16 generator turns the state by ≈ 0.8 rad
+    per step and scrambles the filter (held-out velocity R² of the untrained encoder 0.2 vs
+    0.6–0.7 at 0.01–0.03), and training never recovers from it (notebook 05 records both)"""
+    h1_init_scale: float = 0.01
+    """std of the entries of H1 (choose): equal to H0's, so ‖H1‖/‖H0‖ ≈ 1 at step 0; the
+    ratio's curve is recorded, and notebook 05 varies this initialisation"""
     feature_scale: float = 8.0
     """the 63 features are d_sys·(ρ_S − I/8): trained states sit close to I/8 (choose)"""
     head_hidden: int = 64
@@ -53,9 +57,11 @@ class UWMConfig:
     """output width of g_φ, equal to the LSTM-JEPA's latent (choose)"""
     encoder_actions: bool = True
     """the encoder's between-observation unitary is action-conditioned (choose)"""
-    head: str = "mlp"
-    """g_φ: mlp (63→head_hidden→head_out) | linear (63→head_out) | residual (63 → 63, identity
-    at initialisation) | none (identity) (choose)"""
+    head: str = "none"
+    """g_φ: none (identity: the loss reads the 63 features) | mlp (63→head_hidden→head_out) |
+    linear (63→head_out) | residual (63→63, identity at initialisation) (choose). Every
+    learned head tried collapsed or diverged (the head maps both branches to a constant and
+    the encoder stops learning: indicator at chance); see notebook 05's protocol notes"""
     target_head: str = "online"
     """online: h⁺ = sg[g_φ(·)] with the online φ, as the paper's formula reads | ema: the target
     branch uses an EMA copy of g_φ, BYOL-style (choose)"""
@@ -111,9 +117,12 @@ class ActionUnitary(nn.Module):
         return H0 + (h1_scale * self.a)[:, None, None] * self.H1()  # (5, d, d)
 
     def forward(self, h1_scale: float = 1.0, exact: bool = True) -> torch.Tensor:
-        """(5, d, d) unitaries. `exact` exponentiates in complex128 (unitary to float32
-        rounding, for evaluation); training uses complex64 directly (|U†U − I| ~ 1e-6)."""
-        return dm.unitary(self.hamiltonians(h1_scale), self.dt, upcast=exact)
+        """(5, d, d) unitaries. `exact`: `torch.linalg.matrix_exp` in complex128, rounded to
+        complex64 (the paper's construction, for evaluation); otherwise the eigh-based
+        exponential of `uwm.density.expm_hermitian` (training's fast path, same U to ~1e-7)."""
+        if exact:
+            return dm.unitary(self.hamiltonians(h1_scale), self.dt, upcast=True)
+        return dm.expm_hermitian(self.hamiltonians(h1_scale), -1j * self.dt)
 
     def ratio(self) -> float:
         """‖H1‖_F / ‖H0‖_F, the paper's action-term size."""
@@ -137,12 +146,11 @@ class UWMEncoder(nn.Module):
         """(vocab, 16, 16): K(o) ⊗ I_env for each bin, and the identity for the mask token.
 
         K(o) = exp(A_o − λ_max(A_o)): the filter is invariant to the scale of K, so the shift
-        (detached) changes nothing but bounds every product by 1. (An eigh-based exponential
-        is cheaper but its complex backward rejects the eigenvectors' phase freedom.)"""
+        (detached) changes nothing but bounds every product by 1."""
         A = self.A()  # (16 bins, 8, 8) Hermitian
         shift = torch.linalg.eigvalsh(A).amax(-1).detach()
         eye = torch.eye(self.cfg.d_sys, dtype=A.dtype)
-        K = torch.linalg.matrix_exp(A - shift[:, None, None] * eye)
+        K = dm.expm_hermitian(A - shift[:, None, None] * eye)
         return dm.lift(torch.cat([K, eye[None]], 0), self.cfg.d_env)
 
     def ops(self, exact: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
@@ -219,7 +227,7 @@ class UWMJEPA(nn.Module):
         """Once per optimisation step: the encoder's K(o) and U_enc(a) tables and the
         predictor's five U(a), the latter two from one batched matrix exponential."""
         H = torch.cat([self.encoder.dyn.hamiltonians(), self.predictor.hamiltonians()], 0)
-        U = dm.unitary(H, self.cfg.dt, upcast=False)  # (10, 16, 16)
+        U = dm.expm_hermitian(H, -1j * self.cfg.dt)  # (10, 16, 16) unitary
         return {"encoder": (self.encoder.measurement_ops(), U[:5]), "predictor": U[5:]}
 
     def encode(self, tokens, actions, target: bool = False, ops=None) -> torch.Tensor:

@@ -58,6 +58,24 @@ def profile_note(data: dict) -> str:
     return f"{SMOKE_WARNING} {s}" if prof == "smoke" else s
 
 
+def probe_note(data: dict) -> str:
+    """Which probe / readout (and regularisation strength), on how many examples, predicting what."""
+    cfg = data.get("config") or {}
+    parts = []
+    for key, what in (("probe", "regression probe"), ("readout", "classification readout")):
+        if cfg.get(key):
+            parts.append(f"{what} `{cfg[key]}`")
+    out = ("Probes: " + "; ".join(parts) + " (features standardised before the penalised fit)"
+           if parts else "Probe settings are not recorded in the data")
+    if cfg.get("n_train") or cfg.get("n_eval"):
+        out += f"; fitted on {cfg.get('n_train', '?')} examples, scored on {cfg.get('n_eval', '?')} held-out ones"
+    if cfg.get("window"):
+        out += f"; context window {cfg['window']} steps"
+    if cfg.get("probe_target"):
+        out += f"; target: {cfg['probe_target']}"
+    return out + "."
+
+
 def table(header, rows, caption: str = "") -> str:
     """A table builder's (header, rows) as a Markdown pipe table, for display in a notebook."""
     esc = [[str(c).replace("|", r"\|") for c in r] for r in [header, *rows]]
@@ -99,7 +117,7 @@ _CAPTIONS = {
                                "rollout per action condition, mean ± std over {n} seeds.",
     "table_s3_supervised_control": "Directly supervised recurrent control: indicator accuracy with correct "
                                    "and wrong actions, mean ± std over {n} seeds.",
-    "table_full_state": "Full-state linear probe (x, v)_{t+K}: R² on target and blind latents, per "
+    "table_full_state": "Full-state linear probe of (x, v) at t+K: R² on target and blind latents, per "
                         "component, and the blind velocity-sign accuracy, mean ± std over {n} seeds.",
 }
 
@@ -200,6 +218,10 @@ def collapse_summary(data: dict) -> str:
 # ============================================================================ 03 context probe
 
 def context_probe_summary(data: dict) -> str:
+    return "\n\n".join([profile_note(data), context_probe_reading(data)])
+
+
+def context_probe_reading(data: dict) -> str:
     groups = F._groups(data["rows"], "model")
     models = F._order(groups, F.CONTEXT_ORDER)
     means = {m: _mean([r.get("probe_r2") for r in groups[m]]) for m in models}
@@ -212,7 +234,7 @@ def context_probe_summary(data: dict) -> str:
         verdict = "not significant at 0.05" if p >= 0.05 else "significant at 0.05"
         welch = f"Welch test UWM vs LSTM: t = {t:.2f}, p = {F._fmt_p(p)} ({verdict})."
     out += [welch, "Ranking by mean R²: " + " > ".join(F.label(m) for m in ranking) + "."]
-    return "\n\n".join([profile_note(data), _bullets(out)])
+    return _bullets(out)
 
 
 # ============================================================================ 04 blind rollout

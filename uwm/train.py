@@ -30,6 +30,19 @@ TARGETS = ("teacher", "counterfactual", "passive", "label")
 REGULARISERS = ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")
 
 
+UWM_LR = 3e-3
+"""UWM-JEPA's learning rate (choose, against the authors' 3e-4): with 5000 steps at batch 8 the
+filter barely moves at 3e-4 (seed 42: target-latent readout 0.76, indicator 0.60 with no
+action ordering) and learns at 3e-3 (0.84, 0.71 > no-action 0.67 > wrong 0.63); notebook 05
+keeps the 3e-4 and 1e-3 runs as protocol rows."""
+
+
+def default_lr(model: str) -> float:
+    """3e-4 (the authors' records) for every model but UWM-JEPA; 1e-3 for the supervised
+    control (SPEC §3); `UWM_LR` for UWM-JEPA."""
+    return {"uwm": UWM_LR, "supervised": 1e-3}.get(model, 3e-4)
+
+
 class TrainingDiverged(RuntimeError):
     """The loss turned NaN or infinite."""
 
@@ -60,6 +73,9 @@ class TrainConfig:
     """trained horizon k (fact)"""
     reg_weight: float = 0.1
     """weight of the regulariser term (choose)"""
+    online_sees_future: bool = False
+    """teacher-forcing variant: the online encoder also reads o≤t+k (the target's input), so the
+    predictor has nothing left to predict (a candidate explanation of the paper's inert H1)"""
     loss_norm: str = "none"
     """none: ‖ĥ − sg[h⁺]‖² as the paper writes it | l2: the same on L2-normalised ĥ and h⁺
     (BYOL's form) (choose)"""
@@ -145,6 +161,20 @@ def _infonce(h, h_plus, temperature=0.1):
     return F.cross_entropy(logits, torch.arange(len(h)))
 
 
+def _reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus):
+    """What each regulariser sees: VICReg and log-det act on the online context latent (its
+    variance and covariance across the batch); Barlow Twins correlates the predicted and the
+    target latent; InfoNCE contrasts ĥ with the batch's h⁺ in the loss space."""
+    if name in ("ema_vicreg", "ema_logdet"):
+        z = model.latent(z_t)
+        return z, z
+    if name == "ema_barlow":
+        with torch.no_grad():
+            target = model.latent(z_plus)
+        return model.latent(z_hat), target
+    return h_hat, h_plus
+
+
 REG_TERMS = {"ema_vicreg": _vicreg, "ema_barlow": _barlow, "ema_logdet": _logdet,
              "contrastive": _infonce}
 
@@ -205,6 +235,8 @@ def train(cfg: TrainConfig, quiet: bool = False):
         # Step 0. the five U(a) (and the K(o) table), once per step
         ops = model.step_operators()
         # Step 1. encode the context (online) and the target sequence (EMA, no gradient)
+        if cfg.online_sees_future:
+            ctx_tok, ctx_act = tgt_tok, tgt_act
         z_t = model.encode(ctx_tok, ctx_act, ops=ops)
         with torch.no_grad():
             z_plus = model.encode(tgt_tok, tgt_act, target=cfg.ema_tau > 0, ops=ops)
@@ -213,8 +245,9 @@ def train(cfg: TrainConfig, quiet: bool = False):
         # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
         h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
         loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
-        if reg is not None:  # on the raw projections: VICReg's variance hinge needs their scale
-            loss = loss + cfg.reg_weight * reg(h_hat, h_plus)
+        if reg is not None:
+            loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
+                                                            z_plus, h_hat, h_plus))
         if not torch.isfinite(loss):
             raise TrainingDiverged(f"the loss became {loss.item()} at step {step} "
                                    f"({cfg.model}, lr {cfg.lr}); no record was written")

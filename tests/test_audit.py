@@ -1,0 +1,544 @@
+"""The claim audit on synthetic data folders: no training, a few seconds.
+
+`paper_like()` builds data files that satisfy every rule (every claim `reproduced`); each test
+then breaks one relation, switches the profile to smoke, removes or corrupts a file, and checks
+the verdict that follows.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import re
+import tokenize
+
+import pytest
+
+from uwm import audit, cli, paths
+from uwm.train import TrainConfig
+
+FIXED_IDS = [f"ladder-{i}" for i in range(1, 9)] + [
+    "theorem", "invariants", "collapse-rule", "anti-collapse", "context-probe", "delta-r2", "retrieval",
+    "action-term", "commutator", "action-controls", "indicator-uwm-cf", "indicator-lstm-cf", "lstm-cf-tuning",
+    "supervised-control", "full-state-probe"]
+REQUIRED_FIELDS = ("id", "claim", "paper", "ours", "rule", "verdict", "profile", "notebook", "evidence")
+S3, S5 = [42, 123, 456], [42, 123, 456, 789, 2024]
+N = 500
+
+
+# ------------------------------------------------------------------ synthetic data
+
+def _file(name, profile="paper", **payload):
+    return {"experiment": name, "profile": profile,
+            "provenance": {"profile": profile, "seeds": S3, "git_commit": "unknown", "config": {}},
+            **payload}
+
+
+def _jitter(base, i, step=0.004):
+    return base + step * (i - 1)
+
+
+def _indicator(acc: dict, i: int, one_class=False, target=0.9):
+    pred = [N, 0] if one_class else [250, 250]
+    return {"n_train": 1000, "n_eval": N, "class_counts": [265, 235], "majority_accuracy": 0.53,
+            "target": {"accuracy": target, "predicted_counts": [260, 240]},
+            "conditions": {c: {"accuracy": a if one_class else _jitter(a, i), "predicted_counts": pred,
+                               "mean_abs_margin": 1.0, "latent_distance_to_target": 0.1} for c, a in acc.items()}}
+
+
+def paper_like() -> dict:
+    """Data files (name -> payload) on which every rule says `reproduced`."""
+    uwm_teacher = TrainConfig(model="uwm", target="teacher").to_dict()
+    uwm_cf = TrainConfig(model="uwm", target="counterfactual").to_dict()
+    d = {}
+    d["theorem"] = _file("theorem", config={"tolerances": {"numerical_abs": 1e-6, "aligned_abs": 1e-10,
+                                                           "gap_neg": 1e-12, "s2": 1e-10, "at_min": 1e-9}},
+                         rows=[{"d": dd, "pair": p, "seed": 0, "abs_err": 1e-12, "gap": 1e-13, "aligned_abs_err": 1e-15,
+                                "s2_closed_form": 0.0, "s2_aligned_loss": 1e-16, "s2_numerical_min": 1e-14,
+                                "haar_loss_min": 0.3, "closed_form": 0.1} for dd in (2, 4, 16) for p in range(3)],
+                         summary=[], orbit={})
+    inv_rows = []
+    for s in S3:
+        for dtype, drift in (("complex64", 1e-7), ("complex128", 1e-15)):
+            inv_rows.append({"seed": s, "dtype": dtype, "n_states": 64, "max_spectrum_drift": drift,
+                             "max_purity_drift": drift, "max_entropy_drift": 10 * drift, "h1_h0_ratio": 1.0,
+                             "per_step": {"reduced_purity": [0.2 + 0.01 * k for k in range(31)]}})
+    d["invariants"] = _file("invariants", config={"train": uwm_cf, "n_states": 64, "n_steps": 30},
+                            steps=list(range(31)), rows=inv_rows)
+    dash = {"uwm": 0.95, "lstm": 0.94, "gru": 0.3, "ortho": 0.4, "mlp": 0.02}
+    rank = {"uwm": 10.0, "lstm": 8.0, "gru": 1.5, "ortho": 5.0, "mlp": 4.0}
+    d["collapse"] = _file(
+        "collapse", config={"train": uwm_teacher, "probe": "StandardScaler + Ridge(alpha=1.0)"},
+        rule="collapsed when probe R² < 0.05 or effective rank < 2.0",
+        rows=[{"model": m, "seed": s, "probe_r2": _jitter(r2, i), "effective_rank": rank[m]}
+              for m, r2 in dash.items() for i, s in enumerate(S3)],
+        sweep=[{"regulariser": g, "seed": s, "probe_r2": _jitter(0.95, i), "effective_rank": 9.0}
+               for g in ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")
+               for i, s in enumerate(S3)])
+    probe = {"uwm": [0.90, 0.93, 0.87, 0.92, 0.89], "lstm": [0.89, 0.91, 0.88, 0.90, 0.87],
+             "ortho": [0.2, 0.3, 0.25, 0.1, 0.35], "gru": [0.1, 0.5, 0.0, 0.2, 0.3], "mlp": [0.0, 0.02, 0.05, 0.01, 0.0]}
+    d["context_probe"] = _file("context_probe", config={"window": 9},
+                               rows=[{"model": m, "seed": s, "probe_r2": v} for m, vs in probe.items()
+                                     for s, v in zip(S5, vs)], welch={})
+    ks = ["1", "3", "5", "10", "20"]
+    dr = {"uwm": [0.02, 0.07, 0.09, 0.0, 0.6], "lstm_mlp": [0.4, 0.7, 0.01, 0.06, 0.5],
+          "lstm_residual": [0.3, 0.5, 0.2, 0.1, 0.4]}
+    blind = {"uwm": [0.9, 0.8, 0.7, 0.5, -0.2], "lstm_mlp": [0.5, 0.2, 0.8, 0.4, -0.1],
+             "lstm_residual": [0.6, 0.3, 0.6, 0.4, 0.0]}
+    ret = {"uwm": [0.5, 0.4, 0.3, 0.2], "lstm_mlp": [0.05, 0.04, 0.03, 0.02], "lstm_residual": [0.1, 0.05, 0.04, 0.03]}
+    d["blind_rollout"] = _file(
+        "blind_rollout", config={}, horizons=[1, 3, 5, 10, 20], retrieval_horizons=[1, 3, 5, 10],
+        rows=[{"model": m, "seed": s,
+               "delta_r2": {k: _jitter(v, i) for k, v in zip(ks, dr[m])},
+               "blind_r2": {k: _jitter(v, i) for k, v in zip(ks, blind[m])},
+               "teacher_r2": {k: _jitter(v, i) + w for k, v, w in zip(ks, blind[m], dr[m])},
+               "retrieval": {k: _jitter(v, i) for k, v in zip(ks, ret[m])},
+               "retrieval_no_predictor": {k: 0.01 for k in ks[:4]}}
+              for m in dr for i, s in enumerate(S3)])
+    ab_rows = []
+    for i, s in enumerate(S3):
+        ab_rows += [{"model": "uwm", "protocol": "counterfactual", "seed": s, "h1_h0_ratio": _jitter(1.0, i, 0.1),
+                     "commutator_ratio": _jitter(0.68, i, 0.05)},
+                    {"model": "uwm", "protocol": "teacher", "seed": s, "h1_h0_ratio": _jitter(0.03, i, 0.005),
+                     "commutator_ratio": 0.5},
+                    {"model": "uwm", "protocol": "teacher_small_h1", "seed": s, "h1_h0_ratio": 0.01,
+                     "commutator_ratio": 0.5}]
+    uwm_acc = {"correct": 0.77, "none": 0.73, "shuffled_batch": 0.685, "shuffled_time": 0.75, "wrong": 0.64}
+    lstm_acc = {c: 0.53 for c in uwm_acc}
+    hs = {"correct": 0.0082, "reversed": 0.0090, "base": 0.0096, "wrong": 0.0114, "shuffled_batch": 0.0115,
+          "shuffled_time": 0.0091, "negated": 0.0132}
+    d["action_binding"] = _file(
+        "action_binding", config={"counterfactual": uwm_cf, "readout": "StandardScaler + LogisticRegression(C=1.0)",
+                                  "n_eval": N},
+        rows=ab_rows,
+        indicator=[{"model": "uwm_cf", "seed": s, **_indicator(uwm_acc, i)} for i, s in enumerate(S3)]
+        + [{"model": "lstm_cf", "seed": s, **_indicator(lstm_acc, i, one_class=True, target=0.6)} for i, s in enumerate(S3)],
+        battery=[{"model": "uwm_cf", "seed": s, "commutator_ratio": 0.68,
+                  "hs_distance": {c: _jitter(v, i, 0.0001) for c, v in hs.items()}} for i, s in enumerate(S3)],
+        task={"oracle_flip_share": {"wrong": 0.1}, "class_counts": [1060, 940]})
+    tuning = {(12, 3e-4): (0.65, 0.531), (32, 1e-4): (0.62, 0.527), (63, 1e-3): (0.87, 0.48), (255, 1e-3): (0.57, 0.47)}
+    d["ablations"] = _file(
+        "ablations", config={"n_eval": N, "n_train": 1000},
+        rows=[{"hidden": h, "lr": lr, "seed": s, "n_eval": N, "class_counts": [265, 235], "majority_accuracy": 0.53,
+               "target": {"accuracy": tgt},
+               "conditions": {c: {"accuracy": blind_acc, "predicted_counts": [N, 0]}
+                              for c in ("correct", "wrong", "none", "shuffled_batch")}}
+              for (h, lr), (tgt, blind_acc) in tuning.items() for s in S3],
+        supervised=[{"hidden": h, "seed": s, "correct": _jitter(0.95, i), "wrong": _jitter(0.85, i)}
+                    for h in (12, 63, 255) for i, s in enumerate(S3)],
+        full_state=[{"model": m, "seed": s, "target_mean_r2": t, "blind_mean_r2": _jitter(b, i, 0.01),
+                     "blind_velocity_sign_accuracy": _jitter(sign, i), "target_velocity_sign_accuracy": 0.9}
+                    for m, t, b, sign in (("uwm_cf", 0.5, 0.29, 0.73), ("lstm_cf_h12", 0.4, -0.5, 0.53),
+                                          ("lstm_cf_h63", 0.85, -1.0, 0.54)) for i, s in enumerate(S3)])
+    return d
+
+
+def write(folder, files: dict):
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, obj in files.items():
+        (folder / f"{name}.json").write_text(json.dumps(obj), encoding="utf-8")
+    return folder
+
+
+def verdicts(folder) -> dict:
+    return {c["id"]: c["verdict"] for c in audit.claims(folder)}
+
+
+@pytest.fixture(scope="module")
+def paper_dir(tmp_path_factory):
+    return write(tmp_path_factory.mktemp("paper") / "data", paper_like())
+
+
+@pytest.fixture(scope="module")
+def paper_claims(paper_dir):
+    return audit.claims(paper_dir)
+
+
+# ------------------------------------------------------------------ basics
+
+def test_ids_are_the_fixed_ones_ladder_first():
+    ids = [c for c in audit.ORDERED]
+    assert ids[:8] == FIXED_IDS[:8]
+    assert set(FIXED_IDS) <= set(ids)
+    assert len(ids) == len(set(ids))
+
+
+def test_empty_folder_gives_no_data_everywhere(tmp_path):
+    cl = audit.claims(tmp_path)
+    assert [c["id"] for c in cl] == list(audit.ORDERED)
+    assert {c["verdict"] for c in cl} == {"no data"}
+    action = next(c for c in cl if c["id"] == "indicator-uwm-cf")
+    assert "action_binding.json is missing" in action["reason"]
+
+
+def test_paper_like_data_reproduce_every_claim(paper_claims):
+    bad = {c["id"]: (c["verdict"], c["reason"]) for c in paper_claims if c["verdict"] != "reproduced"}
+    assert not bad, bad
+    assert all(c["profile"] == "paper" for c in paper_claims)
+    assert all("rule_says" not in c for c in paper_claims)
+
+
+def test_every_claim_carries_the_required_fields(paper_claims):
+    for c in paper_claims:
+        assert all(k in c for k in REQUIRED_FIELDS), c["id"]
+        assert isinstance(c["paper"]["text"], str) and isinstance(c["ours"]["text"], str)
+        assert c["rule"] and c["claim"] and "\n" not in c["claim"]
+        assert c["verdict"] in audit.VERDICTS
+
+
+def test_ours_states_mean_std_and_seeds(paper_claims):
+    c = next(c for c in paper_claims if c["id"] == "indicator-uwm-cf")
+    assert "seeds 42, 123, 456" in c["ours"]["text"]
+    assert re.search(r"correct 0\.770 ± 0\.004", c["ours"]["text"])  # mean ± std (ddof 1) of 0.766 / 0.770 / 0.774
+    assert c["paper"]["text"].startswith("correct 0.770 ± 0.011")
+
+
+def test_rungs_say_which_claims_support_them(paper_claims):
+    by = {c["id"]: c for c in paper_claims}
+    assert by["ladder-5"]["supports"] == ["delta-r2", "retrieval"]
+    assert "indicator-uwm-cf" in by["ladder-7"]["supports"]
+    assert "implementation check" in by["ladder-1"]["rule"].lower()
+    assert "target encoder frozen" in by["ladder-1"]["ours"]["text"]
+
+
+# ------------------------------------------------------------------ broken relations
+
+def _mutate(files, fn):
+    files = copy.deepcopy(files)
+    fn(files)
+    return files
+
+
+def _lstm_k1_below_uwm(f):
+    for r in f["blind_rollout"]["rows"]:
+        if r["model"] == "lstm_mlp":
+            r["delta_r2"]["1"] = 0.001
+
+
+def _teacher_not_inert(f):
+    for r in f["action_binding"]["rows"]:
+        if r["protocol"].startswith("teacher"):
+            r["h1_h0_ratio"] = 0.9
+
+
+def _uwm_indicator_at_majority(f):
+    for r in f["action_binding"]["indicator"]:
+        if r["model"] == "uwm_cf":
+            for c in r["conditions"].values():
+                c["accuracy"] = 0.53
+
+
+def _uwm_seed_collapses(f):
+    f["collapse"]["rows"][0]["probe_r2"] = 0.01
+
+
+def _a_protocol_always_collapses(f):
+    for r in f["collapse"]["sweep"]:
+        if r["regulariser"] == "ema_barlow":
+            r["effective_rank"] = 1.0
+
+
+def _correct_hs_largest(f):
+    for r in f["action_binding"]["battery"]:
+        r["hs_distance"]["correct"] = 0.02
+
+
+def _commutes(f):
+    for r in f["action_binding"]["rows"]:
+        r["commutator_ratio"] = 0.001
+
+
+def _uwm_context_much_better(f):
+    for r in f["context_probe"]["rows"]:
+        if r["model"] == "lstm":
+            r["probe_r2"] -= 0.3
+
+
+def _lstm_config_solves(f):
+    for r in f["ablations"]["rows"]:
+        if r["hidden"] == 63:
+            r["conditions"]["correct"]["accuracy"], r["conditions"]["wrong"]["accuracy"] = 0.8, 0.7
+
+
+def _supervised_fails(f):
+    for r in f["ablations"]["supervised"]:
+        r["correct"] = r["wrong"] = 0.53
+
+
+def _drift_not_rounding(f):
+    for r in f["invariants"]["rows"]:
+        r["max_spectrum_drift"] = 0.01
+
+
+def _drift_above_paper_bound(f):
+    for r in f["invariants"]["rows"]:
+        if r["dtype"] == "complex64":
+            r["max_spectrum_drift"] = 1e-6
+
+
+def _theorem_fails(f):
+    for r in f["theorem"]["rows"]:
+        r["abs_err"] = 1e-3
+
+
+def _no_ema(f):
+    for cfg in (f["collapse"]["config"]["train"], f["action_binding"]["config"]["counterfactual"]):
+        cfg["tau"] = 0.0
+
+
+def _fully_observed(f):
+    f["action_binding"]["config"]["counterfactual"]["env"]["stride"] = 1
+
+
+def _retrieval_lost(f):
+    for r in f["blind_rollout"]["rows"]:
+        if r["model"] == "uwm":
+            r["retrieval"] = {k: 0.001 for k in r["retrieval"]}
+
+
+def _sign_lost(f):
+    for r in f["ablations"]["full_state"]:
+        if r["model"] == "uwm_cf":
+            r["blind_velocity_sign_accuracy"] = 0.5
+
+
+def _lstm_cf_solves(f):  # on one seed of three: seed-fragile, as in SPEC §8's prototype
+    next(r for r in f["action_binding"]["indicator"] if r["model"] == "lstm_cf")["conditions"]["correct"]["accuracy"] = 0.8
+
+
+@pytest.mark.parametrize("break_it, expected", [
+    (_lstm_k1_below_uwm, {"delta-r2": "not reproduced", "ladder-5": "partly"}),
+    (_teacher_not_inert, {"teacher-forced-inert": "not reproduced", "ladder-6": "not reproduced",
+                          "action-term": "partly"}),
+    (_uwm_indicator_at_majority, {"indicator-uwm-cf": "not reproduced", "indicator-lstm-cf": "not reproduced",
+                                  "ladder-7": "partly"}),
+    (_uwm_seed_collapses, {"collapse-rule": "not reproduced"}),
+    (_a_protocol_always_collapses, {"anti-collapse": "not reproduced"}),
+    (_correct_hs_largest, {"action-controls": "not reproduced"}),
+    (_commutes, {"commutator": "not reproduced"}),
+    (_uwm_context_much_better, {"context-probe": "partly", "ladder-4": "partly", "ladder-8": "partly"}),
+    (_lstm_config_solves, {"lstm-cf-tuning": "not reproduced"}),
+    (_supervised_fails, {"supervised-control": "not reproduced"}),
+    (_drift_not_rounding, {"invariants": "not reproduced", "ladder-2": "partly", "reduced-state": "not reproduced"}),
+    (_drift_above_paper_bound, {"invariants": "partly"}),
+    (_theorem_fails, {"theorem": "not reproduced"}),
+    (_no_ema, {"ladder-1": "not reproduced"}),
+    (_fully_observed, {"ladder-8": "partly"}),
+    (_retrieval_lost, {"retrieval": "not reproduced", "ladder-5": "partly"}),
+    (_sign_lost, {"full-state-probe": "not reproduced"}),
+    (_lstm_cf_solves, {"indicator-lstm-cf": "partly"}),
+], ids=lambda x: x.__name__.strip("_") if callable(x) else "")
+def test_a_broken_relation_changes_the_verdict(tmp_path, break_it, expected):
+    v = verdicts(write(tmp_path / "data", _mutate(paper_like(), break_it)))
+    assert {k: v[k] for k in expected} == expected
+    untouched = {k for k in v if k not in expected and v[k] != "reproduced"}
+    assert untouched <= {c for c in v if c.startswith("ladder-")} | {"action-term", "indicator-lstm-cf", "long-horizon"}
+
+
+# ------------------------------------------------------------------ smoke, profiles, malformed files
+
+def test_smoke_profile_never_yields_reproduced(tmp_path):
+    smoke = paper_like()
+    for obj in smoke.values():
+        obj["profile"] = obj["provenance"]["profile"] = "smoke"
+    cl = audit.claims(write(tmp_path / "data", smoke))
+    assert {c["verdict"] for c in cl} == {audit.SMOKE}
+    assert {c["rule_says"] for c in cl} == {"reproduced"}  # what the rule computed, kept apart
+    assert all(c["profile"] == "smoke" for c in cl)
+    assert "smoke" in audit.summary_line(cl)
+    cells = [ln.rsplit("|", 2)[-2] for ln in audit.markdown(cl).splitlines() if ln.startswith("| `")]
+    assert len(cells) == len(cl) and not [c for c in cells if "reproduced" in c]
+
+
+def test_one_smoke_file_marks_only_its_claims_and_rungs(tmp_path):
+    files = paper_like()
+    files["ablations"]["profile"] = "smoke"
+    v = verdicts(write(tmp_path / "data", files))
+    assert v["lstm-cf-tuning"] == v["supervised-control"] == v["full-state-probe"] == audit.SMOKE
+    assert v["indicator-uwm-cf"] == v["ladder-7"] == "reproduced"
+
+
+def test_unknown_profile_is_no_data(tmp_path):
+    files = paper_like()
+    files["theorem"]["profile"] = "exploratory"
+    files["theorem"]["provenance"]["profile"] = "exploratory"
+    c = next(c for c in audit.claims(write(tmp_path / "data", files)) if c["id"] == "theorem")
+    assert c["verdict"] == "no data" and c["rule_says"] == "reproduced" and "exploratory" in c["reason"]
+
+
+def test_malformed_file_is_a_no_data_row_with_the_one_sentence_reason(tmp_path):
+    folder = write(tmp_path / "data", paper_like())
+    (folder / "action_binding.json").write_text('{"experiment": "action_binding", ', encoding="utf-8")
+    cl = {c["id"]: c for c in audit.claims(folder)}
+    c = cl["indicator-uwm-cf"]
+    assert c["verdict"] == "no data"
+    assert "action_binding.json is not valid JSON" in c["reason"] and "make data-action_binding" in c["reason"]
+    assert cl["ladder-7"]["verdict"] == "no data" and cl["delta-r2"]["verdict"] == "reproduced"
+
+
+def test_absent_keys_and_extra_protocols_never_crash(tmp_path):
+    files = paper_like()
+    del files["action_binding"]["battery"]
+    for r in files["action_binding"]["indicator"]:
+        r.pop("majority_accuracy")
+        r.pop("class_counts")
+    files["action_binding"]["rows"].append({"model": "uwm", "protocol": "teacher_online_future", "seed": 42,
+                                            "h1_h0_ratio": 0.02})
+    files["action_binding"]["rows"].append({"model": "uwm", "protocol": "replay", "seed": 42, "h1_h0_ratio": 5.0})
+    del files["blind_rollout"]["rows"][0]["retrieval"]
+    files["ablations"]["full_state"] = "not a list"
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", files))}
+    assert cl["action-controls"]["verdict"] == "no data" and "battery" in cl["action-controls"]["reason"]
+    assert cl["indicator-uwm-cf"]["verdict"] == "no data" and "majority" in cl["indicator-uwm-cf"]["reason"]
+    assert cl["full-state-probe"]["verdict"] == "no data"
+    assert cl["teacher-forced-inert"]["verdict"] == "reproduced"
+    assert "replay" in cl["teacher-forced-inert"]["reason"]
+    assert "teacher_online_future" in cl["teacher-forced-inert"]["ours"]["text"]
+    assert cl["retrieval"]["verdict"] == "reproduced"
+
+
+# ------------------------------------------------------------------ strict, outputs, README
+
+def test_strict_exit_codes(tmp_path, paper_dir, capsys):
+    broken = write(tmp_path / "broken", _mutate(paper_like(), _lstm_k1_below_uwm))
+    assert audit.main(data_dir=paper_dir, strict=True) == 0
+    assert audit.main(data_dir=broken, strict=True) == 1
+    assert audit.main(data_dir=broken) == 0  # the plain command always exits 0
+    assert audit.main(data_dir=tmp_path / "empty", strict=True) == 0  # no data is not a failure
+    assert cli.main(["audit", "--data", str(broken), "--strict"]) == 1  # the CLI's call matches main()
+    assert cli.main(["audit", "--data", str(broken), "--json"]) == 0
+    out = capsys.readouterr().out
+    assert json.loads(out[out.index("[\n"):])[0]["id"] == "ladder-1"
+
+
+def test_claims_json_and_md(tmp_path, paper_claims):
+    md, js = audit.write_outputs(paper_claims, tmp_path / "figs")
+    objs = json.loads(js.read_text(encoding="utf-8"))
+    assert isinstance(objs, list) and [o["id"] for o in objs][:8] == FIXED_IDS[:8]
+    assert set(FIXED_IDS) <= {o["id"] for o in objs}
+    assert all(all(k in o for k in REQUIRED_FIELDS) for o in objs)
+    text = md.read_text(encoding="utf-8")
+    assert text == audit.results_markdown(paper_claims)
+    assert "| id | claim | paper | ours | rule | verdict |" in text
+    assert "no result file backs it" in text  # the missing-evidence ledger
+    assert not [p for p in tmp_path.joinpath("figs").iterdir() if p.name.startswith(".")]  # no temp files left
+
+
+README = """# title
+
+intro 0.5 words
+<!-- results:start -->
+old generated text
+<!-- results:end -->
+
+## after
+tail text
+"""
+
+
+def test_update_readme_rewrites_only_between_the_markers(tmp_path, paper_claims):
+    readme = tmp_path / "README.md"
+    readme.write_text(README, encoding="utf-8")
+    audit.update_readme(paper_claims, readme)
+    new = readme.read_text(encoding="utf-8")
+    start, end = audit.MARKERS
+    assert new.split(start)[0] == README.split(start)[0]
+    assert new.split(end)[1] == README.split(end)[1]
+    inside = new.split(start)[1].split(end)[0]
+    assert "old generated text" not in inside and audit.results_markdown(paper_claims) in inside
+    audit.update_readme(paper_claims, readme)
+    assert readme.read_text(encoding="utf-8") == new  # idempotent
+
+
+def test_update_readme_refuses_bad_markers_and_smoke(tmp_path, paper_claims):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no markers\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="results:start"):
+        audit.update_readme(paper_claims, readme)
+    assert readme.read_text(encoding="utf-8") == "# no markers\n"
+    readme.write_text(README, encoding="utf-8")
+    smoke = [dict(c, profile="smoke") for c in paper_claims]
+    with pytest.raises(ValueError, match="smoke"):
+        audit.update_readme(smoke, readme)
+    assert readme.read_text(encoding="utf-8") == README
+
+
+def test_section_for_each_experiment_notebook(paper_dir):
+    assert set(audit.NOTEBOOK_CLAIMS) == {"00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
+                                          "04_blind_rollout", "05_action_binding", "06_ablations"}
+    numbered = {i for ids in audit.NOTEBOOK_CLAIMS.values() for i in ids}
+    assert numbered == set(audit.NUMBER_CLAIMS)
+    text = audit.section("05_action_binding", paper_dir)
+    assert "`indicator-uwm-cf`" in text and "`delta-r2`" not in text
+    with pytest.raises(ValueError):
+        audit.section("99_nope", paper_dir)
+
+
+def test_is_committed():
+    assert audit.is_committed(paths.DATA) and audit.is_committed(paths.NOTEBOOKS / ".." / "data")
+    assert not audit.is_committed(paths.ROOT / "build" / "smoke" / "data")
+
+
+# ------------------------------------------------------------------ the paper's numbers
+
+def test_paper_numbers_come_from_the_committed_file(tmp_path, paper_dir):
+    """A paper_reported.json in the audited folder is ignored: the committed one is read."""
+    fake = json.loads((paths.DATA / "paper_reported.json").read_text(encoding="utf-8"))
+    for r in fake["rows"]:
+        if r["id"] == "indicator.uwm_cf.correct":
+            r["text"] = "9.999"
+    (paper_dir / "paper_reported.json").write_text(json.dumps(fake), encoding="utf-8")
+    try:
+        c = next(c for c in audit.claims(paper_dir) if c["id"] == "indicator-uwm-cf")
+        assert "9.999" not in c["paper"]["text"] and "0.770" in c["paper"]["text"]
+    finally:
+        (paper_dir / "paper_reported.json").unlink()
+
+
+def test_paper_reported_is_a_valid_data_file():
+    from uwm import datafile
+
+    obj = datafile.load("paper_reported", paths.DATA)
+    assert isinstance(obj["provenance"], dict) and "uwm-jepa.tex" in obj["provenance"]["source"]
+    ids = [r["id"] for r in obj["rows"]]
+    assert len(ids) == len(set(ids))
+    for r in obj["rows"]:
+        assert r["quantity"] and r["where"] and r["text"], r["id"]
+        assert any(k in r for k in ("value", "mean", "range")), r["id"]
+    for claim in audit.REGISTRY.values():  # every paper id a claim quotes exists
+        assert all(pid in ids for _, pid in claim.paper), claim.id
+    assert not re.search(r"(?<![\w.])/(?:home|tmp|work|root|Users)/|[A-Z]:\\\\", json.dumps(obj))  # no machine paths
+
+
+def _paper_results():
+    obj = json.loads((paths.DATA / "paper_reported.json").read_text(encoding="utf-8"))
+    out = set()
+    for r in obj["rows"]:
+        if r.get("kind") in ("result", "bound", "range"):
+            for k in ("value", "mean", "range"):  # stds (0.001, 0.010, ...) are not claims
+                for v in (r[k] if isinstance(r.get(k), list) else [r.get(k)]):
+                    if isinstance(v, float) and not v.is_integer():
+                        out.add(abs(v))
+    return out
+
+
+def test_audit_module_types_none_of_the_papers_numbers():
+    """Every literal number in uwm/audit.py (code, docstrings, strings) is a convention, never a
+    result of the paper: those are read from data/paper_reported.json."""
+    results = _paper_results()
+    src = (paths.ROOT / "uwm" / "audit.py").read_text(encoding="utf-8")
+    literals = set()
+    with open(paths.ROOT / "uwm" / "audit.py", "rb") as f:
+        for tok in tokenize.tokenize(f.readline):
+            if tok.type == tokenize.NUMBER:
+                literals.add(abs(float(tok.string)))
+    literals |= {float(x) for x in re.findall(r"(?<![\w.])\d+\.\d+(?:e-?\d+)?", src)}
+    hits = {x for x in literals if any(abs(x - p) <= 1e-12 * max(1.0, p) for p in results)}
+    assert not hits, f"paper numbers typed into uwm/audit.py: {sorted(hits)}"
+
+
+def test_paper_internal_checks():
+    checks = {c["check"]: c for c in audit.paper_checks()}
+    welch = next(c for k, c in checks.items() if k.startswith("Welch p"))
+    assert welch["consistent"] is True and "0.699" in welch["result"]  # SPEC §6
+    assert any(c["consistent"] is False for c in checks.values())  # the two drift bounds disagree
+    assert len(audit.ledger()) >= 6
