@@ -112,15 +112,24 @@ def _indicator(rng, conds, one_class=False, **kw):
             "target_latent_spread": 1.0, **kw}
 
 
-def action_binding(seeds=SEEDS, profile="paper", protocols=("counterfactual", "teacher", "teacher_small_h1")):
+TEACHER_VARIANTS = {"teacher": {}, "teacher_small_h1": {"uwm": {"h1_init_scale": 3e-4}, "weight_decay": 1e-3},
+                    "teacher_online_future": {"online_sees_future": True}}
+CF_VARIANTS = {"cf_lr1e-3": {"lr": 1e-3}, "cf_mlp_head": {"uwm": {"head": "mlp"}}}
+
+
+def action_binding(seeds=SEEDS, profile="paper",
+                   protocols=("counterfactual", "teacher", "teacher_small_h1", "teacher_online_future",
+                              "cf_lr1e-3", "cf_mlp_head")):
     rng = _rng("ab")
     rows = [{"model": "uwm", "protocol": p, "seed": s, "h1_h0_ratio": float(rng.uniform(0.02, 1.2)),
              "ratio_curve": [[0, 1.0], [50, 0.8], [99, float(rng.uniform(0.02, 1.2))]],
              "commutator_ratio": 0.6, "h1_init_scale": 0.1, "weight_decay": 1e-5, "parameters": 6924}
-            for p in protocols for s in seeds]
+            for p in protocols for s in (seeds[:1] if p.startswith("cf_") else seeds)]
+    models = ["uwm_cf", "lstm_cf", "lstm_cf_matched", "uwm_teacher"] + [
+        f"uwm_{p}" for p in protocols if p not in ("counterfactual", "teacher")]
     indicator = [{"model": m, "seed": s, "parameters": 6000, "target_effective_rank": 10.0,
                   **_indicator(rng, CONDS, one_class=m == "lstm_cf")}
-                 for m in ("uwm_cf", "lstm_cf", "uwm_teacher") for s in seeds]
+                 for m in models for s in (seeds[:1] if "_cf_" in m else seeds)]
     battery = [{"model": m, "seed": s, "commutator_ratio": 0.6,
                 "hs_distance": {c: float(rng.uniform(0.008, 0.013)) for c in BATTERY}}
                for m in ("uwm_cf", "uwm_teacher") for s in seeds]
@@ -129,7 +138,7 @@ def action_binding(seeds=SEEDS, profile="paper", protocols=("counterfactual", "t
             "n": 2000, "class_counts": [1028, 972], "last_token_accuracy": 0.57}
     return _base("action_binding", seeds, profile, rows=rows, indicator=indicator, battery=battery, task=task,
                  config={"counterfactual": {"steps": 5000, "env": {"horizon": 5}}, "conditions": CONDS,
-                         "battery": BATTERY})
+                         "battery": BATTERY, "teacher_variants": TEACHER_VARIANTS, "cf_variants": CF_VARIANTS})
 
 
 def ablations(seeds=SEEDS, profile="paper"):
@@ -156,12 +165,13 @@ BUILDERS = {"invariants": invariants, "collapse": collapse, "context_probe": con
 # (experiment, figure function, number of axes)
 FIGURES = [("invariants", "fig_s1_invariants", 5), ("collapse", "fig_s2_collapse", 1),
            ("context_probe", "fig4_context_probe", 1), ("blind_rollout", "fig3_blind_rollout", 2),
-           ("action_binding", "fig2_action_binding", 3), ("action_binding", "fig_ratio_curves", 1),
+           ("action_binding", "fig2_action_binding", 3), ("action_binding", "fig_ratio_curves", 2),
            ("ablations", "fig_s3_ablations", 3)]
 TABLES = [("invariants", "table_s1_invariants"), ("collapse", "table_collapse"),
           ("collapse", "table_s1_anticollapse"), ("context_probe", "table_context_probe"),
           ("blind_rollout", "table3_delta_r2"), ("blind_rollout", "table_blind_r2"),
           ("action_binding", "table1_action_controls"), ("action_binding", "table2_indicator"),
+          ("action_binding", "table_indicator_all"),
           ("action_binding", "table_indicator_diagnostics"), ("action_binding", "table_target_latents"),
           ("action_binding", "table_task_diagnostics"), ("ablations", "table_s2_lstm_cf_tuning"),
           ("ablations", "table_s3_supervised_control"), ("ablations", "table_full_state")]
@@ -220,13 +230,35 @@ def test_delta_r2_table_reads_string_horizons():
 
 
 def test_optional_protocols_come_and_go():
-    for protos in [("counterfactual", "teacher"), ("teacher", "counterfactual", "teacher_frozen_h1", "odd")]:
+    for protos in [("counterfactual", "teacher"), ("teacher", "counterfactual", "teacher_frozen_h1", "odd"),
+                   ("counterfactual",)]:
         data = action_binding(protocols=protos)
         fig = figures.fig2_action_binding(data)
-        assert [t.get_text() for t in fig.axes[0].get_yticklabels()][0] == "teacher-forced"
-        assert figures.protocols(data)[0] == "teacher"
+        ticks = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+        assert ticks[0] == ("teacher-forced" if "teacher" in protos else "counterfactual")
+        assert len(ticks) == len(protos)
         figures.fig_ratio_curves(data)
         assert "‖H1‖/‖H0‖" in report.action_ratio(data)
+
+
+def test_protocol_labels_say_what_a_variant_changes():
+    data = action_binding()
+    assert figures.protocol_label(data, "teacher_small_h1", ", ") == "teacher-forced, H1 init 0.0003, wd 0.001"
+    assert figures.protocol_label(data, "teacher_online_future", ", ") == "teacher-forced, online sees future"
+    assert figures.protocol_label(data, "cf_lr1e-3", ", ") == "counterfactual, lr 0.001 (1 seed)"
+    assert figures.protocols(data) == ["teacher", "teacher_small_h1", "teacher_online_future", "counterfactual",
+                                       "cf_lr1e-3", "cf_mlp_head"]
+    assert figures.label("uwm_teacher_small_h1") == "UWM-TF (small H1)"
+    assert figures.label("lstm_cf_matched") == "LSTM-CF (matched)"
+
+
+def test_table2_keeps_the_paper_comparison_all_models_elsewhere():
+    data = action_binding()
+    header, _ = figures.table2_indicator(data)
+    assert header == ["condition", "UWM-CF", "LSTM-CF", "LSTM-CF (matched)", "UWM-TF"]
+    _, rows = figures.table_indicator_all(data)
+    assert len(rows) == len({r["model"] for r in data["indicator"]})
+    assert rows[-1][1] == "3" and "±" in rows[-1][2]  # uwm_teacher_small_h1: every seed
 
 
 def test_missing_optional_keys_show_as_dash():

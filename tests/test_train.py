@@ -78,3 +78,14 @@ def test_bad_config_is_rejected(kw, msg):
 def test_divergence_stops_without_record(tmp_path):
     with pytest.raises(T.TrainingDiverged, match="no record"):
         T.train(_cfg(model="lstm", lr=1e30, steps=30), quiet=True)
+
+
+def test_dask_cluster_runs_equal_serial(tmp_path):
+    """The same run list on a Dask cluster (joblib's Dask backend) gives the same records."""
+    distributed = pytest.importorskip("dask.distributed")
+    cfgs = [_cfg(model="lstm", seed=s, steps=6) for s in (5, 6)]
+    serial = [r["loss_curve"] for _, r in T.train_many(cfgs, jobs=1, cache=tmp_path / "a")]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = T.train_many(cfgs, cache=tmp_path / "b", scheduler=cluster.scheduler_address)
+    assert serial == [r["loss_curve"] for _, r in remote]

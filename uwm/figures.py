@@ -265,6 +265,20 @@ def _log_axis(ax, which, lo, hi):
     axis.set_minor_formatter(NullFormatter())
 
 
+def _plain_log_labels(axis):
+    """Plain numbers on a log axis: decades, and 2 and 5 times them as minor labels."""
+    from matplotlib.ticker import FuncFormatter
+
+    def fmt(v, _pos, minor=False):
+        if v <= 0:
+            return ""
+        mant = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
+        return f"{v:g}" if (mant in (2.0, 5.0) if minor else True) else ""
+
+    axis.set_major_formatter(FuncFormatter(fmt))
+    axis.set_minor_formatter(FuncFormatter(lambda v, p: fmt(v, p, minor=True)))
+
+
 def _categorical(ax, labels, rotation=0):
     ax.set_xticks(range(len(labels)))
     ax.set_xticklabels(labels, rotation=rotation, ha="right" if rotation else "center")
@@ -772,7 +786,7 @@ def fig2_action_binding(data: dict) -> Figure:
         c.axhline(maj, color="black", ls="--", lw=0.8, label="majority class")
     c.axvline(0.5, color=style.COLORS["baseline"], ls=":", lw=0.6)
     _categorical(c, [cond_label(k) for k in columns], rotation=35)
-    c.set_ylim(0, 1.2)  # headroom for the legend
+    c.set_ylim(0, 1.3)  # headroom for the legend
     c.set_yticks(np.linspace(0, 1, 6))
     K = _get(data, "config", "counterfactual", "env", "horizon", default="K")
     c.set_ylabel(f"accuracy on 1[v(t+{K}) > 0]")
@@ -800,10 +814,11 @@ def fig_ratio_curves(data: dict) -> Figure:
                     ax.plot(curve[:, 0], curve[:, 1], color=col, ls=ls, marker="o", ms=2, lw=0.9, alpha=0.85)
             handles.append(Line2D([], [], color=col, lw=1.2, marker="o", ms=2))
         ax.set_yscale("log")
+        _plain_log_labels(ax.yaxis)
         ax.set_xlabel("training step")
         if j == 0:
             ax.set_ylabel("‖H₁‖ / ‖H₀‖")
-        _panel(ax, "AB"[j] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
+        _panel(ax, "ABCDEFGH"[j % 8] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
         ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="best", fontsize=5)
     fig.legend([Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))],
                [f"seed {s}" for s in seeds], loc="outside lower center", ncols=len(seeds), fontsize=5.5)
@@ -1020,6 +1035,7 @@ def fig_s3_ablations(data: dict) -> Figure:
     symlog = _symlog_if_wide(c, [r.get(key) for rs in fs.values() for r in rs for key in keys])
     _categorical(c, [label(m).replace(" h", "\nh") for m in models])
     c.set_ylabel("full-state probe mean R²" + (" (symlog)" if symlog else ""))
+    c.set_ylim(top=1.6)  # R² ≤ 1: room for the legend only
     c.legend([Patch(facecolor="grey", alpha=0.4), Patch(facecolor="white", edgecolor="grey", hatch="///")],
              ["target latents", "blind rollout"], loc="best", fontsize=5.5)
     _panel(c, "C", "full-state probe")

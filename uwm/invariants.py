@@ -20,31 +20,43 @@ REQUIRED = ("rows", "config", "steps")
 N_STEPS = 30
 
 
+def _measured(rho):
+    """The state handed to the invariants, in complex128: the rollout runs in its own dtype,
+    but eigenvalues, purity and entropy are computed in double so that the drift measures the
+    rollout's rounding, not that of a complex64 eigensolver."""
+    return rho.to(torch.complex128)
+
+
 def _trajectory(model, rho0, actions, dtype) -> dict:
-    """Per-step invariants of ρ_k = U(a_{k−1})⋯U(a_0) ρ_0 (⋯)† in `dtype`."""
+    """Per-step invariants of ρ_k = U(a_{k−1})⋯U(a_0) ρ_0 (⋯)†, the rollout run in `dtype`."""
     H = model.predictor.hamiltonians().detach().to(dtype)
     U = dm.unitary(H, model.cfg.dt, upcast=dtype == torch.complex64)  # exact in either dtype
     rho = rho0.to(dtype)
-    lam0 = dm.spectrum(rho)
-    p0, s0 = dm.purity(rho), dm.von_neumann_entropy(rho)
-    rs0 = dm.partial_trace_env(rho)
+    rho = rho / dm.trace(rho).real[..., None, None].to(dtype)  # renormalise after the cast
+    start = _measured(rho)
+    lam0 = dm.spectrum(start)
+    p0, s0 = dm.purity(start), dm.von_neumann_entropy(start)
+    rs0 = dm.partial_trace_env(start)
     out = {k: [] for k in ("spectrum_drift", "purity", "entropy", "purity_drift", "entropy_drift",
                            "hs_from_start", "reduced_purity", "reduced_entropy",
-                           "reduced_hs_from_start", "trace_error", "min_eigenvalue")}
+                           "reduced_hs_from_start", "trace_error", "min_eigenvalue",
+                           "largest_eigenvalue")}
     for k in range(N_STEPS + 1):
         if k:
             Uk = U[torch.from_numpy(actions[:, k - 1])]
-            rho = Uk @ rho @ Uk.mH
-        rs = dm.partial_trace_env(rho)
-        lam = dm.spectrum(rho)
-        row = {"spectrum_drift": (lam - lam0).abs().amax(-1), "purity": dm.purity(rho),
-               "entropy": dm.von_neumann_entropy(rho),
-               "purity_drift": (dm.purity(rho) - p0).abs(),
-               "entropy_drift": (dm.von_neumann_entropy(rho) - s0).abs(),
-               "hs_from_start": dm.hs_distance(rho, rho0.to(dtype)),
+            rho = Uk @ rho @ Uk.mH  # the rollout itself stays in `dtype`
+        r = _measured(rho)
+        rs = dm.partial_trace_env(r)
+        lam = dm.spectrum(r)
+        row = {"spectrum_drift": (lam - lam0).abs().amax(-1), "purity": dm.purity(r),
+               "entropy": dm.von_neumann_entropy(r),
+               "purity_drift": (dm.purity(r) - p0).abs(),
+               "entropy_drift": (dm.von_neumann_entropy(r) - s0).abs(),
+               "hs_from_start": dm.hs_distance(r, start),
                "reduced_purity": dm.purity(rs), "reduced_entropy": dm.von_neumann_entropy(rs),
                "reduced_hs_from_start": dm.hs_distance(rs, rs0),
-               "trace_error": (dm.trace(rho).real - 1).abs(), "min_eigenvalue": lam[..., -1]}
+               "trace_error": (dm.trace(r).real - 1).abs(), "min_eigenvalue": lam[..., -1],
+               "largest_eigenvalue": lam[..., 0]}
         for key, v in row.items():
             v = v.double().numpy()
             agg = v.min() if key == "min_eigenvalue" else (v.max() if "drift" in key or "error" in key else v.mean())

@@ -105,6 +105,8 @@ _CAPTIONS = {
                               "commutator ratio.",
     "table2_indicator": "Hidden-velocity indicator accuracy, mean ± std over {n} seeds: the readout on "
                         "target latents, then on blind rollouts under each action condition.",
+    "table_indicator_all": "Indicator accuracy of every model and protocol variant in the data (variants "
+                           "trained on fewer seeds say so in the seeds column), mean ± std over seeds.",
     "table_indicator_diagnostics": "Indicator diagnostics per model and condition: predicted-class counts "
                                    "per seed, mean |logit margin|, mean latent distance predicted ↔ "
                                    "target, true class counts and majority accuracy.",
@@ -143,12 +145,13 @@ def invariants_drift(data: dict) -> str:
                    f"{F.PAPER_DRIFT_BOUND:.1e}: {below}.")
     c64 = [r for r in data["rows"] if r.get("dtype") == "complex64"]
     if c64:
-        worst = F._finite([r.get(k) for r in c64
-                           for k in ("max_spectrum_drift", "max_purity_drift", "max_entropy_drift")]).max()
+        worst = F._finite([r.get(k) for r in c64 for k in ("max_spectrum_drift", "max_purity_drift")]).max()
+        ent = F._finite([r.get("max_entropy_drift") for r in c64]).max()
         eps = F._EPS["complex64"]
-        out.append(f"In units of float32 machine ε ({eps:.1e}), the worst complex64 drift of any "
-                   f"invariant is {worst / eps:.0f} ε; the complex128 run shows how much of it is "
-                   f"round-off rather than a non-unitary predictor.")
+        out.append(f"In units of float32 machine ε ({eps:.1e}): the worst complex64 spectrum or purity "
+                   f"drift is {worst / eps:.0f} ε, the worst entropy drift {ent / eps:.0f} ε (−λ log λ "
+                   f"amplifies the round-off of eigenvalues near zero). The complex128 rows show how "
+                   f"much of the drift is round-off rather than a non-unitary predictor.")
     return _bullets(out)
 
 
@@ -328,7 +331,7 @@ def action_indicator(data: dict) -> str:
     groups = F._groups(data.get("indicator", []), "model")
     conds = F._indicator_columns(data)[1:]
     out = []
-    for m in F._indicator_models(data):
+    for m in F._main_models(data):
         rs = groups[m]
         means = {c: _mean([F._get(r, "conditions", c, "accuracy") for r in rs]) for c in conds}
         line = (f"{F.label(m)}: " + ", ".join(f"{F.cond_label(c)} {_pm([F._get(r, 'conditions', c, 'accuracy') for r in rs])}"
@@ -345,6 +348,11 @@ def action_indicator(data: dict) -> str:
         out.append(line)
     maj = [r.get("majority_accuracy") for r in data.get("indicator", [])]
     out.append(f"Majority-class accuracy of the evaluation sets: {_pm(maj)}.")
+    rest = [m for m in F._indicator_models(data) if m not in F._main_models(data)]
+    if rest:
+        out.append("Protocol variants (table `table_indicator_all`): " + "; ".join(
+            f"{F.label(m)} correct {_pm([F._get(r, 'conditions', 'correct', 'accuracy') for r in groups[m]])}"
+            for m in rest) + ".")
     return _bullets(out)
 
 
@@ -362,7 +370,7 @@ def action_diagnostics(data: dict) -> str:
                    f"last observed token alone reaches {F._num(task.get('last_token_accuracy')):.3f}.")
     groups = F._groups(data.get("indicator", []), "model")
     conds = F._indicator_columns(data)[1:]
-    for m in F._indicator_models(data):
+    for m in F._main_models(data):
         rs = groups[m]
         margin = [F._get(r, "conditions", c, "mean_abs_margin") for r in rs for c in conds]
         dist = [F._get(r, "conditions", c, "latent_distance_to_target") for r in rs for c in conds]
