@@ -68,6 +68,17 @@ def configs(prof, seeds):
     return cf, {**teacher, **variants}, lstm, small
 
 
+def ratio_at_init(cfg) -> float:
+    """‖H1‖/‖H0‖ of the untrained model: `train.train` seeds, then builds, exactly like this.
+    (The logged ratio curve starts after the first Adam step, which moves every entry by about
+    lr and so erases any initial scale far below it.)"""
+    from .provenance import set_determinism
+    from .train import build_model
+
+    set_determinism(cfg.seed, cfg.threads)
+    return build_model(cfg).action_ratio()
+
+
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
     seeds = list(seeds or prof.seeds3)
@@ -80,6 +91,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
             model, rec = runs[cfg]
             rows.append({"model": "uwm", "protocol": name, "seed": cfg.seed,
                          "h1_h0_ratio": rec["h1_h0_ratio"], "ratio_curve": rec["ratio_curve"],
+                         "h1_h0_ratio_init": ratio_at_init(cfg),
                          "commutator_ratio": rec["commutator_ratio"],
                          "h1_init_scale": cfg.uwm.h1_init_scale, "weight_decay": cfg.weight_decay,
                          "parameters": rec["parameters"]["total"], "final_loss": rec["final_loss"]})
