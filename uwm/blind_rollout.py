@@ -30,11 +30,18 @@ VARIANTS = {"uwm": {"model": "uwm"},
             "lstm_residual": {"model": "lstm", "predictor": "residual"}}
 
 
+PASSIVE_WEIGHT_DECAY = 0.0
+"""Action-free runs train without weight decay (all three models alike): with a = 0 the action
+generator H1 receives no loss gradient, and Adam's coupled weight decay alone drives it to
+exactly zero within the 5000 steps, which leaves ‖[H0,H1]‖/(‖H0‖‖H1‖) undefined (0/0)."""
+
+
 def _config(prof, variant: str, seed: int):
     from dataclasses import replace
 
     spec = VARIANTS[variant]
-    cfg = ex.base_config(prof, model=spec["model"], target="passive", seed=seed)
+    cfg = ex.base_config(prof, model=spec["model"], target="passive", seed=seed,
+                         weight_decay=PASSIVE_WEIGHT_DECAY)
     if "predictor" in spec:
         cfg = replace(cfg, vector=replace(cfg.vector, predictor=spec["predictor"]))
     return cfg
