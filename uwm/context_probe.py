@@ -8,8 +8,6 @@ UWM vs LSTM by Welch's t-test over the five seeds.
 """
 from __future__ import annotations
 
-import numpy as np
-
 from . import experiments as ex
 from . import probes
 from .collapse import DEFAULT, ENCODERS
