@@ -62,7 +62,10 @@ def collapse(seeds=SEEDS, profile="paper"):
     rows = [_collapse_row(rng, *spec[m], model=m, seed=s, parameters=6000) for m in spec for s in seeds]
     regs = ["none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet"]
     sweep = [_collapse_row(rng, 0.95, 40, regulariser=g, seed=s) for g in regs for s in seeds]
-    return _base("collapse", seeds, profile, rows=rows, sweep=sweep,
+    rows = [{**r, "final_loss": 0.5} for r in rows]
+    lstm_protocols = [_collapse_row(rng, 0.1, 1.2, protocol=p, seed=seeds[0], overrides={"lr": 1e-3},
+                                    final_loss=1e-9) for p in ("lr_1e-3", "no_ema")]
+    return _base("collapse", seeds, profile, rows=rows, sweep=sweep, lstm_protocols=lstm_protocols,
                  rule="collapsed when probe R² < 0.05 or effective rank < 2.0",
                  config={"train": {"steps": 5000}, "encoders": list(spec), "regularisers": regs})
 
@@ -168,7 +171,8 @@ FIGURES = [("invariants", "fig_s1_invariants", 5), ("collapse", "fig_s2_collapse
            ("action_binding", "fig2_action_binding", 3), ("action_binding", "fig_ratio_curves", 2),
            ("ablations", "fig_s3_ablations", 3)]
 TABLES = [("invariants", "table_s1_invariants"), ("collapse", "table_collapse"),
-          ("collapse", "table_s1_anticollapse"), ("context_probe", "table_context_probe"),
+          ("collapse", "table_s1_anticollapse"), ("collapse", "table_lstm_protocols"),
+          ("context_probe", "table_context_probe"),
           ("blind_rollout", "table3_delta_r2"), ("blind_rollout", "table_blind_r2"),
           ("action_binding", "table1_action_controls"), ("action_binding", "table2_indicator"),
           ("action_binding", "table_indicator_all"),

@@ -23,6 +23,18 @@ DEFAULT = {"target": "teacher", "regulariser": "ema_only"}
 """The representation-learning run shared by notebooks 02 and 03 (one training, two uses)."""
 
 
+LSTM_PROTOCOLS = {
+    "l2_loss": {"loss_norm": "l2"},
+    "lr_1e-3": {"lr": 1e-3},
+    "no_ema": {"regulariser": "none"},
+    "vicreg_w1": {"regulariser": "ema_vicreg", "reg_weight": 1.0},
+    "barlow": {"regulariser": "ema_barlow"},
+}
+"""What we tried to keep the LSTM-JEPA from collapsing (first seed only): the BYOL-form
+L2-normalised loss, a larger learning rate, no EMA (τ = 0), VICReg on the encoder latent at
+weight 1, Barlow Twins. Reported in notebook 02 beside the default run."""
+
+
 def collapsed(r2: float, rank: float) -> bool:
     return r2 < R2_MIN or rank < RANK_MIN
 
@@ -44,7 +56,10 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     dash = [ex.base_config(prof, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
     sweep = [ex.base_config(prof, model="uwm", target="teacher", regulariser=r, seed=s)
              for r in REGULARISERS for s in seeds]
-    runs = dict(zip(dash + sweep, ex.train.train_many(dash + sweep, jobs)))
+    lstm = {name: ex.base_config(prof, model="lstm", seed=seeds[0], **{**DEFAULT, **o})
+            for name, o in LSTM_PROTOCOLS.items()}
+    every = dash + sweep + list(lstm.values())
+    runs = dict(zip(every, ex.train.train_many(every, jobs)))
     rows, sweep_rows = [], []
     for cfg in dash:
         model, rec = runs[cfg]
@@ -55,8 +70,15 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         d = diagnose(model, cfg.env, prof, cfg.seed)
         sweep_rows.append({"regulariser": cfg.regulariser, "seed": cfg.seed,
                            "final_loss": rec["final_loss"], **d})
+    lstm_rows = []
+    for name, cfg in lstm.items():
+        model, rec = runs[cfg]
+        lstm_rows.append({"protocol": name, "seed": cfg.seed, "overrides": LSTM_PROTOCOLS[name],
+                          "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, cfg.seed)})
     return {"config": {"train": dash[0].to_dict(), "encoders": list(ENCODERS),
+                       "lstm_protocols": LSTM_PROTOCOLS,
                        "regularisers": list(REGULARISERS), "n_train": prof.n_train,
                        "n_eval": prof.n_eval, "probe": probes.PROBE_SETTINGS["regression"],
                        "probe_target": "v_t (hidden velocity at the last context step)"},
-            "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows}
+            "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows,
+            "lstm_protocols": lstm_rows}

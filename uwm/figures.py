@@ -479,6 +479,24 @@ def table_s1_anticollapse(data: dict):
     return header, rows
 
 
+def table_lstm_protocols(data: dict):
+    """The LSTM-JEPA collapse investigation: each protocol tried (first seed), beside the
+    default run of the same seed."""
+    r2_min, rank_min = collapse_thresholds(data)
+    header = ["protocol", "overrides", "seed", "probe R²", "effective rank", "final loss", "collapsed"]
+    seed0 = (data.get("seeds") or [None])[0]
+    base = [r for r in data["rows"] if r.get("model") == "lstm" and r.get("seed") == seed0]
+    rows = [["default (ema_only)", "—", str(r["seed"]), f"{r['probe_r2']:.3f}",
+             f"{r['effective_rank']:.2f}", f"{r['final_loss']:.3g}",
+             "yes" if _collapsed(r, r2_min, rank_min) else "no"] for r in base]
+    for r in data.get("lstm_protocols") or []:
+        over = ", ".join(f"{k}={v}" for k, v in (r.get("overrides") or {}).items())
+        rows.append([r["protocol"], over, str(r["seed"]), f"{r['probe_r2']:.3f}",
+                     f"{r['effective_rank']:.2f}", f"{r['final_loss']:.3g}",
+                     "yes" if _collapsed(r, r2_min, rank_min) else "no"])
+    return header, rows
+
+
 # ============================================================================ 03 context probe
 
 CONTEXT_ORDER = ("uwm", "lstm", "ortho", "gru", "mlp")
