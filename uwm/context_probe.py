@@ -35,5 +35,4 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     return {"config": {"train": cfgs[0].to_dict(), "window": WINDOW, "n_train": prof.n_train,
                        "n_eval": prof.n_eval, "probe": probes.PROBE_SETTINGS["regression"],
                        "probe_target": f"v_{{w}} (hidden velocity one step after a {WINDOW}-step window)"},
-            "seeds": seeds, "rows": rows, "welch": {"uwm_vs_lstm": welch},
-            "summary": {m: dict(zip(("mean", "std"), probes.mean_std(v))) for m, v in r2.items()}}
+            "seeds": seeds, "rows": rows, "welch": {"uwm_vs_lstm": welch}}

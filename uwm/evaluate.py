@@ -39,13 +39,6 @@ def rollout(model, state, actions, h1_scale: float = 1.0):
     return model.predict(state, _t(actions), h1_scale=h1_scale)
 
 
-@torch.no_grad()
-def projection(model, state, online: bool) -> np.ndarray:
-    """The JEPA loss space: ĥ (online branch) or h⁺ (target branch)."""
-    f = model.project_online if online else model.project_target
-    return f(state).double().numpy()
-
-
 def indicator(model, env: EnvConfig, n_train: int = 1000, n_eval: int = 500, seed: int = 0,
               conditions=("correct", "none", "shuffled_batch", "shuffled_time", "wrong")) -> dict:
     """The hidden-velocity indicator (SPEC §4 row 05).

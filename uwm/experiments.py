@@ -105,7 +105,7 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     t0 = time.perf_counter()
     payload = module.compute(prof.name, seeds, jobs)
     wall = time.perf_counter() - t0
-    used = payload.get("seeds") or payload.get("config", {}).get("seeds") or seeds or []
+    used = payload.get("seeds") or seeds or []
     out = {"experiment": name, "profile": prof.name,
            "provenance": provenance.provenance(payload.get("config", {}), used, prof.name, wall,
                                                f"python -m uwm run {name} --profile {prof.name}"),

@@ -89,12 +89,3 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "actions": "uniform random"},
             "seeds": seeds, "steps": list(range(N_STEPS + 1)), "rows": rows}
 
-
-def summary(data: dict) -> dict:
-    """Max drifts per dtype over seeds, and the paper's bound for comparison."""
-    out = {}
-    for dtype in ("complex64", "complex128"):
-        rs = [r for r in data["rows"] if r["dtype"] == dtype]
-        out[dtype] = {k: max(r[k] for r in rs) for k in
-                      ("max_spectrum_drift", "max_purity_drift", "max_entropy_drift")}
-    return out
