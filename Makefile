@@ -88,13 +88,11 @@ $(DATA)/%.json:
 
 # ---------------------------------------------------------------- retraining
 
-define newline
-
-
-endef
-
-data: $(STAMP)  ## retrain every experiment (paper profile, minutes on 2 cores), then make figures
-	$(foreach e,$(EXPERIMENTS),$(PY) -m uwm run $(e) --profile paper --out $(DATA) --jobs $(JOBS)$(newline))
+# `run all` trains the union of every experiment's runs first (longest first, JOBS at a time),
+# then evaluates each experiment from the run cache, and writes data/runs.json (what was
+# trained or reused, and the total wall time). Interrupted, it resumes from the cache.
+data: $(STAMP)  ## retrain every experiment (paper profile, on 2 cores), then make figures
+	$(PY) -m uwm run all --profile paper --out $(DATA) --jobs $(JOBS)
 	@$(MAKE) --no-print-directory figures
 
 $(EXPERIMENTS:%=data-%): data-%: $(STAMP)

@@ -132,3 +132,46 @@ def test_target_encoder_gets_no_gradient(model):
     actions = torch.zeros(2, 5, dtype=torch.long)
     h = model.project_target(model.encode(tokens, actions, target=True))
     assert not h.requires_grad
+
+
+def test_fast_filter_skips_batch_masked_steps_exactly(model):
+    """Steps masked in the whole batch take the U-only path, steps masked in some sequences the
+    U·K path: both agree with the step-by-step filter (stride-3 masks plus stray masks)."""
+    rng = np.random.default_rng(3)
+    tokens = rng.integers(0, ENV.n_bins, (6, 20))
+    tokens[:, np.arange(20) % 3 != 0] = ENV.mask_token  # masked in every sequence
+    tokens[rng.random((6, 20)) < 0.2] = ENV.mask_token  # and some only in a few
+    tokens, actions = torch.from_numpy(tokens), torch.from_numpy(rng.integers(0, N_ACTIONS, (6, 19)))
+    with torch.no_grad():
+        assert (model.encode(tokens, actions) - _reference_filter(model, tokens, actions)).abs().max() < 2e-5
+
+
+@pytest.mark.parametrize("dtype", [torch.complex64, torch.complex128])
+def test_readout_map_equals_partial_trace_features(model, dtype):
+    torch.manual_seed(0)
+    rho = dm.random_density((5,), 16, dtype=dtype)
+    ref = model.cfg.feature_scale * dm.features(dm.partial_trace_env(rho))
+    tol = 1e-6 if dtype == torch.complex64 else 1e-12
+    assert torch.allclose(model.latent(rho), ref, atol=tol)
+    assert torch.allclose(model.latent(rho.mH.mH), ref, atol=tol)  # conj views are resolved
+
+
+def test_step_operators_match_the_modules(model):
+    """The batched tables equal each module's own K(o) and U(a) (online, predictor, target)."""
+    with torch.no_grad():
+        ops = model.step_operators()
+        pairs = [(ops["encoder"][0], model.encoder.measurement_ops()),
+                 (ops["encoder"][1], model.encoder.dyn(exact=False)),
+                 (ops["predictor"], model.predictor(exact=False)),
+                 (ops["target"][0], model.target_encoder.measurement_ops()),
+                 (ops["target"][1], model.target_encoder.dyn(exact=False))]
+    for fast, ref in pairs:
+        assert torch.allclose(fast, ref, atol=1e-6)
+
+
+def test_commutator_ratio_is_zero_without_action_term():
+    torch.manual_seed(0)
+    m = UWMJEPA(UWMConfig(), ENV)
+    with torch.no_grad():
+        m.predictor.H1.theta.zero_()
+    assert m.commutator_ratio() == 0.0 and m.action_ratio() == 0.0

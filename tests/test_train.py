@@ -89,3 +89,50 @@ def test_dask_cluster_runs_equal_serial(tmp_path):
                                   dashboard_address=None) as cluster:
         remote = T.train_many(cfgs, cache=tmp_path / "b", scheduler=cluster.scheduler_address)
     assert serial == [r["loss_curve"] for _, r in remote]
+
+
+def test_ratio_curve_starts_at_the_initialisation():
+    cfg = _cfg(model="uwm")
+    _, rec = T.train(cfg, quiet=True)
+    T.provenance.set_determinism(cfg.seed, cfg.threads)
+    assert rec["ratio_curve"][0] == [0, T.build_model(cfg).action_ratio()]
+    assert [s for s, _ in rec["ratio_curve"][1:]] == [s + 1 for s, _ in rec["loss_curve"]]
+
+
+def test_random_fed_actions_are_independent_of_the_target():
+    import numpy as np
+
+    true = T.jepa_batch(_cfg(target="teacher"), np.random.default_rng(0), 400)
+    rand = T.jepa_batch(_cfg(target="teacher", fed_actions="random"), np.random.default_rng(0), 400)
+    assert torch.equal(true[3], rand[3])  # the same target sequences ...
+    assert torch.equal(true[2], true[4][:, -5:])  # ... teacher forcing feeds their actions,
+    agree = (rand[2] == rand[4][:, -5:]).float().mean().item()
+    assert 0.1 < agree < 0.3  # the random protocol agrees only by chance (1/5)
+    with pytest.raises(ValueError, match="teacher-target protocol"):
+        _cfg(target="counterfactual", fed_actions="random")
+
+
+def test_chunked_batches_cover_every_step():
+    cfg = _cfg(model="lstm", steps=T.DATA_CHUNK + 3)
+    import numpy as np
+
+    got = list(T.batches(cfg, np.random.default_rng(0)))
+    assert len(got) == cfg.steps and all(b[0].shape[0] == cfg.batch for b in got)
+
+
+def test_unloadable_cached_run_is_trained_again(tmp_path, capsys):
+    cfg = _cfg(model="lstm", steps=4)
+    T.get_or_train(cfg, tmp_path)
+    (tmp_path / T.run_key(cfg) / "model.pt").write_bytes(b"truncated")
+    _, rec = T.get_or_train(cfg, tmp_path)
+    assert "could not be loaded" in capsys.readouterr().err
+    T.load_run(tmp_path / T.run_key(cfg))  # the cache holds a good run again
+
+
+def test_train_many_says_what_it_reuses(tmp_path, capsys):
+    cfgs = [_cfg(model="lstm", seed=s, steps=4) for s in (1, 2)]
+    T.train_many(cfgs[:1], cache=tmp_path)
+    capsys.readouterr()
+    T.train_many(cfgs, cache=tmp_path)
+    err = capsys.readouterr().err
+    assert "1 of 2 runs cached; training 1" in err and err.count("trained ") == 1

@@ -30,10 +30,13 @@ TEACHER_VARIANTS = {
     "teacher": {},
     "teacher_small_h1": {"uwm": {"h1_init_scale": 0.0003}, "weight_decay": 1e-3},
     "teacher_online_future": {"online_sees_future": True},
+    "teacher_fed_random": {"fed_actions": "random"},
 }
 """Teacher-forced protocols (SPEC §8: where could the paper's 0.03 come from?): the faithful
 one; a tiny H1 initialisation (ratio ≈ 0.03 at step 0) with 100× the weight decay; and one in
-which the online encoder also reads the observed future, leaving the predictor nothing to do."""
+which the online encoder also reads the observed future, leaving the predictor nothing to do;
+and one whose predictor is fed fresh random actions, unrelated to the future the target
+encodes, so that the action term has nothing to bind to."""
 
 
 def _uwm(prof, target, seed, overrides=None):
@@ -68,15 +71,11 @@ def configs(prof, seeds):
     return cf, {**teacher, **variants}, lstm, small
 
 
-def ratio_at_init(cfg) -> float:
-    """‖H1‖/‖H0‖ of the untrained model: `train.train` seeds, then builds, exactly like this.
-    (The logged ratio curve starts after the first Adam step, which moves every entry by about
-    lr and so erases any initial scale far below it.)"""
-    from .provenance import set_determinism
-    from .train import build_model
-
-    set_determinism(cfg.seed, cfg.threads)
-    return build_model(cfg).action_ratio()
+def ratio_at_init(record: dict) -> float:
+    """‖H1‖/‖H0‖ of the untrained model: the first point of the run's ratio curve (0 updates)."""
+    step, ratio = record["ratio_curve"][0]
+    assert step == 0, "the ratio curve starts at the initialisation"
+    return ratio
 
 
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
@@ -91,7 +90,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
             model, rec = runs[cfg]
             rows.append({"model": "uwm", "protocol": name, "seed": cfg.seed,
                          "h1_h0_ratio": rec["h1_h0_ratio"], "ratio_curve": rec["ratio_curve"],
-                         "h1_h0_ratio_init": ratio_at_init(cfg),
+                         "h1_h0_ratio_init": ratio_at_init(rec),
                          "commutator_ratio": rec["commutator_ratio"],
                          "h1_init_scale": cfg.uwm.h1_init_scale, "weight_decay": cfg.weight_decay,
                          "parameters": rec["parameters"]["total"], "final_loss": rec["final_loss"]})

@@ -16,28 +16,21 @@ import numpy as np
 import torch
 
 from . import provenance
-from .train import TrainConfig, build_model, jepa_batch, jepa_loss, ema_update
+from .train import TrainConfig, build_model, jepa_batch, jepa_step, optimiser
 
 
 def _step_timer(cfg: TrainConfig, steps: int):
+    """Times `train.jepa_step`, the exact step `train.train` runs, on pre-simulated batches."""
     provenance.set_determinism(cfg.seed, 1)
     model = build_model(cfg)
-    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=cfg.lr)
+    opt = optimiser(cfg, model)
     rng = np.random.default_rng(0)
     batches = [jepa_batch(cfg, rng) for _ in range(steps)]  # data cost excluded
 
     def run() -> float:
         t0 = time.perf_counter()
-        for ctx_tok, ctx_act, fed, tgt_tok, tgt_act in batches:
-            ops = model.step_operators()
-            z_hat = model.predict(model.encode(ctx_tok, ctx_act, ops=ops), fed, ops=ops)
-            with torch.no_grad():
-                z_plus = model.encode(tgt_tok, tgt_act, target=True)
-            loss = jepa_loss(model.project_online(z_hat), model.project_target(z_plus))
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            ema_update(model, cfg.tau)
+        for batch in batches:
+            jepa_step(cfg, model, opt, batch)
         return 1e3 * (time.perf_counter() - t0) / steps
 
     return model, run

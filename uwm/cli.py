@@ -61,12 +61,20 @@ def _cmd_list(args) -> int:
 def _cmd_run(args) -> int:
     from . import experiments
 
-    if args.experiment not in experiments.REGISTRY:
+    if args.experiment != "all" and args.experiment not in experiments.REGISTRY:
         raise UsageError(f"unknown experiment {args.experiment!r}; known: "
-                         f"{', '.join(experiments.REGISTRY)}")
+                         f"{', '.join(experiments.REGISTRY)} (or all)")
     if args.jobs < 1:
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
     out = _writable_dir(args.out)
+    if args.experiment == "all":
+        path = experiments.run_all(args.profile, args.seeds, out, jobs=args.jobs,
+                                   scheduler=args.scheduler)
+        summary = json.loads(path.read_text())["summary"]
+        print(f"wrote every experiment and {path}: {summary['runs']} runs "
+              f"({summary['trained']} trained, {summary['cached']} cached), "
+              f"{summary['wall_time_s'] / 60:.1f} min")
+        return 0
     path = experiments.run_experiment(args.experiment, args.profile, args.seeds, out,
                                       jobs=args.jobs, scheduler=args.scheduler)
     print(f"wrote {path}")
@@ -126,7 +134,8 @@ def parser() -> argparse.ArgumentParser:
     ls.set_defaults(func=_cmd_list)
 
     r = sub.add_parser("run", help="run one experiment and write OUT/EXPERIMENT.json")
-    r.add_argument("experiment", help="experiment name (see `list`)")
+    r.add_argument("experiment", help="experiment name (see `list`), or all: every experiment, "
+                   "training the union of their runs first (what `make data` does)")
     r.add_argument("--profile", default="paper", choices=["paper", "smoke"], help="budget (default paper)")
     r.add_argument("--seeds", type=int, nargs="+", help="override the experiment's seeds")
     r.add_argument("--out", default="data", help="output folder (default data)")

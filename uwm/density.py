@@ -27,6 +27,7 @@ Conventions (all functions):
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
@@ -116,20 +117,40 @@ def hermitian_from_vector(theta: torch.Tensor, d: int) -> torch.Tensor:
     d(d-1)/2 real parts of the strict upper triangle (row-major, i < j), then their d(d-1)/2
     imaginary parts. The inverse is ``hermitian_to_vector``.
 
+    Computed as two products with a constant 0/±1 basis (``_hermitian_basis``): each entry is
+    one parameter plus exact zeros, so the values are those of scattering the parameters into
+    place, but forward and backward are two small matmuls instead of an index-put chain
+    (the training step builds several generators per step).
+
     **Arguments:**
     - theta: (..., d*d) real.
     - d: matrix size.
 
     **Returns:** (..., d, d) complex Hermitian.
     """
-    n_off = d * (d - 1) // 2
     if theta.shape[-1] != d * d:
         raise ValueError(f"expected last dimension {d * d}, got {theta.shape[-1]}")
-    diag, re, im = theta[..., :d], theta[..., d : d + n_off], theta[..., d + n_off :]
-    iu = torch.triu_indices(d, d, offset=1, device=theta.device)
-    upper = torch.zeros(*theta.shape[:-1], d, d, dtype=_complex_dtype(theta.dtype), device=theta.device)
-    upper[..., iu[0], iu[1]] = torch.complex(re, im)
-    return upper + dagger(upper) + torch.diag_embed(diag).to(upper.dtype)
+    B_re, B_im = _hermitian_basis(d, theta.dtype, theta.device)
+    shape = (*theta.shape[:-1], d, d)
+    return torch.complex(theta @ B_re, theta @ B_im).reshape(shape)
+
+
+@functools.lru_cache(maxsize=None)
+def _hermitian_basis(d: int, dtype: torch.dtype, device) -> tuple[torch.Tensor, torch.Tensor]:
+    """(d^2, d^2) real maps theta -> Re H, Im H (flattened row-major) of ``hermitian_from_vector``."""
+    n_off = d * (d - 1) // 2
+    iu = torch.triu_indices(d, d, offset=1)
+    flat_u, flat_l = iu[0] * d + iu[1], iu[1] * d + iu[0]  # (i, j) and its mirror (j, i)
+    B_re = torch.zeros(d * d, d * d, dtype=dtype, device=device)
+    B_im = torch.zeros(d * d, d * d, dtype=dtype, device=device)
+    k = torch.arange(d)
+    B_re[k, k * d + k] = 1.0
+    rows = torch.arange(n_off)
+    B_re[d + rows, flat_u] = 1.0
+    B_re[d + rows, flat_l] = 1.0
+    B_im[d + n_off + rows, flat_u] = 1.0
+    B_im[d + n_off + rows, flat_l] = -1.0
+    return B_re, B_im
 
 
 def hermitian_to_vector(H: torch.Tensor) -> torch.Tensor:
@@ -189,12 +210,16 @@ class _ExpmHermitian(torch.autograd.Function):
     """exp(c·H) for Hermitian H and a complex scalar c, through eigh, with the Daleckii–Krein
     backward: for f(H) = V f(Λ) V†, ∂L/∂H = V (conj(Γ) ∘ (V† G V)) V† with
     Γ_ij = (f(λ_i) − f(λ_j)) / (λ_i − λ_j), and f'(λ) where the two are (nearly) equal. It never
-    differentiates the eigenvectors themselves, so their phase freedom cannot upset it."""
+    differentiates the eigenvectors themselves, so their phase freedom cannot upset it.
+
+    With ``shift``, f(λ) = exp(c(λ − λ_max)): the exponential of H − λ_max I with λ_max treated
+    as a constant (no gradient through it), from the same eigendecomposition."""
 
     @staticmethod
-    def forward(ctx, H, c):
+    def forward(ctx, H, c, shift):
         lam, V = torch.linalg.eigh(H)
-        f = torch.exp(c * lam.to(H.dtype))  # (..., d)
+        mu = lam - lam.amax(-1, keepdim=True) if shift else lam
+        f = torch.exp(c * mu.to(H.dtype))  # (..., d)
         ctx.save_for_backward(lam, V, f)
         ctx.c = c
         return (V * f[..., None, :]) @ V.mH
@@ -205,18 +230,20 @@ class _ExpmHermitian(torch.autograd.Function):
         c = ctx.c
         dl = lam[..., :, None] - lam[..., None, :]
         close = dl.abs() < 1e-6 * (1 + lam.abs().amax(-1, keepdim=True)[..., None])
-        mid = 0.5 * (lam[..., :, None] + lam[..., None, :])
-        safe = torch.where(close, torch.ones_like(dl), dl)
-        gamma = torch.where(close, c * torch.exp(c * mid.to(f.dtype)),
-                            (f[..., :, None] - f[..., None, :]) / safe.to(f.dtype))
-        return V @ (gamma.conj() * (V.mH @ G @ V)) @ V.mH, None
+        # f'(λ_i) = c·f(λ_i) where λ_i ≈ λ_j (the error is O(|λ_i − λ_j|) < 1e-6 relative)
+        gamma = torch.where(close, c * f[..., :, None],
+                            (f[..., :, None] - f[..., None, :]) / torch.where(close, 1.0, dl))
+        return V @ (gamma.conj() * (V.mH @ G @ V)) @ V.mH, None, None
 
 
-def expm_hermitian(H: torch.Tensor, c: complex = 1.0) -> torch.Tensor:
+def expm_hermitian(H: torch.Tensor, c: complex = 1.0, shift: bool = False) -> torch.Tensor:
     """exp(c·H) of a Hermitian H (..., d, d) for a scalar c, via eigh (fast and exactly
     unitary for imaginary c). The models' training path uses it; it is tested against
-    ``torch.linalg.matrix_exp`` and ``scipy.linalg.expm`` in ``tests/test_density.py``."""
-    return _ExpmHermitian.apply(H, complex(c))
+    ``torch.linalg.matrix_exp`` and ``scipy.linalg.expm`` in ``tests/test_density.py``.
+
+    ``shift=True`` returns exp(c·(H − λ_max(H) I)) with λ_max held constant in the gradient:
+    for real c > 0 the largest eigenvalue of the result is 1 (the measurement operators' scale)."""
+    return _ExpmHermitian.apply(H, complex(c), bool(shift))
 
 
 def lift(K: torch.Tensor, d_env: int = D_ENV) -> torch.Tensor:

@@ -7,6 +7,7 @@ adds the provenance block and writes the file atomically.
 from __future__ import annotations
 
 import importlib
+import json
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -73,13 +74,16 @@ class Experiment:
     """one line for `python -m uwm list`"""
     module: str
     """the module holding `compute` and `REQUIRED`"""
+    trains: bool = True
+    """whether `compute` trains models (through one `train.train_many` call)"""
 
     def load_module(self):
         return importlib.import_module(f"uwm.{self.module}")
 
 
 REGISTRY = {e.name: e for e in [
-    Experiment("theorem", "00_theorem_check", "Theorem S1 / Corollary S2 checked numerically over U(d)", "theorem"),
+    Experiment("theorem", "00_theorem_check", "Theorem S1 / Corollary S2 checked numerically over U(d)", "theorem",
+               trains=False),
     Experiment("invariants", "01_invariants", "30-step blind rollout of a trained predictor: spectral invariants", "invariants"),
     Experiment("collapse", "02_collapse", "collapse dashboard (5 encoders) and the anti-collapse sweep on UWM", "collapse"),
     Experiment("context_probe", "03_context_probe", "held-out linear probe of frozen encoders, 5 seeds, Welch test", "context_probe"),
@@ -112,6 +116,72 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
            **payload}
     path = Path(out_dir) / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
+    provenance.atomic_write_json(path, out)
+    return path
+
+
+class _Planned(Exception):
+    """Carries the configs an experiment asked `train.train_many` for (see `planned_runs`)."""
+
+
+def planned_runs(name: str, profile: str = "paper", seeds=None) -> list:
+    """Every training config experiment `name` uses, without training or evaluating anything.
+
+    Each `compute` asks `train.train_many` for all its runs at once, before any evaluation;
+    intercepting that one call gives exactly the list `compute` would train, with no second
+    copy of each experiment's config logic to drift out of step."""
+    if not REGISTRY[name].trains:
+        return []
+    module = REGISTRY[name].load_module()
+
+    def record(cfgs, *args, **kwargs):
+        raise _Planned(list(cfgs))
+
+    original, train.train_many = train.train_many, record
+    try:
+        module.compute(get_profile(profile).name, list(seeds) if seeds else None, 1)
+    except _Planned as planned:
+        return planned.args[0]
+    finally:
+        train.train_many = original
+    raise RuntimeError(f"experiment {name!r} finished without asking train.train_many for its runs")
+
+
+def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 1,
+            scheduler: str | None = None) -> Path:
+    """`make data`: plan every experiment's runs, train the union once (longest first, so both
+    cores stay busy to the end), then run each experiment from the run cache. Writes
+    `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
+    training time, and the total wall time of the whole reproduction."""
+    t0 = time.perf_counter()
+    plans = {name: planned_runs(name, profile, seeds) for name in REGISTRY}
+    union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
+    cached = {train.run_key(c) for c in union if train.is_cached(c)}
+    train.train_many(union, jobs=jobs, scheduler=scheduler)
+    t_train = time.perf_counter() - t0
+    walls = {}
+    for name in REGISTRY:
+        t1 = time.perf_counter()
+        run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
+        walls[name] = time.perf_counter() - t1
+    wall = time.perf_counter() - t0
+    rows = []
+    for c in union:
+        rec = json.loads((train.cache_dir() / train.run_key(c) / "record.json").read_text())
+        rows.append({"key": train.run_key(c), "model": c.model, "target": c.target,
+                     "regulariser": c.regulariser, "seed": c.seed, "steps": c.steps,
+                     "cached": train.run_key(c) in cached, "wall_time_s": rec["wall_time_s"],
+                     "used_by": [n for n, cfgs in plans.items() if c in cfgs]})
+    out = {"experiment": "runs", "profile": get_profile(profile).name,
+           "provenance": provenance.provenance({"jobs": jobs, "scheduler": scheduler}, seeds or [],
+                                               get_profile(profile).name, wall,
+                                               f"python -m uwm run all --profile {profile} --jobs {jobs}"),
+           "summary": {"runs": len(union), "trained": len(union) - len(cached), "cached": len(cached),
+                       "wall_time_s": wall, "training_wall_time_s": t_train,
+                       "experiment_wall_time_s": walls,
+                       "training_time_s_summed": sum(r["wall_time_s"] for r in rows)},
+           "rows": rows}
+    path = Path(out_dir) / "runs.json"
     provenance.atomic_write_json(path, out)
     return path
 

@@ -136,7 +136,8 @@ def _seeds(data) -> list:
 
 
 VARIANTS = {"small_h1": "small H1", "online_future": "online sees future", "large_init": "large init",
-            "mlp_head": "MLP head", "lr1e-3": "lr 1e-3", "lr3e-4": "lr 3e-4", "matched": "matched"}
+            "mlp_head": "MLP head", "lr1e-3": "lr 1e-3", "lr3e-4": "lr 3e-4", "matched": "matched",
+            "fed_random": "fed random actions"}
 """Display names of protocol / model suffixes (uwm_cf_large_init → "UWM-CF (large init)")."""
 
 
@@ -670,7 +671,7 @@ def protocols(data: dict) -> list:
 
 
 _OVERRIDE_NAMES = {"h1_init_scale": "H1 init", "h0_init_scale": "H0 init", "weight_decay": "wd", "lr": "lr",
-                   "online_sees_future": "online sees future", "head": "head"}
+                   "online_sees_future": "online sees future", "head": "head", "fed_actions": "fed actions"}
 
 
 def _overrides(data, p) -> dict:

@@ -20,6 +20,7 @@ checks this against the step-by-step filter of `uwm.density`.
 from __future__ import annotations
 
 import copy
+import functools
 from dataclasses import dataclass
 
 import torch
@@ -78,13 +79,33 @@ def _chain(G: torch.Tensor) -> torch.Tensor:
     """Ordered product G[..., T−1, :, :] ⋯ G[..., 0, :, :] by a balanced tree of batched matmuls.
 
     No rescaling is needed: every factor has spectral norm ≤ 1 (unitaries, and K(o) normalised
-    to largest eigenvalue 1), so products cannot overflow."""
+    to largest eigenvalue 1), so products cannot overflow. Pairs are taken with `unbind` of a
+    reshaped view and an odd last factor is split off and carried up a level: both have cheap
+    backwards (a stack, a cat), where strided slices would zero-fill a gradient per level."""
     while G.shape[-3] > 1:
-        if G.shape[-3] % 2:
-            eye = torch.eye(G.shape[-1], dtype=G.dtype).expand(*G.shape[:-3], 1, *G.shape[-2:])
-            G = torch.cat([G, eye], -3)
-        G = G[..., 1::2, :, :] @ G[..., 0::2, :, :]  # later @ earlier
+        n = G.shape[-3]
+        rest = None
+        if n % 2:
+            G, rest = torch.split(G, [n - 1, 1], dim=-3)
+        early, late = G.reshape(*G.shape[:-3], (n // 2), 2, *G.shape[-2:]).unbind(-3)
+        G = late @ early  # later @ earlier
+        if rest is not None:
+            G = torch.cat([G, rest], -3)
     return G[..., 0, :, :]
+
+
+@functools.lru_cache(maxsize=None)
+def readout_map(d_sys: int, d_env: int, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
+    """(2D², d_sys² − 1) matrix M and offset b with features(Tr_env ρ) = view_as_real(ρ)·M + b,
+    built by applying `uwm.density`'s reference maps to every real coordinate of a D×D matrix
+    (so it is exact by construction; `tests/test_model.py` checks it against them)."""
+    D = d_sys * d_env
+    cdtype = torch.complex128 if dtype == torch.float64 else torch.complex64
+    zero = torch.zeros(1, D, D, dtype=cdtype)
+    offset = dm.features(dm.partial_trace_env(zero, d_env))[0]  # the affine part (−1/d on the diagonal)
+    basis = torch.view_as_complex(torch.eye(2 * D * D, dtype=dtype).reshape(-1, D, D, 2).contiguous())
+    M = dm.features(dm.partial_trace_env(basis, d_env)) - offset
+    return M.contiguous(), offset
 
 
 class Generator(nn.Module):
@@ -124,6 +145,11 @@ class ActionUnitary(nn.Module):
             return dm.unitary(self.hamiltonians(h1_scale), self.dt, upcast=True)
         return dm.expm_hermitian(self.hamiltonians(h1_scale), -1j * self.dt)
 
+    def thetas(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """The real parameter vectors of H0 and H1 (zeros for H1 without an action term)."""
+        t0 = self.H0.theta
+        return t0, (self.H1.theta if self.H1 is not None else torch.zeros_like(t0))
+
     def ratio(self) -> float:
         """‖H1‖_F / ‖H0‖_F, the paper's action-term size."""
         if self.H1 is None:
@@ -147,10 +173,11 @@ class UWMEncoder(nn.Module):
 
         K(o) = exp(A_o − λ_max(A_o)): the filter is invariant to the scale of K, so the shift
         (detached) changes nothing but bounds every product by 1."""
-        A = self.A()  # (16 bins, 8, 8) Hermitian
-        shift = torch.linalg.eigvalsh(A).amax(-1).detach()
-        eye = torch.eye(self.cfg.d_sys, dtype=A.dtype)
-        K = dm.expm_hermitian(A - shift[:, None, None] * eye)
+        return self.lift_measurements(dm.expm_hermitian(self.A(), shift=True))
+
+    def lift_measurements(self, K: torch.Tensor) -> torch.Tensor:
+        """(bins, 8, 8) K(o) → (vocab, 16, 16) K(o) ⊗ I_env, with the mask token's identity."""
+        eye = torch.eye(self.cfg.d_sys, dtype=K.dtype)
         return dm.lift(torch.cat([K, eye[None]], 0), self.cfg.d_env)
 
     def ops(self, exact: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
@@ -158,10 +185,17 @@ class UWMEncoder(nn.Module):
         return self.measurement_ops(), self.dyn(exact=exact)
 
     def step_ops(self, tokens, actions, ops=None) -> torch.Tensor:
-        """(B, T, 16, 16): M_j = U(a_j) K(o_j) for j < T−1 and M_{T−1} = K(o_{T−1})."""
+        """(B, T, 16, 16): M_j = U(a_j) K(o_j) for j < T−1 and M_{T−1} = K(o_{T−1}).
+
+        A step masked in the whole batch has K = I, so its factor is U(a_j) alone: with the
+        observation stride 3 this skips two thirds of the products."""
         K, U = ops if ops is not None else self.ops()
-        K, U = K[tokens], U[actions]  # (B, T, 16, 16), (B, T−1, 16, 16)
-        return torch.cat([U @ K[:, :-1], K[:, -1:]], 1)
+        # steps j < T−1 that measure in at least one sequence; elsewhere K(o_j) = I
+        seen = torch.nonzero((tokens[:, :-1] != self.mask_token).any(0)).flatten()
+        M = U[actions]  # (B, T−1, 16, 16)
+        if len(seen):
+            M = M.index_copy(1, seen, M[:, seen] @ K[tokens[:, seen]])
+        return torch.cat([M, K[tokens[:, -1:]]], 1)
 
     def forward(self, tokens, actions, ops=None) -> torch.Tensor:
         A = _chain(self.step_ops(tokens, actions, ops))  # (B, 16, 16)
@@ -224,15 +258,26 @@ class UWMJEPA(nn.Module):
 
     # -- the JEPA interface shared with the vector baselines (uwm.baselines) ------------------
     def step_operators(self) -> dict:
-        """Once per optimisation step: the encoder's K(o) and U_enc(a) tables and the
-        predictor's five U(a), the latter two from one batched matrix exponential."""
-        H = torch.cat([self.encoder.dyn.hamiltonians(), self.predictor.hamiltonians()], 0)
-        U = dm.expm_hermitian(H, -1j * self.cfg.dt)  # (10, 16, 16) unitary
-        return {"encoder": (self.encoder.measurement_ops(), U[:5]), "predictor": U[5:]}
+        """Once per optimisation step: the K(o) and U_enc(a) tables of the online and of the
+        target encoder, and the predictor's five U(a). All six 16×16 generators are built in one
+        call and all fifteen U(a) come from one batched eigendecomposition (likewise the 2 × 16
+        K(o)); the target's share gets no gradient (its parameters do not require one)."""
+        enc, tgt = self.encoder, self.target_encoder
+        dyns = (enc.dyn, self.predictor, tgt.dyn)
+        d = self.predictor.H0.d
+        theta = torch.stack([t for u in dyns for t in u.thetas()])  # (6, d²): H0, H1 per unitary
+        H01 = dm.hermitian_from_vector(theta, d).reshape(len(dyns), 2, d, d)
+        a = self.predictor.a.to(H01.real.dtype)[None, :, None, None]
+        H = H01[:, :1] + a * H01[:, 1:]  # (3, 5, d, d): H0 + a·H1
+        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * self.cfg.dt).split(len(ACTIONS))
+        A = dm.hermitian_from_vector(torch.cat([enc.A.theta, tgt.A.theta], 0), enc.A.d)
+        K = dm.expm_hermitian(A, shift=True).chunk(2)  # 2 × (bins, 8, 8)
+        return {"encoder": (enc.lift_measurements(K[0]), U[0]), "predictor": U[1],
+                "target": (tgt.lift_measurements(K[1].detach()), U[2].detach())}
 
     def encode(self, tokens, actions, target: bool = False, ops=None) -> torch.Tensor:
         if target:
-            return self.target_encoder(tokens, actions)
+            return self.target_encoder(tokens, actions, None if ops is None else ops["target"])
         return self.encoder(tokens, actions, None if ops is None else ops["encoder"])
 
     def predict(self, rho, actions, h1_scale: float = 1.0, ops=None) -> torch.Tensor:
@@ -251,8 +296,11 @@ class UWMJEPA(nn.Module):
         return out
 
     def latent(self, rho) -> torch.Tensor:
-        """(B, 63) real features of Tr_env ρ: what the probes and g_φ read."""
-        return self.cfg.feature_scale * dm.features(dm.partial_trace_env(rho, self.cfg.d_env))
+        """(B, 63) real features of Tr_env ρ: what the probes and g_φ read. Partial trace and
+        feature map are linear (affine), so they run as one real matmul (`readout_map`)."""
+        M, offset = readout_map(self.cfg.d_sys, self.cfg.d_env, rho.real.dtype)
+        flat = torch.view_as_real(rho.resolve_conj()).reshape(*rho.shape[:-2], -1)
+        return self.cfg.feature_scale * (flat @ M + offset)
 
     def project_online(self, rho) -> torch.Tensor:
         return self.head(self.latent(rho))
@@ -269,5 +317,10 @@ class UWMJEPA(nn.Module):
         return self.predictor.ratio()
 
     def commutator_ratio(self) -> float:
+        """‖[H0, H1]‖/(‖H0‖‖H1‖), or 0 when H1 = 0 (a vanished action term commutes trivially;
+        the ratio's 0/0 would otherwise be NaN, which JSON cannot hold)."""
         with torch.no_grad():
-            return float(dm.commutator_ratio(self.predictor.H0(), self.predictor.H1()))
+            H0, H1 = self.predictor.H0(), self.predictor.H1()
+            if float(torch.linalg.matrix_norm(H1)) == 0.0:
+                return 0.0
+            return float(dm.commutator_ratio(H0, H1))

@@ -76,6 +76,11 @@ class TrainConfig:
     online_sees_future: bool = False
     """teacher-forcing variant: the online encoder also reads o≤t+k (the target's input), so the
     predictor has nothing left to predict (a candidate explanation of the paper's inert H1)"""
+    fed_actions: str = "true"
+    """true: the predictor is fed the actions that produced the target | random: fresh uniform
+    actions drawn independently of the target (teacher target only): a protocol in which the
+    fed actions carry no information about the future, so the action term has nothing to
+    learn (another candidate explanation of the paper's inert H1)"""
     loss_norm: str = "none"
     """none: ‖ĥ − sg[h⁺]‖² as the paper writes it | l2: the same on L2-normalised ĥ and h⁺
     (BYOL's form) (choose)"""
@@ -103,6 +108,10 @@ class TrainConfig:
             (self.lr > 0, f"lr must be positive, got {self.lr}"),
             (self.horizon > 0, f"horizon must be positive, got {self.horizon}"),
             (self.loss_norm in ("none", "l2"), f"unknown loss_norm {self.loss_norm!r}; choose none or l2"),
+            (self.fed_actions in ("true", "random"),
+             f"unknown fed_actions {self.fed_actions!r}; choose true or random"),
+            (self.fed_actions == "true" or self.target == "teacher",
+             "fed_actions 'random' is a teacher-target protocol"),
             ((self.model == "supervised") == (self.target == "label"),
              "the supervised control trains on target 'label', and only it does"),
         ]
@@ -186,37 +195,96 @@ def jepa_loss(h_hat, h_plus, norm: str = "none"):
     return ((h_hat - h_plus) ** 2).sum(-1).mean()
 
 
-def jepa_batch(cfg: TrainConfig, rng: np.random.Generator):
-    """Tensors for one JEPA step: online context, fed actions, target sequence, and the batch.
+DATA_CHUNK = 250
+"""Training batches are simulated this many steps at a time (one vectorised call instead of
+one per step); the chunk fixes the order of draws from the run's generator, so changing it
+changes every number."""
+
+
+def jepa_batch(cfg: TrainConfig, rng: np.random.Generator, n: int | None = None):
+    """Tensors for JEPA steps: online context, fed actions, target sequence (n examples,
+    default one batch).
 
     teacher: the target encoder reads the observed future, the predictor the true actions.
-    counterfactual: fresh ã per batch; the target reads o≤t ‖ Sim(s_t, ã), the predictor ã.
+    counterfactual: fresh ã per example; the target reads o≤t ‖ Sim(s_t, ã), the predictor ã.
     passive: the spring runs with a = 0; the predictor is fed zero actions."""
-    e, k = cfg.env, cfg.horizon
+    e, k, n = cfg.env, cfg.horizon, n or cfg.batch
     t = e.t_now
     if cfg.target == "counterfactual":
-        b = trajectories(e, cfg.batch, t + 1, rng)
-        fed = sample_actions(rng, (cfg.batch, k))
+        b = trajectories(e, n, t + 1, rng)
+        fed = sample_actions(rng, (n, k))
         full = counterfactual(e, b, t, fed, rng)
     else:
-        full = trajectories(e, cfg.batch, t + k + 1, rng, passive=cfg.target == "passive")
+        full = trajectories(e, n, t + k + 1, rng, passive=cfg.target == "passive")
         fed = full.actions[:, t : t + k]
+        if cfg.fed_actions == "random":  # independent of the future the target encodes
+            fed = sample_actions(rng, fed.shape)
     T = torch.from_numpy
     return (T(full.tokens[:, : t + 1]), T(full.actions[:, :t]), T(np.ascontiguousarray(fed)),
             T(full.tokens[:, : t + k + 1]), T(full.actions[:, : t + k]))
 
 
+def batches(cfg: TrainConfig, rng: np.random.Generator, make=None):
+    """The run's `cfg.steps` training batches, simulated `DATA_CHUNK` steps at a time."""
+    make = make or jepa_batch
+    for start in range(0, cfg.steps, DATA_CHUNK):
+        n = min(DATA_CHUNK, cfg.steps - start)
+        chunk = make(cfg, rng, n * cfg.batch)
+        for i in range(n):
+            yield tuple(x[i * cfg.batch : (i + 1) * cfg.batch] for x in chunk)
+
+
 def ema_update(model, tau: float):
-    """ξ ← τξ + (1−τ)θ for every (online, target) pair of the model."""
+    """ξ ← τξ + (1−τ)θ for every (online, target) pair of the model (one fused lerp)."""
     with torch.no_grad():
+        targets, onlines = [], []
         for online, target in model.target_modules():
-            for p, q in zip(online.parameters(), target.parameters()):
-                q.mul_(tau).add_(p.detach(), alpha=1 - tau)
+            targets += list(target.parameters())
+            onlines += list(online.parameters())
+        torch._foreach_lerp_(targets, onlines, 1 - tau)
+
+
+def optimiser(cfg: TrainConfig, model) -> torch.optim.Adam:
+    """Adam with the run's lr and (coupled, L2) weight decay; `foreach` fuses the per-tensor
+    updates (the CPU default loops over tensors in Python)."""
+    return torch.optim.Adam([p for p in model.parameters() if p.requires_grad],
+                            lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
 
 
 def _progress(cfg: TrainConfig, quiet: bool):
-    return tqdm(range(cfg.steps), desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
+    return tqdm(total=cfg.steps, desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
                 file=sys.stderr, disable=quiet or None, leave=False, mininterval=1.0)
+
+
+def jepa_step(cfg: TrainConfig, model, opt, batch) -> torch.Tensor:
+    """One optimisation step of the paper's algorithm; returns the (detached) loss."""
+    ctx_tok, ctx_act, fed, tgt_tok, tgt_act = batch
+    # Step 0. the operator tables (K(o), the five U(a)) once per step, shared by all samples
+    ops = model.step_operators()
+    # Step 1. encode the context (online) and the target sequence (EMA, no gradient)
+    if cfg.online_sees_future:
+        ctx_tok, ctx_act = tgt_tok, tgt_act
+    z_t = model.encode(ctx_tok, ctx_act, ops=ops)
+    with torch.no_grad():
+        z_plus = model.encode(tgt_tok, tgt_act, target=cfg.ema_tau > 0, ops=ops)
+    # Step 2. predict k steps ahead: ρ̂_{t+k} = U(a_{t+k−1})⋯U(a_t) ρ_t (⋯)†
+    z_hat = model.predict(z_t, fed, ops=ops)
+    # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
+    h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
+    loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
+    reg = REG_TERMS.get(cfg.regulariser)
+    if reg is not None:
+        loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
+                                                        z_plus, h_hat, h_plus))
+    if not torch.isfinite(loss):
+        raise TrainingDiverged(f"the loss became {loss.item()} ({cfg.model}, lr {cfg.lr}); "
+                               "no record was written")
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    opt.step()
+    # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
+    ema_update(model, cfg.ema_tau)
+    return loss.detach()
 
 
 def train(cfg: TrainConfig, quiet: bool = False):
@@ -226,41 +294,22 @@ def train(cfg: TrainConfig, quiet: bool = False):
     model = build_model(cfg)
     if cfg.model == "supervised":
         return _train_supervised(cfg, model, rng, quiet)
-    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad],
-                           lr=cfg.lr, weight_decay=cfg.weight_decay)
-    reg = REG_TERMS.get(cfg.regulariser)
-    curve, ratio_curve, t0 = [], [], time.perf_counter()
-    for step in _progress(cfg, quiet):
-        ctx_tok, ctx_act, fed, tgt_tok, tgt_act = jepa_batch(cfg, rng)
-        # Step 0. the five U(a) (and the K(o) table), once per step
-        ops = model.step_operators()
-        # Step 1. encode the context (online) and the target sequence (EMA, no gradient)
-        if cfg.online_sees_future:
-            ctx_tok, ctx_act = tgt_tok, tgt_act
-        z_t = model.encode(ctx_tok, ctx_act, ops=ops)
-        with torch.no_grad():
-            z_plus = model.encode(tgt_tok, tgt_act, target=cfg.ema_tau > 0, ops=ops)
-        # Step 2. predict k steps ahead: ρ̂_{t+k} = U(a_{t+k−1})⋯U(a_t) ρ_t (⋯)†
-        z_hat = model.predict(z_t, fed, ops=ops)
-        # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
-        h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
-        loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
-        if reg is not None:
-            loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
-                                                            z_plus, h_hat, h_plus))
-        if not torch.isfinite(loss):
-            raise TrainingDiverged(f"the loss became {loss.item()} at step {step} "
-                                   f"({cfg.model}, lr {cfg.lr}); no record was written")
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
-        ema_update(model, cfg.ema_tau)
-        # Step 5. log
-        if step % cfg.log_every == 0 or step == cfg.steps - 1:
-            curve.append([step, loss.item()])
-            if cfg.model == "uwm":
-                ratio_curve.append([step, model.action_ratio()])
+    opt = optimiser(cfg, model)
+    curve, t0 = [], time.perf_counter()
+    # ‖H1‖/‖H0‖ against the number of updates applied: 0 (the initialisation), then logged steps
+    ratio_curve = [[0, model.action_ratio()]] if cfg.model == "uwm" else []
+    with _progress(cfg, quiet) as bar:
+        for step, batch in enumerate(batches(cfg, rng)):
+            try:
+                loss = jepa_step(cfg, model, opt, batch)
+            except TrainingDiverged as e:
+                raise TrainingDiverged(f"at step {step}, {e}") from None
+            bar.update()
+            # Step 5. log
+            if step % cfg.log_every == 0 or step == cfg.steps - 1:
+                curve.append([step, loss.item()])
+                if cfg.model == "uwm":
+                    ratio_curve.append([step + 1, model.action_ratio()])
     record = _record(cfg, model, curve, time.perf_counter() - t0)
     if cfg.model == "uwm":
         record["h1_h0_ratio"] = model.action_ratio()
@@ -283,18 +332,20 @@ def supervised_batch(cfg: TrainConfig, rng, n: int | None = None, actions: str =
 
 
 def _train_supervised(cfg, model, rng, quiet):
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    opt = optimiser(cfg, model)
     curve, t0 = [], time.perf_counter()
-    for step in _progress(cfg, quiet):
-        tok, act, y = supervised_batch(cfg, rng)
-        loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
-        if not torch.isfinite(loss):
-            raise TrainingDiverged(f"the loss became {loss.item()} at step {step}; no record was written")
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        if step % cfg.log_every == 0 or step == cfg.steps - 1:
-            curve.append([step, loss.item()])
+    with _progress(cfg, quiet) as bar:
+        for step, (tok, act, y) in enumerate(batches(cfg, rng, supervised_batch)):
+            loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
+            if not torch.isfinite(loss):
+                raise TrainingDiverged(f"the loss became {loss.item()} at step {step}; "
+                                       "no record was written")
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            bar.update()
+            if step % cfg.log_every == 0 or step == cfg.steps - 1:
+                curve.append([step, loss.item()])
     return model, _record(cfg, model, curve, time.perf_counter() - t0)
 
 
@@ -353,18 +404,39 @@ def cache_dir() -> Path:
 
 
 def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True):
-    """The trained (model, record) for `cfg`, from the run cache when it is there."""
+    """The trained (model, record) for `cfg`, from the run cache when it is there.
+
+    A cached run that cannot be loaded (damaged, or removed between the check and the load by
+    another process sharing the cache) is trained again rather than failing the experiment."""
     folder = (cache or cache_dir()) / run_key(cfg)
     if (folder / "record.json").exists():
-        return load_run(folder)
+        try:
+            return load_run(folder)
+        except Exception as e:  # torch.load and json raise many types on a damaged file
+            print(f"run cache: {folder.name} could not be loaded ({type(e).__name__}); "
+                  "training it again", file=sys.stderr)
     model, record = train(cfg, quiet=quiet)
     save_run(model, record, folder)
     return model.eval(), record
 
 
-def _train_one(cfg: TrainConfig, cache: Path | None):
+def _train_one(cfg: TrainConfig, cache: Path | None) -> tuple[str, float]:
+    t0 = time.perf_counter()
     get_or_train(cfg, cache)
-    return run_key(cfg)
+    wall = time.perf_counter() - t0
+    print(f"run cache: trained {run_key(cfg)} in {wall:.0f} s", file=sys.stderr, flush=True)
+    return run_key(cfg), wall
+
+
+def expected_ms_per_step(cfg: TrainConfig) -> float:
+    """A rough cost model (fitted by eye to this package's runs on one core), used only to start
+    the longest runs first so that the last ones to finish are short; never affects results."""
+    base = {"uwm": 9.0, "mlp": 5.0, "supervised": 5.0}.get(cfg.model, 6.0)
+    return base + (0.0 if cfg.model == "uwm" else 2e-5 * cfg.batch * cfg.vector.hidden**2)
+
+
+def is_cached(cfg: TrainConfig, cache: Path | None = None) -> bool:
+    return ((cache or cache_dir()) / run_key(cfg) / "record.json").exists()
 
 
 RUNNER = {"jobs": 1, "scheduler": None}
@@ -373,26 +445,34 @@ RUNNER = {"jobs": 1, "scheduler": None}
 
 def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | None = None,
                scheduler: str | None = None) -> list:
-    """Train every config not yet cached, `jobs` at a time (joblib; one torch thread each),
-    or on a Dask cluster through joblib's Dask backend when `scheduler` is an address.
-    Returns the (model, record) pairs in order, loaded from the cache."""
+    """Train every config not yet cached, longest first, `jobs` at a time (joblib; one torch
+    thread each), or on a Dask cluster through joblib's Dask backend when `scheduler` is an
+    address. Returns the (model, record) pairs in order, loaded from the cache.
+
+    One line on stderr says how many runs were found cached and how many are trained, and one
+    per finished run: an interrupted `make data` shows, when started again, what it reused."""
     jobs = RUNNER["jobs"] if jobs is None else jobs
     scheduler = RUNNER["scheduler"] if scheduler is None else scheduler
-    todo = [c for c in dict.fromkeys(cfgs) if not ((cache or cache_dir()) / run_key(c) / "record.json").exists()]
+    unique = list(dict.fromkeys(cfgs))
+    todo = sorted((c for c in unique if not is_cached(c, cache)),
+                  key=lambda c: -c.steps * expected_ms_per_step(c))
+    if todo:
+        where = f"on the Dask scheduler {scheduler}" if scheduler else f"with {jobs} job(s)"
+        print(f"run cache: {len(unique) - len(todo)} of {len(unique)} runs cached; "
+              f"training {len(todo)} {where}", file=sys.stderr, flush=True)
     if todo and (jobs > 1 or scheduler):
         import joblib
 
         if scheduler:
             from dask.distributed import Client
 
-            client = Client(scheduler)
-            with joblib.parallel_backend("dask", scheduler_host=scheduler):
+            # one client: joblib's Dask backend uses the current default client
+            with Client(scheduler), joblib.parallel_config(backend="dask"):
                 joblib.Parallel()(joblib.delayed(_train_one)(c, cache) for c in todo)
-            client.close()
         else:
             joblib.Parallel(n_jobs=jobs, backend="loky")(
                 joblib.delayed(_train_one)(c, cache) for c in todo)
     else:
-        for c in tqdm(todo, desc="runs", file=sys.stderr, disable=None, leave=False):
+        for c in todo:
             _train_one(c, cache)
-    return [load_run((cache or cache_dir()) / run_key(c)) for c in cfgs]
+    return [get_or_train(c, cache) for c in cfgs]
