@@ -1599,22 +1599,72 @@ def is_committed(data_dir) -> bool:
         return False
 
 
+def replace_readme_block(markers: tuple[str, str], body: str, readme_path=paths.README) -> Path:
+    """Replace the text between one pair of `markers` in the README, atomically; the rest is untouched."""
+    path = Path(readme_path)
+    text = path.read_text(encoding="utf-8")
+    start, end = markers
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < 0 or j < i or text.count(start) != 1 or text.count(end) != 1:
+        raise ValueError(f"{datafile.display_path(path)} needs exactly one {start} ... {end} pair")
+    new = text[: i + len(start)] + "\n" + body + text[j:]
+    if new != text:
+        provenance.atomic_write_text(path, new)
+    return path
+
+
 def update_readme(claims: list[dict], readme_path=paths.README) -> Path:
     """Regenerate the README's results section (between `MARKERS`), atomically; the rest is untouched.
 
     Refuses smoke-profile claims: the README shows the committed paper-profile data only."""
     if "smoke" in profiles(claims):
         raise ValueError("refusing to write smoke-profile claims into the README")
-    path = Path(readme_path)
-    text = path.read_text(encoding="utf-8")
-    start, end = MARKERS
-    i, j = text.find(start), text.find(end)
-    if i < 0 or j < 0 or j < i or text.count(start) != 1 or text.count(end) != 1:
-        raise ValueError(f"{datafile.display_path(path)} needs exactly one {start} ... {end} pair")
-    new = text[: i + len(start)] + "\n" + results_markdown(claims) + text[j:]
-    if new != text:
-        provenance.atomic_write_text(path, new)
-    return path
+    return replace_readme_block(MARKERS, results_markdown(claims), readme_path)
+
+
+COST_MARKERS = ("<!-- cost:start -->", "<!-- cost:end -->")
+
+
+def cost_markdown(data_dir) -> str:
+    """What retraining cost on the machine that wrote `data_dir`: `runs.json` (`make data`) and
+    `bench.json` (`make bench`). Says so when either is missing."""
+    data_dir = Path(data_dir)
+    out = []
+    runs = _read_optional(data_dir / "runs.json")
+    if runs:
+        sm, pv = runs["summary"], runs["provenance"]
+        per = ", ".join(f"{k} {v:.0f} s" for k, v in sm.get("experiment_wall_time_s", {}).items())
+        out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs, "
+                   f"{sm['trained']} trained and {sm['cached']} found in the run cache, on a machine with "
+                   f"{sm.get('cpu_count', '?')} CPUs: **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
+                   f"{sm['training_wall_time_s'] / 60:.1f} min training (the runs' own times add up to "
+                   f"{sm['training_time_s_summed'] / 60:.1f} min on one core each) and then each experiment's "
+                   f"evaluation from the cache: {per}.")
+    else:
+        out.append("- No `runs.json` here: `make data` writes it (runs, cache hits, wall time).")
+    bench = _read_optional(data_dir / "bench.json")
+    if bench:
+        m, cfg = bench["median"], bench["config"]
+        out.append(f"- One training step (`make bench`, batch {cfg['batch']}, context {cfg['context']}, "
+                   f"k = {cfg['k']}, {cfg['threads']} thread, median of {cfg['repeats']}): UWM-JEPA "
+                   f"{m['uwm_ms_per_step']:.2f} ms, LSTM-JEPA {m['lstm_ms_per_step']:.2f} ms, ratio "
+                   f"**{m['ratio_uwm_over_lstm']:.2f}**; a 30-step blind rollout of "
+                   f"{cfg['rollout_states']} states {m['uwm_ms_per_rollout30']:.2f} ms.")
+        ph = bench.get("phases_ms")
+        if ph:
+            top = sorted(ph["uwm"], key=lambda k: -ph["uwm"][k])[:3]
+            out.append("- Where UWM-JEPA's step goes (ms, UWM / LSTM): "
+                       + ", ".join(f"{k} {ph['uwm'][k]:.2f} / {ph['lstm'][k]:.2f}" for k in top) + ".")
+    else:
+        out.append("- No `bench.json` here: `make bench` writes it.")
+    return "\n".join(out) + "\n"
+
+
+def _read_optional(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
 
 
 def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:

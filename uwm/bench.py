@@ -2,11 +2,13 @@
 
 Paper shapes (batch 8, context 15, k = 5, counterfactual target), one torch thread, the two
 models interleaved so that machine noise hits both alike; median over repeats. Also ms per
-30-step blind rollout of 64 states. Written to `data/bench.json` with provenance; never a
-test assertion (timings are not facts about the code).
+30-step blind rollout of 64 states, and a per-phase profile of the step (operator tables,
+encoders, predictor, loss, backward, Adam, EMA) that says where the time goes. Written to
+`data/bench.json` with provenance; never a test assertion (timings are not facts about the code).
 """
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from dataclasses import replace
@@ -16,7 +18,7 @@ import numpy as np
 import torch
 
 from . import provenance
-from .train import TrainConfig, build_model, jepa_batch, jepa_step, optimiser
+from .train import TrainConfig, build_model, ema_update, jepa_batch, jepa_loss, jepa_step, optimiser
 
 
 def _step_timer(cfg: TrainConfig, steps: int):
@@ -34,6 +36,51 @@ def _step_timer(cfg: TrainConfig, steps: int):
         return 1e3 * (time.perf_counter() - t0) / steps
 
     return model, run
+
+
+PHASES = ("operators", "encode", "target", "predict", "loss", "backward", "adam", "ema")
+"""The phases of `train.jepa_step`, in order (Step 0 … Step 4 of its comments)."""
+
+
+def phase_step(cfg: TrainConfig, model, opt, batch, clock: dict) -> torch.Tensor:
+    """`train.jepa_step` (ema_only regulariser) cut into `PHASES`, adding each phase's seconds
+    to `clock`. A timing replica: `tests/test_bench.py` checks it trains exactly like the real step."""
+    ctx_tok, ctx_act, fed, tgt_tok, tgt_act = batch
+    t = time.perf_counter()
+
+    def tick(name):
+        nonlocal t
+        now = time.perf_counter()
+        clock[name] = clock.get(name, 0.0) + now - t
+        t = now
+
+    ops = model.step_operators(); tick("operators")
+    z_t = model.encode(ctx_tok, ctx_act, ops=ops); tick("encode")
+    with torch.no_grad():
+        z_plus = model.encode(tgt_tok, tgt_act, target=True, ops=ops)
+    tick("target")
+    z_hat = model.predict(z_t, fed, ops=ops); tick("predict")
+    loss = jepa_loss(model.project_online(z_hat), model.project_target(z_plus), cfg.loss_norm); tick("loss")
+    opt.zero_grad(set_to_none=True)
+    loss.backward(); tick("backward")
+    opt.step(); tick("adam")
+    ema_update(model, cfg.ema_tau); tick("ema")
+    return loss.detach()
+
+
+def phases(cfg: TrainConfig, steps: int, warmup: int = 10) -> dict:
+    """Median-free phase profile: mean ms per phase over `steps` steps after `warmup`."""
+    provenance.set_determinism(cfg.seed, 1)
+    model = build_model(cfg)
+    opt = optimiser(cfg, model)
+    rng = np.random.default_rng(0)
+    batches = [jepa_batch(cfg, rng) for _ in range(warmup + steps)]
+    clock: dict = {}
+    for i, batch in enumerate(batches):
+        if i == warmup:
+            clock.clear()
+        phase_step(cfg, model, opt, batch, clock)
+    return {k: 1e3 * clock[k] / steps for k in PHASES}
 
 
 def _rollout_timer(model, n: int = 64, steps: int = 30):
@@ -63,10 +110,12 @@ def measure(repeats: int = 5, steps: int = 40) -> dict:
         samples["uwm_ms_per_rollout30"].append(t_roll())
     med = {k: statistics.median(v) for k, v in samples.items()}
     med["ratio_uwm_over_lstm"] = med["uwm_ms_per_step"] / med["lstm_ms_per_step"]
-    return {"median": med, "samples": samples,
+    profile = {m: phases(replace(base, model=m), 4 * steps) for m in ("uwm", "lstm")}
+    return {"median": med, "samples": samples, "phases_ms": profile,
             "config": {"batch": base.batch, "context": base.env.context_len, "k": base.horizon,
                        "target": base.target, "steps_per_sample": steps, "repeats": repeats,
-                       "threads": 1, "rollout_states": 64, "rollout_steps": 30}}
+                       "threads": 1, "rollout_states": 64, "rollout_steps": 30,
+                       "cpu_count": os.cpu_count()}}
 
 
 def table(res: dict) -> str:
@@ -74,7 +123,10 @@ def table(res: dict) -> str:
     return ("| model | ms / training step | ratio to LSTM |\n|---|---|---|\n"
             f"| UWM-JEPA | {m['uwm_ms_per_step']:.2f} | {m['ratio_uwm_over_lstm']:.2f} |\n"
             f"| LSTM-JEPA | {m['lstm_ms_per_step']:.2f} | 1.00 |\n\n"
-            f"30-step blind rollout of 64 states (UWM): {m['uwm_ms_per_rollout30']:.2f} ms")
+            f"30-step blind rollout of 64 states (UWM): {m['uwm_ms_per_rollout30']:.2f} ms"
+            + ("\n\nms per phase of the step (mean, separate pass):\n\n| phase | UWM-JEPA | LSTM-JEPA |\n|---|---|---|\n"
+               + "".join(f"| {k} | {res['phases_ms']['uwm'][k]:.2f} | {res['phases_ms']['lstm'][k]:.2f} |\n"
+                         for k in PHASES) if "phases_ms" in res else ""))
 
 
 def main(out_dir="data", repeats: int = 5) -> int:

@@ -11,12 +11,25 @@ on target latents E_ξ(o≤t+k) of training trajectories to the hidden state (x,
 Top-1 retrieval: the predicted latent of example i must be nearest to the target latent of
 example i among `n_candidates` held-out targets; the no-predictor baseline uses the context
 latent E_θ(o≤t) itself; chance is 1/n_candidates.
+
+Diagnostics of the blind R² (why blind latents can sit far from the target latents):
+
+- blind-fitted R²: a probe fitted on the blind latents themselves (training set) and applied to
+  held-out blind latents. High while the blind R² is low: the rollout keeps the hidden state,
+  in coordinates the target-fitted probe does not read;
+- for UWM-JEPA, Theorem S1's split of the squared HS distance ‖ρ̂ − σ‖² between prediction and
+  target into the part no unitary can remove, ‖λ↓(ρ̂) − λ↓(σ)‖² (the target was measured k more
+  times, the prediction keeps the context's spectrum), and the rest;
+- for UWM-JEPA, the orbit-projected probe (Corollary S2): fitted on the targets moved onto the
+  prediction's unitary orbit (σ's eigenvectors, ρ̂'s spectrum), applied to held-out blind
+  states. The part of the gap it closes is the spectrum's.
 """
 from __future__ import annotations
 
 import numpy as np
 import torch
 
+from . import density as dm
 from . import experiments as ex
 from . import probes
 from .env import trajectories
@@ -49,29 +62,43 @@ def _config(prof, variant: str, seed: int):
 
 @torch.no_grad()
 def _latents(model, env, n: int, seed: int):
-    """Target latents, predicted latents (k = 1…20) and hidden (x, v) per horizon."""
+    """Target latents, predicted latents (k = 1…20) and hidden (x, v) per horizon; for
+    UWM-JEPA also the orbit-projected target latents and the spectrum / HS distances."""
     t, K = env.t_now, max(HORIZONS)
     rng = np.random.default_rng(EVAL_SEED + 200 + seed)
     b = trajectories(env, n, t + K + 1, rng, passive=True)
     ctx = encode(model, b.tokens[:, : t + 1], b.actions[:, :t])
     steps = model.predict_steps(ctx, torch.from_numpy(b.actions[:, t : t + K]))
-    out = {"context": latent(model, ctx)}
+    out = {"context": latent(model, ctx), "orbit": {}, "spectrum_gap": {}, "hs_sq": {}}
     for k in range(1, K + 1):
         tgt = encode(model, b.tokens[:, : t + k + 1], b.actions[:, : t + k], target=True)
         out[k] = (latent(model, tgt), latent(model, steps[k - 1]),
                   np.stack([b.x[:, t + k], b.v[:, t + k]], 1))
+        if model.kind == "uwm":  # spectra in double: the split is a difference of small numbers
+            pred, sigma = steps[k - 1].to(torch.complex128), tgt.to(torch.complex128)
+            out["orbit"][k] = latent(model, dm.orbit_projection(pred, sigma))
+            out["spectrum_gap"][k] = float(dm.spectrum_mismatch(pred, sigma).mean())
+            out["hs_sq"][k] = float(dm.hs_distance_sq(pred, sigma).mean())
     return out
 
 
 def evaluate_run(model, env, prof) -> dict:
     tr, ev = _latents(model, env, prof.n_train, 0), _latents(model, env, prof.n_eval, 1)
     res = {"teacher_r2": {}, "blind_r2": {}, "delta_r2": {}, "retrieval": {},
-           "retrieval_no_predictor": {}, "blind_target_distance": {}}
+           "retrieval_no_predictor": {}, "blind_target_distance": {}, "blind_fit_r2": {}}
+    if model.kind == "uwm":
+        res.update(orbit_teacher_r2={}, orbit_blind_r2={}, spectrum_gap={}, hs_sq={})
     for k in HORIZONS:
         probe = probes.ridge_probe(tr[k][0], tr[k][2])
         teacher, blind = probes.r2(probe, ev[k][0], ev[k][2]), probes.r2(probe, ev[k][1], ev[k][2])
         res["teacher_r2"][k], res["blind_r2"][k], res["delta_r2"][k] = teacher, blind, teacher - blind
         res["blind_target_distance"][k] = float(np.linalg.norm(ev[k][1] - ev[k][0], axis=1).mean())
+        res["blind_fit_r2"][k] = probes.linear_probe_r2(tr[k][1], tr[k][2], ev[k][1], ev[k][2])
+        if model.kind == "uwm":
+            orbit = probes.ridge_probe(tr["orbit"][k], tr[k][2])
+            res["orbit_teacher_r2"][k] = probes.r2(orbit, ev["orbit"][k], ev[k][2])
+            res["orbit_blind_r2"][k] = probes.r2(orbit, ev[k][1], ev[k][2])
+            res["spectrum_gap"][k], res["hs_sq"][k] = ev["spectrum_gap"][k], ev["hs_sq"][k]
     n = prof.n_candidates
     for k in RETRIEVAL_HORIZONS:
         res["retrieval"][k] = probes.top1_retrieval(ev[k][1][:n], ev[k][0][:n])

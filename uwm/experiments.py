@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -177,6 +178,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                                                get_profile(profile).name, wall,
                                                f"python -m uwm run all --profile {profile} --jobs {jobs}"),
            "summary": {"runs": len(union), "trained": len(union) - len(cached), "cached": len(cached),
+                       "jobs": jobs, "cpu_count": os.cpu_count(),
                        "wall_time_s": wall, "training_wall_time_s": t_train,
                        "experiment_wall_time_s": walls,
                        "training_time_s_summed": sum(r["wall_time_s"] for r in rows)},

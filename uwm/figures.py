@@ -651,6 +651,27 @@ def table_blind_r2(data: dict):
     return header, rows
 
 
+def table_blind_diagnostics(data: dict):
+    """Why the blind R² is low, per model and k: the target-fitted blind R²; a probe fitted on
+    the blind latents themselves; for UWM-JEPA the orbit-projected probe (teacher and blind) and
+    the share of the squared HS distance to the target that no unitary can remove (Theorem S1)."""
+    groups = _groups(data["rows"], "model")
+    ks = _horizons(data, "horizons", "delta_r2")
+    header = ["model", "k", "blind R²", "blind-fitted R²", "orbit teacher R²", "orbit blind R²",
+              "spectrum share of ‖ρ̂ − σ‖²"]
+    rows = []
+    for m in _order(groups, BLIND_ORDER):
+        rs = groups[m]
+        for k in ks:
+            share = []
+            for r in rs:
+                gap, hs = _get(r, "spectrum_gap", k), _get(r, "hs_sq", k)
+                share.append(gap / hs if gap is not None and hs else None)
+            rows.append([label(m), str(k)] + [_pm([_get(r, key, k) for r in rs]) for key in
+                        ("blind_r2", "blind_fit_r2", "orbit_teacher_r2", "orbit_blind_r2")] + [_pm(share)])
+    return header, rows
+
+
 # ============================================================================ 05 action binding
 
 def _family(p) -> str:

@@ -97,6 +97,10 @@ _CAPTIONS = {
                            "mean ± std over {n} seeds, and parameter counts.",
     "table3_delta_r2": "Blind-rollout information loss ΔR² = R²(teacher) − R²(blind), mean ± std over "
                        "{n} seeds; lower is better.",
+    "table_blind_diagnostics": "Why the blind R² is low, mean ± std over {n} seeds: the target-fitted probe on blind "
+                               "latents; a probe fitted on the blind latents themselves; for UWM-JEPA a probe fitted on "
+                               "orbit-projected targets (σ's eigenvectors, ρ̂'s spectrum) on orbit targets and on blind "
+                               "states, and the share of ‖ρ̂ − σ‖² that no unitary can remove (Theorem S1).",
     "table_blind_r2": "Teacher and blind R² of frozen (x, v) probes, ΔR², top-1 retrieval with its "
                       "no-predictor baseline and the mean blind↔target latent distance, mean ± std "
                       "over {n} seeds.",
@@ -283,9 +287,34 @@ def blind_delta(data: dict) -> str:
     return _bullets(out)
 
 
+def blind_diagnostics(data: dict) -> str:
+    """Per model, at the first and the trained horizon: target-fitted vs blind-fitted blind R²,
+    and for UWM-JEPA the orbit-projected probe and the spectrum's share of the HS distance."""
+    groups = F._groups(data["rows"], "model")
+    ks = [k for k in F._horizons(data, "horizons", "delta_r2") if k in (1, 5)]
+    out = []
+    for m in F._order(groups, F.BLIND_ORDER):
+        cells = []
+        for k in ks:
+            cell = (f"k = {k}: blind R² {_pm(_blind(data, 'blind_r2', m, k))} with the target-fitted probe, "
+                    f"{_pm(_blind(data, 'blind_fit_r2', m, k))} with a probe fitted on blind latents")
+            orbit = _blind(data, "orbit_blind_r2", m, k)
+            if any(v is not None for v in orbit):
+                gap, hs = _blind(data, "spectrum_gap", m, k), _blind(data, "hs_sq", m, k)
+                share = [g / h for g, h in zip(gap, hs) if g is not None and h]
+                cell += (f", {_pm(orbit)} with the orbit-projected probe (which scores "
+                         f"{_pm(_blind(data, 'orbit_teacher_r2', m, k))} on orbit targets); the spectrum is "
+                         f"{_pm(share)} of ‖ρ̂ − σ‖²")
+            cells.append(cell)
+        if any(F._get(r, "blind_fit_r2") is not None for r in groups[m]):
+            out.append(f"{F.label(m)}: " + "; ".join(cells) + ".")
+    return _bullets(out) or "The data hold no blind-rollout diagnostics (re-run `make data-blind_rollout`)."
+
+
 def blind_rollout_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**Retrieval.**", blind_retrieval(data),
-                        "**Information loss.**", blind_delta(data)])
+                        "**Information loss.**", blind_delta(data),
+                        "**Why the blind R² is low.**", blind_diagnostics(data)])
 
 
 # ============================================================================ 05 action binding
