@@ -1635,8 +1635,9 @@ def cost_markdown(data_dir) -> str:
         sm, pv = runs["summary"], runs["provenance"]
         per = ", ".join(f"{k} {v:.0f} s" for k, v in sm.get("experiment_wall_time_s", {}).items())
         out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs, "
-                   f"{sm['trained']} trained and {sm['cached']} found in the run cache, on a machine with "
-                   f"{sm.get('cpu_count', '?')} CPUs: **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
+                   f"{sm['trained']} trained and {sm['cached']} found in the run cache"
+                   + (f", on a machine with {sm['cpu_count']} CPUs" if sm.get("cpu_count") else "")
+                   + f": **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
                    f"{sm['training_wall_time_s'] / 60:.1f} min training (the runs' own times add up to "
                    f"{sm['training_time_s_summed'] / 60:.1f} min on one core each) and then each experiment's "
                    f"evaluation from the cache: {per}.")

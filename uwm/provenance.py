@@ -61,13 +61,20 @@ def _git(*args: str) -> str:
     return out.stdout.strip()
 
 
+OUTPUTS = ("data", "figures", "README.md")
+"""Paths the pipeline writes; their changes do not make the code dirty (see `git_commit`)."""
+
+
 def git_commit() -> str:
-    """Short commit hash, with "-dirty" if tracked files changed; "unknown" outside git."""
+    """Short commit hash, with "-dirty" if tracked files other than the pipeline's own outputs
+    (`data/`, `figures/`, the README's generated sections) changed; "unknown" outside git.
+    Regenerating the data always modifies those, so they would mark every fresh file dirty."""
     try:
         commit = _git("rev-parse", "--short", "HEAD")
         if not commit:
             return "unknown"
-        dirty = _git("status", "--porcelain", "--untracked-files=no")
+        dirty = _git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                     *(f":(exclude){p}" for p in OUTPUTS))
         return commit + ("-dirty" if dirty else "")
     except Exception:  # no git, not a repo, no commit yet, timeout: provenance must not fail
         return "unknown"
