@@ -75,12 +75,16 @@ def test_git_commit_clean_and_dirty(tmp_path, monkeypatch):
 
     git("init", "-q")
     (tmp_path / "a.txt").write_text("1\n")
-    git("add", "a.txt")
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "x.json").write_text("{}\n")
+    git("add", "a.txt", "data/x.json")
     git("commit", "-q", "-m", "x")
     monkeypatch.setattr(paths, "ROOT", tmp_path)
     clean = provenance.git_commit()
     assert re.fullmatch(r"[0-9a-f]{4,40}", clean), clean
     (tmp_path / "untracked.txt").write_text("u\n")  # untracked files do not count
+    assert provenance.git_commit() == clean
+    (tmp_path / "data" / "x.json").write_text("[]\n")  # nor do the pipeline's outputs
     assert provenance.git_commit() == clean
     (tmp_path / "a.txt").write_text("2\n")
     assert provenance.git_commit() == clean + "-dirty"
