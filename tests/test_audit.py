@@ -542,3 +542,15 @@ def test_paper_internal_checks():
     assert welch["consistent"] is True and "0.699" in welch["result"]  # SPEC §6
     assert any(c["consistent"] is False for c in checks.values())  # the two drift bounds disagree
     assert len(audit.ledger()) >= 6
+
+
+def test_cost_markdown_reads_runs_and_bench(tmp_path):
+    assert "No `runs.json` here" in audit.cost_markdown(tmp_path)
+    (tmp_path / "runs.json").write_text(json.dumps({
+        "provenance": {"command": "python -m uwm run all", "git_commit": "abc1234"},
+        "summary": {"runs": 3, "trained": 2, "cached": 1, "wall_time_s": 600.0, "cpu_count": 2,
+                    "training_wall_time_s": 540.0, "training_time_s_summed": 1000.0,
+                    "experiment_wall_time_s": {"collapse": 12.0}}}), encoding="utf-8")
+    text = audit.cost_markdown(tmp_path)
+    assert "3 training runs, 2 trained and 1 found in the run cache, on a machine with 2 CPUs" in text
+    assert "**10.0 min** wall" in text and "collapse 12 s" in text and "No `bench.json` here" in text

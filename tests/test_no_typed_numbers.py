@@ -103,9 +103,10 @@ def typed_numbers(markdown: str, paper: set[float], config: set[float]) -> list[
 
 
 def readme_outside_results(text: str) -> str:
-    start, end = audit.MARKERS
-    if start in text and end in text:
-        return text[: text.index(start)] + text[text.index(end) + len(end):]
+    """The README without its generated sections (results, reproduction cost)."""
+    for start, end in (audit.MARKERS, audit.COST_MARKERS):
+        if start in text and end in text:
+            text = text[: text.index(start)] + text[text.index(end) + len(end):]
     return text
 
 
@@ -146,11 +147,20 @@ def test_checker_allows_configuration_and_the_papers_numbers(text, pools):
     assert typed_numbers(text, *pools) == []
 
 
-def test_generated_results_section_is_skipped():
-    start, end = audit.MARKERS
+@pytest.mark.parametrize("markers", [audit.MARKERS, audit.COST_MARKERS])
+def test_generated_sections_are_skipped(markers):
+    start, end = markers
     text = f"before 1\n{start}\nUWM reaches 0.812.\n{end}\nafter 2\n"
     assert "0.812" not in readme_outside_results(text)
     assert "before 1" in readme_outside_results(text) and "after 2" in readme_outside_results(text)
+
+
+def test_readme_cost_section_is_what_the_data_files_give():
+    """Skipping the cost section is safe only if it is exactly the generator's output."""
+    text = paths.README.read_text(encoding="utf-8")
+    start, end = audit.COST_MARKERS
+    inside = text[text.index(start) + len(start): text.index(end)]
+    assert inside == "\n" + audit.cost_markdown(paths.DATA)
 
 
 # ------------------------------------------------------------------ the repository's prose

@@ -554,6 +554,20 @@ def table_context_probe(data: dict):
     return header, rows
 
 
+def table_context_diagnostics(data: dict):
+    """Why a context probe is low, per model: the trained and the untrained encoder's probe R² on
+    v of the next step, probes of the current x and v, then the encoder-free token baselines."""
+    groups = _groups(data["rows"], "model")
+    header = ["encoder", "v next: trained", "v next: untrained", "x now", "v now"]
+    rows = [[label(m)] + [_pm([r.get(k) for r in groups[m]]) for k in
+                          ("probe_r2", "untrained_probe_r2", "probe_r2_x_now", "probe_r2_v_now")]
+            for m in _order(groups, CONTEXT_ORDER)]
+    names = {"last_1_tokens": "last observed token (one-hot)", "last_2_tokens": "last two observed tokens (one-hot)"}
+    for key, value in (data.get("token_baselines") or {}).items():
+        rows.append([f"no encoder: {names.get(key, key)}", _pm([value]), MISSING, MISSING, MISSING])
+    return header, rows
+
+
 # ============================================================================ 04 blind rollout
 
 BLIND_ORDER = ("uwm", "lstm_mlp", "lstm_residual")

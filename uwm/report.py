@@ -95,6 +95,10 @@ _CAPTIONS = {
                              "minimum over {n} seeds per regulariser; {rule}.",
     "table_context_probe": "Held-out linear probe R² on the next-step hidden velocity, frozen encoders, "
                            "mean ± std over {n} seeds, and parameter counts.",
+    "table_context_diagnostics": "Context-probe diagnostics, mean ± std over {n} seeds: linear-probe R² of the "
+                                 "trained and of the untrained (same seed, step 0) encoder on the next step's "
+                                 "velocity, of the trained encoder on the current position and velocity, and of "
+                                 "encoder-free one-hot codes of the last observed tokens (same examples).",
     "table3_delta_r2": "Blind-rollout information loss ΔR² = R²(teacher) − R²(blind), mean ± std over "
                        "{n} seeds; lower is better.",
     "table_blind_diagnostics": "Why the blind R² is low, mean ± std over {n} seeds: the target-fitted probe on blind "
