@@ -1,0 +1,33 @@
+"""The experiment registry's plan and `run all` (what `make data` runs): plan = what is trained,
+a second call reuses every run, and the data do not depend on having been interrupted."""
+import json
+
+from uwm import experiments as ex
+from uwm import train as T
+
+
+def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path):
+    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
+    asked = []
+    real = T.train_many
+    monkeypatch.setattr(T, "train_many", lambda cfgs, *a, **k: asked.extend(cfgs) or real(cfgs, *a, **k))
+    plan = ex.planned_runs("invariants", "smoke")
+    assert asked == [] and len(plan) == 2  # planning trains nothing
+    ex.run_experiment("invariants", "smoke", out_dir=tmp_path / "data")
+    assert asked == plan
+    assert ex.planned_runs("theorem", "smoke") == []  # trains nothing, and is not even run
+
+
+def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path):
+    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
+    monkeypatch.setattr(ex, "REGISTRY", {k: ex.REGISTRY[k] for k in ("invariants", "blind_rollout")})
+    first = json.loads(ex.run_all("smoke", out_dir=tmp_path / "a").read_text())
+    assert first["summary"]["trained"] == first["summary"]["runs"] == 2 + 6
+    assert {tuple(r["used_by"]) for r in first["rows"]} == {("invariants",), ("blind_rollout",)}
+    assert all(not r["cached"] and r["wall_time_s"] > 0 for r in first["rows"])
+    second = json.loads(ex.run_all("smoke", out_dir=tmp_path / "b").read_text())
+    assert second["summary"]["trained"] == 0 and second["summary"]["cached"] == 8
+    for name in ("invariants", "blind_rollout"):
+        a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
+        a.pop("provenance"), b.pop("provenance")
+        assert a == b
