@@ -665,6 +665,12 @@ def table_blind_r2(data: dict):
     return header, rows
 
 
+def spectrum_share(row: dict, k):
+    """Theorem S1's share of ‖ρ̂ − σ‖² at horizon k that no unitary can remove (None if absent)."""
+    gap, hs = _get(row, "spectrum_gap", k), _get(row, "hs_sq", k)
+    return gap / hs if gap is not None and hs else None
+
+
 def table_blind_diagnostics(data: dict):
     """Why the blind R² is low, per model and k: the target-fitted blind R²; a probe fitted on
     the blind latents themselves; for UWM-JEPA the orbit-projected probe (teacher and blind) and
@@ -677,12 +683,9 @@ def table_blind_diagnostics(data: dict):
     for m in _order(groups, BLIND_ORDER):
         rs = groups[m]
         for k in ks:
-            share = []
-            for r in rs:
-                gap, hs = _get(r, "spectrum_gap", k), _get(r, "hs_sq", k)
-                share.append(gap / hs if gap is not None and hs else None)
             rows.append([label(m), str(k)] + [_pm([_get(r, key, k) for r in rs]) for key in
-                        ("blind_r2", "blind_fit_r2", "orbit_teacher_r2", "orbit_blind_r2")] + [_pm(share)])
+                        ("blind_r2", "blind_fit_r2", "orbit_teacher_r2", "orbit_blind_r2")]
+                        + [_pm([spectrum_share(r, k) for r in rs])])
     return header, rows
 
 

@@ -304,8 +304,7 @@ def blind_diagnostics(data: dict) -> str:
                     f"{_pm(_blind(data, 'blind_fit_r2', m, k))} with a probe fitted on blind latents")
             orbit = _blind(data, "orbit_blind_r2", m, k)
             if any(v is not None for v in orbit):
-                gap, hs = _blind(data, "spectrum_gap", m, k), _blind(data, "hs_sq", m, k)
-                share = [g / h for g, h in zip(gap, hs) if g is not None and h]
+                share = [F.spectrum_share(r, k) for r in data["rows"] if r.get("model") == m]
                 cell += (f", {_pm(orbit)} with the orbit-projected probe (which scores "
                          f"{_pm(_blind(data, 'orbit_teacher_r2', m, k))} on orbit targets); the spectrum is "
                          f"{_pm(share)} of ‖ρ̂ − σ‖²")
