@@ -47,11 +47,16 @@ def test_checkpoint_roundtrip_is_weights_only(tmp_path):
         assert k == k2 and torch.equal(v, v2)
 
 
-def test_run_cache_trains_once(tmp_path, monkeypatch):
+@pytest.mark.parametrize("model", ["lstm", "ortho"])  # the ensemble engine's path, and train's
+def test_run_cache_trains_once(tmp_path, monkeypatch, model):
+    from uwm import ensemble
+
     calls = []
-    real = T.train
+    real, real_ens = T.train, ensemble.train_ensemble
     monkeypatch.setattr(T, "train", lambda cfg, quiet=True: calls.append(cfg) or real(cfg, quiet))
-    cfg = _cfg(model="lstm")
+    monkeypatch.setattr(ensemble, "train_ensemble",
+                        lambda cfgs, quiet=True: calls.extend(cfgs) or real_ens(cfgs, quiet))
+    cfg = _cfg(model=model)
     T.get_or_train(cfg, tmp_path)
     T.get_or_train(cfg, tmp_path)
     assert len(calls) == 1
@@ -120,19 +125,24 @@ def test_chunked_batches_cover_every_step():
     assert len(got) == cfg.steps and all(b[0].shape[0] == cfg.batch for b in got)
 
 
-def test_unloadable_cached_run_is_trained_again(tmp_path, capsys):
+def test_unloadable_cached_run_is_trained_again(tmp_path, caplog):
     cfg = _cfg(model="lstm", steps=4)
     T.get_or_train(cfg, tmp_path)
     (tmp_path / T.run_key(cfg) / "model.pt").write_bytes(b"truncated")
     _, rec = T.get_or_train(cfg, tmp_path)
-    assert "could not be loaded" in capsys.readouterr().err
+    assert "could not be loaded" in caplog.text
     T.load_run(tmp_path / T.run_key(cfg))  # the cache holds a good run again
 
 
-def test_train_many_says_what_it_reuses(tmp_path, capsys):
+def test_train_many_says_what_it_reuses(tmp_path, caplog):
+    import logging
+
+    caplog.set_level(logging.INFO, logger="uwm")
     cfgs = [_cfg(model="lstm", seed=s, steps=4) for s in (1, 2)]
     T.train_many(cfgs[:1], cache=tmp_path)
-    capsys.readouterr()
+    caplog.clear()
     T.train_many(cfgs, cache=tmp_path)
-    err = capsys.readouterr().err
-    assert "1 of 2 runs cached; training 1" in err and err.count("trained ") == 1
+    assert "1 of 2 runs cached; training 1" in caplog.text and caplog.text.count("trained ") == 1
+    caplog.clear()
+    T.train_many(cfgs, cache=tmp_path)  # all cached: still said
+    assert "2 of 2 runs cached; training 0" in caplog.text

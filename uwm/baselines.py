@@ -1,11 +1,11 @@
 """Vector-latent JEPAs (LSTM, GRU, orthogonal RNN, MLP) and the supervised recurrent control.
 
-The LSTM-JEPA-CF reproduces the authors' record (SPEC §3) to the parameter: observation
+The LSTM-JEPA-CF reproduces the authors' record (protocol §3) to the parameter: observation
 embedding 8, action embedding 2, a 1-layer LSTM with hidden 12 (encoder 1298 parameters with
 both embeddings), projection 12→64→12 (1612), predictor MLP over (latent, action embedding)
 with hidden 64 (1740), predictor head 12→64→12 (1612): 6262 in all. The branches are
 asymmetric, BYOL-style: online = predictor → projection → predictor head; target = EMA
-encoder → EMA projection (SPEC §8 "asymmetric branches").
+encoder → EMA projection (protocol §8 "asymmetric branches").
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from .env import A0, N_ACTIONS, EnvConfig
 
 @dataclass(frozen=True)
 class VectorConfig:
-    """A vector JEPA. Defaults are the authors' LSTM-JEPA-CF record (SPEC §3)."""
+    """A vector JEPA. Defaults are the authors' LSTM-JEPA-CF record (protocol §3)."""
 
     encoder: str = "lstm"
     """lstm | gru | ortho | mlp"""
@@ -157,7 +157,7 @@ class VectorJEPA(nn.Module):
 
 
 class SupervisedControl(nn.Module):
-    """The directly supervised recurrent control (SPEC §3): an LSTM reads the context, then the
+    """The directly supervised recurrent control (protocol §3): an LSTM reads the context, then the
     K future steps as masked tokens with their actions, and a linear head gives the logit of
     1[v_{t+K} > 0]. Not a JEPA: trained on the label itself."""
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import provenance
+from . import ensemble, provenance
 from .train import TrainConfig, build_model, ema_update, jepa_batch, jepa_loss, jepa_step, optimiser
 
 
@@ -96,6 +96,51 @@ def _rollout_timer(model, n: int = 64, steps: int = 30):
     return run
 
 
+ENSEMBLE_SIZES = (1, 4, 16, 64)
+"""Ensemble sizes the bench measures; the planner (`train.ensemble_size`) takes the cheapest."""
+
+
+def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):
+    """Times one ensemble step (`ensemble.jepa_losses`, backward, Adam) of `size` members, on
+    pre-simulated batches; returns ms per run-step (the step's time over `size`)."""
+    provenance.set_determinism(cfg.seed, 1)
+    cfgs = [replace(cfg, seed=s) for s in range(size)]
+    stack = (ensemble.UWMStack if cfg.model == "uwm" else ensemble.VectorStack)(
+        cfgs, [build_model(c) for c in cfgs])
+    opt = optimiser(cfg, stack.trainable())
+    rngs = [np.random.default_rng(s) for s in range(size)]
+    batches = [tuple(torch.stack(x) for x in zip(*[jepa_batch(cfg, r) for r in rngs]))
+               for _ in range(steps)]
+
+    def run() -> float:
+        t0 = time.perf_counter()
+        for batch in batches:
+            losses = ensemble.jepa_losses(cfg, stack, batch)
+            opt.zero_grad(set_to_none=True)
+            losses.sum().backward()
+            opt.step()
+        return 1e3 * (time.perf_counter() - t0) / steps / size
+
+    return run
+
+
+def measure_ensembles(repeats: int = 3, steps: int = 10, sizes=ENSEMBLE_SIZES) -> list[dict]:
+    """ms per run-step for UWM-JEPA and LSTM-JEPA at each ensemble size, all timers built
+    first and then interleaved (repeat by repeat), median over repeats."""
+    torch.set_num_threads(1)
+    base = TrainConfig(steps=steps)
+    timers = {(m, n): _ensemble_timer(replace(base, model=m, lr=3e-4), n, steps)
+              for m in ("uwm", "lstm") for n in sizes}
+    for t in timers.values():
+        t()  # warm-up
+    samples = {k: [] for k in timers}
+    for _ in range(repeats):
+        for k, t in timers.items():
+            samples[k].append(t())
+    return [{"model": m, "size": n, "ms_per_run_step": statistics.median(samples[(m, n)]),
+             "samples": samples[(m, n)]} for (m, n) in timers]
+
+
 def measure(repeats: int = 5, steps: int = 40) -> dict:
     torch.set_num_threads(1)
     base = TrainConfig(steps=steps)
@@ -112,6 +157,7 @@ def measure(repeats: int = 5, steps: int = 40) -> dict:
     med["ratio_uwm_over_lstm"] = med["uwm_ms_per_step"] / med["lstm_ms_per_step"]
     profile = {m: phases(replace(base, model=m), 4 * steps) for m in ("uwm", "lstm")}
     return {"median": med, "samples": samples, "phases_ms": profile,
+            "ensemble": measure_ensembles(),
             "config": {"batch": base.batch, "context": base.env.context_len, "k": base.horizon,
                        "target": base.target, "steps_per_sample": steps, "repeats": repeats,
                        "threads": 1, "rollout_states": 64, "rollout_steps": 30,
@@ -126,7 +172,16 @@ def table(res: dict) -> str:
             f"30-step blind rollout of 64 states (UWM): {m['uwm_ms_per_rollout30']:.2f} ms"
             + ("\n\nms per phase of the step (mean, separate pass):\n\n| phase | UWM-JEPA | LSTM-JEPA |\n|---|---|---|\n"
                + "".join(f"| {k} | {res['phases_ms']['uwm'][k]:.2f} | {res['phases_ms']['lstm'][k]:.2f} |\n"
-                         for k in PHASES) if "phases_ms" in res else ""))
+                         for k in PHASES) if "phases_ms" in res else "")
+            + ("\n\nms per run-step in an ensemble (share of a lone run's step):\n\n"
+               "| model | size | ms per run-step | share |\n|---|---|---|---|\n"
+               + "".join(f"| {r['model']} | {r['size']} | {r['ms_per_run_step']:.2f} | "
+                         f"{r['ms_per_run_step'] / _alone(res, r['model']):.2f} |\n"
+                         for r in res["ensemble"]) if res.get("ensemble") else ""))
+
+
+def _alone(res: dict, model: str) -> float:
+    return next(r["ms_per_run_step"] for r in res["ensemble"] if r["model"] == model and r["size"] == 1)
 
 
 def main(out_dir="data", repeats: int = 5) -> int:

@@ -164,6 +164,10 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    import logging
+
+    # status lines (the run cache, ensembles) go through `logging`, plainly, to stderr
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     try:
         return args.func(args)
     except UsageError as e:

@@ -195,7 +195,7 @@ def unitary(H: torch.Tensor, dt=1.0, upcast: bool = True) -> torch.Tensor:
 def unitary_eig(H: torch.Tensor, dt=1.0) -> torch.Tensor:
     """Reference U = V diag(exp(-i lambda dt)) V^dagger from the eigendecomposition H = V diag(lambda) V^dagger.
 
-    Used to test ``unitary`` (SPEC section 7: complex ``matrix_exp`` has had bugs). Only valid
+    Used to test ``unitary`` (protocol §7 (docs/protocol.md): complex ``matrix_exp`` has had bugs). Only valid
     for Hermitian H; same arguments and shapes as ``unitary``.
     """
     lam, V = torch.linalg.eigh(H)  # (..., d) real ascending, (..., d, d) unitary

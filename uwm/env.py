@@ -1,4 +1,4 @@
-"""The partially observed spring (SPEC §1).
+"""The partially observed spring (protocol §1).
 
 Hidden state s = (x, v); only a binned position token is ever observed, and only on every
 third step. Everything here is batched numpy driven by a seeded ``numpy.random.Generator``,
@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 ACTIONS = np.array([-2, -1, 0, 1, 2])
-"""The discrete action alphabet (fact, SPEC §1); models see the index 0…4."""
+"""The discrete action alphabet (fact, protocol §1); models see the index 0…4."""
 N_ACTIONS = len(ACTIONS)
 A0 = 2
 """Index of the zero action (the passive mode and the 'no-action' control)."""
@@ -24,7 +24,7 @@ A0 = 2
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """The spring. Fields marked 'fact' come from the paper, the rest are our choice (SPEC §1)."""
+    """The spring. Fields marked 'fact' come from the paper, the rest are our choice (protocol §1)."""
 
     n_bins: int = 16
     """position bins (fact: vocab 17 = 16 bins + 1 mask token)"""
@@ -46,7 +46,7 @@ class EnvConfig:
     damping: float = 0.0
     """linear velocity damping per unit time (choose)"""
     force_scale: float = 2 / 3
-    """force = force_scale · action_strength · a, i.e. β = 1.0 per action unit as in SPEC §8's
+    """force = force_scale · action_strength · a, i.e. β = 1.0 per action unit as in protocol §8's
     prototype: wrong actions flip ≈ 16 % of indicator labels, negated ≈ 22 %, and x stays in
     the binned range 99 % of the time (choose; notebook 05 reports the oracle flip shares)"""
     process_noise: float = 0.02
@@ -150,7 +150,7 @@ def counterfactual(cfg: EnvConfig, b: Batch, t: int, cf_actions: np.ndarray,
 
 @dataclass
 class IndicatorSet:
-    """The hidden-velocity indicator task (SPEC §4 row 05): y = 1[v_{t+K} > 0].
+    """The hidden-velocity indicator task (protocol §4 row 05): y = 1[v_{t+K} > 0].
 
     The token at t+K is masked by the stride (t+K = 19 ≢ 0 mod 3), so the label cannot be
     read off an observed frame."""

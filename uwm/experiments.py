@@ -15,10 +15,20 @@ from pathlib import Path
 
 from . import datafile, paths, provenance, train
 
-SEEDS_3 = [42, 123, 456]
-"""Seeds of the 3-seed experiments (SPEC §4)."""
-SEEDS_5 = [42, 123, 456, 789, 2024]
-"""Seeds of the context probe (SPEC §4)."""
+PAPER_SEEDS_3 = (42, 123, 456)
+"""The paper's seeds for its 3-seed experiments (the authors' records)."""
+PAPER_SEEDS_5 = (42, 123, 456, 789, 2024)
+"""The paper's seeds for the 5-seed context probe."""
+REPORTING_SEEDS = PAPER_SEEDS_5 + (1, 2, 3, 4, 5)
+"""Every headline experiment (01–06) is reported on these ten seeds: the paper's first, so the
+paper-matched tables can show the paper's seeds beside all seeds, then five more, chosen
+before any run as the smallest positive integers not already used."""
+VALIDATION_SEEDS = (9001, 9002, 9003)
+"""Seeds on which open protocol choices are made, disjoint from every reporting seed: a choice
+is never made on the numbers it is reported with."""
+SEEDS_3 = list(PAPER_SEEDS_3)
+SEEDS_5 = list(PAPER_SEEDS_5)
+assert not set(REPORTING_SEEDS) & set(VALIDATION_SEEDS)
 
 
 @dataclass(frozen=True)
@@ -38,13 +48,13 @@ class Profile:
     n_candidates: int
     """retrieval candidates (paper: 500)"""
     seeds3: tuple
-    """default seeds of the 3-seed experiments"""
+    """default seeds of the experiments the paper ran on 3 seeds"""
     seeds5: tuple
-    """default seeds of the 5-seed context probe"""
+    """default seeds of the context probe (the paper: 5 seeds)"""
 
 
 PROFILES = {
-    "paper": Profile("paper", 5000, 3000, 1000, 1000, 500, tuple(SEEDS_3), tuple(SEEDS_5)),
+    "paper": Profile("paper", 5000, 3000, 1000, 1000, 500, REPORTING_SEEDS, REPORTING_SEEDS),
     "smoke": Profile("smoke", 30, 30, 120, 100, 50, (42, 123), (42, 123)),
 }
 
@@ -172,6 +182,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
         rows.append({"key": train.run_key(c), "model": c.model, "target": c.target,
                      "regulariser": c.regulariser, "seed": c.seed, "steps": c.steps,
                      "cached": train.run_key(c) in cached, "wall_time_s": rec["wall_time_s"],
+                     "ensemble_size": rec.get("ensemble", {}).get("size", 1),
                      "used_by": [n for n, cfgs in plans.items() if c in cfgs]})
     out = {"experiment": "runs", "profile": get_profile(profile).name,
            "provenance": provenance.provenance({"jobs": jobs, "scheduler": scheduler}, seeds or [],

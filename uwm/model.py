@@ -1,6 +1,6 @@
 """UWM-JEPA: a density-matrix latent filtered by K(o) ⊗ I_env and rolled forward by U(a).
 
-The model (SPEC §2, paper §2 and §4):
+The model (protocol §2, paper §2 and §4):
 
 - **Encoder E_θ** (a belief filter). Start at ρ = I/16. At an observed step,
   ρ ← (K(o) ⊗ I) ρ (K(o) ⊗ I)† / tr(·) with K(o) = exp(A_o), A_o Hermitian: positive by
@@ -32,7 +32,7 @@ from .env import ACTIONS, EnvConfig
 
 @dataclass(frozen=True)
 class UWMConfig:
-    """UWM-JEPA shapes and initialisation (SPEC §2; 'choose' items documented here)."""
+    """UWM-JEPA shapes and initialisation (protocol §2; 'choose' items documented here)."""
 
     d_sys: int = 8
     """system dimension (fact)"""
@@ -41,7 +41,7 @@ class UWMConfig:
     dt: float = 1.0
     """Δt in U = exp(−iHΔt); only H·Δt matters, so Δt = 1 (choose)"""
     k_init_scale: float = 0.5
-    """std of the entries of A_o, K(o) = exp(A_o) (choose; SPEC §8: 0.5 keeps the filter alive)"""
+    """std of the entries of A_o, K(o) = exp(A_o) (choose; protocol §8: 0.5 keeps the filter alive)"""
     h0_init_scale: float = 0.01
     """std of the entries of H0 and of the encoder's generators (choose). Near-identity
     unitaries at initialisation: at 0.1 a random 16×16 generator turns the state by ≈ 0.8 rad
@@ -92,6 +92,34 @@ def _chain(G: torch.Tensor) -> torch.Tensor:
         if rest is not None:
             G = torch.cat([G, rest], -3)
     return G[..., 0, :, :]
+
+
+def filter_factors(K, U, tokens, actions, mask_token: int, gather=None) -> torch.Tensor:
+    """(…, B, T−1, 16, 16) factors M_j = U(a_j) K(o_j) of the filter for the steps j < T−1.
+
+    A step masked in the whole batch has K = I, so its factor is U(a_j) alone: with the
+    observation stride 3 this skips two thirds of the products. `gather(table, idx)` indexes
+    the K and U tables (plain indexing by default; the ensemble engine passes a per-run
+    gather for tables with a leading run axis)."""
+    gather = gather or (lambda table, idx: table[idx])
+    # steps j < T−1 that measure in at least one sequence; elsewhere K(o_j) = I
+    seen = torch.nonzero((tokens[..., :-1] != mask_token).flatten(0, -2).any(0)).flatten()
+    M = gather(U, actions)  # a fresh tensor: the observed steps are written into it in place
+    if len(seen):
+        M.index_copy_(-3, seen, M.index_select(-3, seen) @ gather(K, tokens[..., seen]))
+    return M
+
+
+def filter_state(K, U, tokens, actions, mask_token: int, gather=None) -> torch.Tensor:
+    """ρ_T of the belief filter from ρ_0 = I/16: ρ_T ∝ A A† with A = K(o_{T−1}) M_{T−2} ⋯ M_0
+    (the last step measures and does not move). Shapes as in `filter_factors`; the last
+    factor is applied by its own product rather than appended (no copy of every factor)."""
+    gather = gather or (lambda table, idx: table[idx])
+    A = gather(K, tokens[..., -1])
+    if tokens.shape[-1] > 1:
+        A = A @ _chain(filter_factors(K, U, tokens, actions, mask_token, gather))
+    rho = A @ A.mH
+    return rho / _trace(rho)  # ρ_0 = I/16 ⇒ ρ_T ∝ A A†
 
 
 @functools.lru_cache(maxsize=None)
@@ -185,22 +213,13 @@ class UWMEncoder(nn.Module):
         return self.measurement_ops(), self.dyn(exact=exact)
 
     def step_ops(self, tokens, actions, ops=None) -> torch.Tensor:
-        """(B, T, 16, 16): M_j = U(a_j) K(o_j) for j < T−1 and M_{T−1} = K(o_{T−1}).
-
-        A step masked in the whole batch has K = I, so its factor is U(a_j) alone: with the
-        observation stride 3 this skips two thirds of the products."""
+        """(B, T−1, 16, 16): M_j = U(a_j) K(o_j) for j < T−1 (`filter_factors`)."""
         K, U = ops if ops is not None else self.ops()
-        # steps j < T−1 that measure in at least one sequence; elsewhere K(o_j) = I
-        seen = torch.nonzero((tokens[:, :-1] != self.mask_token).any(0)).flatten()
-        M = U[actions]  # (B, T−1, 16, 16)
-        if len(seen):
-            M = M.index_copy(1, seen, M[:, seen] @ K[tokens[:, seen]])
-        return torch.cat([M, K[tokens[:, -1:]]], 1)
+        return filter_factors(K, U, tokens, actions, self.mask_token)
 
     def forward(self, tokens, actions, ops=None) -> torch.Tensor:
-        A = _chain(self.step_ops(tokens, actions, ops))  # (B, 16, 16)
-        rho = A @ A.mH
-        return rho / _trace(rho)  # ρ_0 = I/16 ⇒ ρ_T ∝ A A†
+        K, U = ops if ops is not None else self.ops()
+        return filter_state(K, U, tokens, actions, self.mask_token)
 
     def prefixes(self, tokens, actions, starts: list[int]) -> list[torch.Tensor]:
         """States E(o≤s) for every s in `starts`, by one sequential scan (evaluation)."""

@@ -3,12 +3,15 @@
 A run is fully described by a frozen `TrainConfig`. `train(cfg)` returns the trained model and a
 JSON-able record; `get_or_train(cfg)` caches both on disk under a key made from the config
 and the source code of the modules the result depends on, so an unchanged run is never
-trained twice and an interrupted `make data` resumes where it stopped.
+trained twice and an interrupted `make data` resumes where it stopped. `train_many` plans the
+runs it is asked for into ensembles (`uwm.ensemble`) of runs that differ only in their seed.
+"protocol §N" refers to the package's protocol document, docs/protocol.md.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import sys
 import time
@@ -25,6 +28,8 @@ from .baselines import SupervisedControl, VectorConfig, VectorJEPA, parameter_co
 from .env import EnvConfig, counterfactual, sample_actions, trajectories
 from .model import UWMConfig, UWMJEPA
 
+log = logging.getLogger(__name__)
+
 MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "supervised")
 TARGETS = ("teacher", "counterfactual", "passive", "label")
 REGULARISERS = ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")
@@ -39,7 +44,7 @@ keeps the 3e-4 and 1e-3 runs as protocol rows."""
 
 def default_lr(model: str) -> float:
     """3e-4 (the authors' records) for every model but UWM-JEPA; 1e-3 for the supervised
-    control (SPEC §3); `UWM_LR` for UWM-JEPA."""
+    control (protocol §3); `UWM_LR` for UWM-JEPA."""
     return {"uwm": UWM_LR, "supervised": 1e-3}.get(model, 3e-4)
 
 
@@ -49,7 +54,7 @@ class TrainingDiverged(RuntimeError):
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """One training run (SPEC §2 defaults: 5000 steps, batch 8, Adam, lr 3e-4, wd 1e-5, τ 0.99)."""
+    """One training run (protocol §2 defaults: 5000 steps, batch 8, Adam, lr 3e-4, wd 1e-5, τ 0.99)."""
 
     model: str = "uwm"
     """uwm | lstm | gru | ortho | mlp | supervised"""
@@ -87,7 +92,7 @@ class TrainConfig:
     seed: int = 42
     """seeds torch and the trajectory generator"""
     threads: int = 1
-    """torch threads: results are bit-identical only at a fixed count (SPEC §7)"""
+    """torch threads: results are bit-identical only at a fixed count (protocol §7)"""
     log_every: int = 50
     """loss-curve resolution (steps)"""
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -144,30 +149,43 @@ def build_model(cfg: TrainConfig):
     return VectorJEPA(replace(cfg.vector, encoder=cfg.model), cfg.env)
 
 
-# -- regularisers on the online prediction ĥ (B, d) and the target h⁺ (B, d) ------------------
+# -- regularisers on the online prediction ĥ (…, B, d) and the target h⁺ (…, B, d) ------------
+# Every statistic is over the batch axis −2 only: leading axes (the ensemble's run axis) are
+# independent runs, and nothing may mix them.
+def _cov(h):
+    """Unbiased covariance over the batch, (…, d, d) (torch.cov of each (B, d) slice)."""
+    hc = h - h.mean(-2, keepdim=True)
+    return hc.mT @ hc / (h.shape[-2] - 1)
+
+
+def _off_diagonal(c):
+    return c - torch.diag_embed(torch.diagonal(c, dim1=-2, dim2=-1))
+
+
 def _vicreg(h, h_plus):
-    std = torch.sqrt(h.var(0) + 1e-4)
-    c = torch.cov(h.T)
-    off = c - torch.diag(torch.diag(c))
-    return F.relu(1 - std).mean() + (off**2).sum() / h.shape[1]
+    std = torch.sqrt(h.var(-2) + 1e-4)
+    return F.relu(1 - std).mean(-1) + (_off_diagonal(_cov(h)) ** 2).sum((-2, -1)) / h.shape[-1]
 
 
 def _barlow(h, h_plus, lam=5e-3):
-    z1 = (h - h.mean(0)) / (h.std(0) + 1e-4)
-    z2 = (h_plus - h_plus.mean(0)) / (h_plus.std(0) + 1e-4)
-    c = z1.T @ z2 / h.shape[0]
-    on = ((1 - torch.diag(c)) ** 2).sum()
-    return on + lam * ((c - torch.diag(torch.diag(c))) ** 2).sum()
+    z1 = (h - h.mean(-2, keepdim=True)) / (h.std(-2, keepdim=True) + 1e-4)
+    z2 = (h_plus - h_plus.mean(-2, keepdim=True)) / (h_plus.std(-2, keepdim=True) + 1e-4)
+    c = z1.mT @ z2 / h.shape[-2]
+    on = ((1 - torch.diagonal(c, dim1=-2, dim2=-1)) ** 2).sum(-1)
+    return on + lam * (_off_diagonal(c) ** 2).sum((-2, -1))
 
 
 def _logdet(h, h_plus, eps=1e-3):
-    c = torch.cov(h.T) + eps * torch.eye(h.shape[1])
-    return -torch.logdet(c) / h.shape[1]
+    c = _cov(h) + eps * torch.eye(h.shape[-1])
+    return -torch.logdet(c) / h.shape[-1]
 
 
 def _infonce(h, h_plus, temperature=0.1):
-    logits = -torch.cdist(h, h_plus) ** 2 / temperature
-    return F.cross_entropy(logits, torch.arange(len(h)))
+    logits = -torch.cdist(h, h_plus) ** 2 / temperature  # (…, B, B)
+    B = h.shape[-2]
+    target = torch.arange(B).expand(logits.shape[:-1])
+    return F.cross_entropy(logits.reshape(-1, B), target.reshape(-1),
+                           reduction="none").reshape(logits.shape[:-1]).mean(-1)
 
 
 def _reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus):
@@ -189,10 +207,11 @@ REG_TERMS = {"ema_vicreg": _vicreg, "ema_barlow": _barlow, "ema_logdet": _logdet
 
 
 def jepa_loss(h_hat, h_plus, norm: str = "none"):
-    """‖ĥ − sg[h⁺]‖² summed over features, mean over the batch (h⁺ is already detached)."""
+    """‖ĥ − sg[h⁺]‖² summed over features, mean over the batch axis −2 (h⁺ is already
+    detached); one value per leading index (a scalar for one run, (S,) for an ensemble)."""
     if norm == "l2":
         h_hat, h_plus = F.normalize(h_hat, dim=-1), F.normalize(h_plus, dim=-1)
-    return ((h_hat - h_plus) ** 2).sum(-1).mean()
+    return ((h_hat - h_plus) ** 2).sum(-1).mean(-1)
 
 
 DATA_CHUNK = 250
@@ -244,16 +263,28 @@ def ema_update(model, tau: float):
         torch._foreach_lerp_(targets, onlines, 1 - tau)
 
 
-def optimiser(cfg: TrainConfig, model) -> torch.optim.Adam:
-    """Adam with the run's lr and (coupled, L2) weight decay; `foreach` fuses the per-tensor
-    updates (the CPU default loops over tensors in Python)."""
-    return torch.optim.Adam([p for p in model.parameters() if p.requires_grad],
+def optimiser(cfg: TrainConfig, params) -> torch.optim.Adam:
+    """Adam with the run's lr and (coupled, L2) weight decay over a model's trainable
+    parameters (or a list of tensors); `fused` runs one kernel for all tensors. Every update
+    is elementwise, so stacked ensemble members never interact through it."""
+    params = params.parameters() if isinstance(params, torch.nn.Module) else params
+    return torch.optim.Adam([p for p in params if p.requires_grad],
                             lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
 
 
-def _progress(cfg: TrainConfig, quiet: bool):
-    return tqdm(total=cfg.steps, desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
+def _progress(cfg: TrainConfig, quiet: bool, desc: str | None = None):
+    return tqdm(total=cfg.steps, desc=desc or f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
                 file=sys.stderr, disable=quiet or None, leave=False, mininterval=1.0)
+
+
+def _update(opt, loss: torch.Tensor, what: str) -> None:
+    """Step 3's tail, shared by the JEPA and the supervised loop: refuse a NaN/inf loss, then
+    backward and one Adam step."""
+    if not torch.isfinite(loss):
+        raise TrainingDiverged(f"the loss became {loss.item()} ({what}); no record was written")
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    opt.step()
 
 
 def jepa_step(cfg: TrainConfig, model, opt, batch) -> torch.Tensor:
@@ -276,12 +307,7 @@ def jepa_step(cfg: TrainConfig, model, opt, batch) -> torch.Tensor:
     if reg is not None:
         loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
                                                         z_plus, h_hat, h_plus))
-    if not torch.isfinite(loss):
-        raise TrainingDiverged(f"the loss became {loss.item()} ({cfg.model}, lr {cfg.lr}); "
-                               "no record was written")
-    opt.zero_grad(set_to_none=True)
-    loss.backward()
-    opt.step()
+    _update(opt, loss, f"{cfg.model}, lr {cfg.lr}")
     # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
     ema_update(model, cfg.ema_tau)
     return loss.detach()
@@ -337,12 +363,7 @@ def _train_supervised(cfg, model, rng, quiet):
     with _progress(cfg, quiet) as bar:
         for step, (tok, act, y) in enumerate(batches(cfg, rng, supervised_batch)):
             loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
-            if not torch.isfinite(loss):
-                raise TrainingDiverged(f"the loss became {loss.item()} at step {step}; "
-                                       "no record was written")
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
+            _update(opt, loss, f"supervised, step {step}")
             bar.update()
             if step % cfg.log_every == 0 or step == cfg.steps - 1:
                 curve.append([step, loss.item()])
@@ -357,7 +378,7 @@ def _record(cfg, model, curve, wall):
 
 
 # -- checkpoints and the run cache ------------------------------------------------------------
-_CODE = ("env.py", "density.py", "model.py", "baselines.py", "train.py")
+_CODE = ("env.py", "density.py", "model.py", "baselines.py", "train.py", "ensemble.py")
 
 
 def code_version() -> str:
@@ -403,36 +424,148 @@ def cache_dir() -> Path:
     return Path(os.environ.get("UWM_RUNS") or paths.ROOT / "runs")
 
 
+def _lock(cfg: TrainConfig, cache: Path | None, timeout: float = -1):
+    """A file lock per run key (`filelock`): two processes sharing a cache never train the same
+    run twice; the second waits (timeout −1) or, with timeout 0, passes the run over."""
+    from filelock import FileLock
+
+    folder = cache or cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    return FileLock(str(folder / f"{run_key(cfg)}.lock"), timeout=timeout)
+
+
+def _load_cached(folder: Path):
+    """The cached (model, record) in `folder`, or None when absent or damaged (a damaged run, or
+    one removed by another process between the check and the load, is trained again)."""
+    if not (folder / "record.json").exists():
+        return None
+    try:
+        return load_run(folder)
+    except Exception as e:  # torch.load and json raise many types on a damaged file
+        log.warning("run cache: %s could not be loaded (%s); training it again",
+                    folder.name, type(e).__name__)
+        return None
+
+
 def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True):
     """The trained (model, record) for `cfg`, from the run cache when it is there.
 
-    A cached run that cannot be loaded (damaged, or removed between the check and the load by
-    another process sharing the cache) is trained again rather than failing the experiment."""
+    Runs the ensemble engine can stack are trained by it even alone (an ensemble of one), so a
+    run's numbers never depend on which other runs happened to need training with it."""
+    from . import ensemble
+
     folder = (cache or cache_dir()) / run_key(cfg)
-    if (folder / "record.json").exists():
-        try:
-            return load_run(folder)
-        except Exception as e:  # torch.load and json raise many types on a damaged file
-            print(f"run cache: {folder.name} could not be loaded ({type(e).__name__}); "
-                  "training it again", file=sys.stderr)
-    model, record = train(cfg, quiet=quiet)
-    save_run(model, record, folder)
+    with _lock(cfg, cache):
+        hit = _load_cached(folder)
+        if hit is not None:
+            return hit
+        if ensemble.compatible(cfg):
+            result = ensemble.train_ensemble([cfg], quiet=quiet)[0]
+            if result is None:
+                raise TrainingDiverged(f"{cfg.model} seed {cfg.seed}: the loss became NaN or "
+                                       "infinite; no record was written")
+            model, record = result
+        else:
+            model, record = train(cfg, quiet=quiet)
+        save_run(model, record, folder)
     return model.eval(), record
 
 
-def _train_one(cfg: TrainConfig, cache: Path | None) -> tuple[str, float]:
+def _train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, float]]:
+    """Train one planned task: a lone run, or an ensemble of runs equal up to the seed. Members
+    another process is training (their lock is held) or has finished are passed over."""
+    from contextlib import ExitStack
+
+    from . import ensemble
+
+    logging.basicConfig(level=logging.INFO, format="%(message)s")  # a worker process's status lines
     t0 = time.perf_counter()
-    get_or_train(cfg, cache)
+    if len(cfgs) == 1:
+        get_or_train(cfgs[0], cache)
+        done = cfgs
+    else:
+        with ExitStack() as held:
+            mine = []
+            for c in cfgs:
+                lock = _lock(c, cache, timeout=0)
+                try:
+                    held.enter_context(lock)
+                except Exception:  # filelock.Timeout: another process has it
+                    continue
+                if not is_cached(c, cache):
+                    mine.append(c)
+            results = ensemble.train_ensemble(mine) if mine else []
+            for c, res in zip(mine, results):
+                if res is not None:
+                    save_run(*res, (cache or cache_dir()) / run_key(c))
+        done = [c for c, res in zip(mine, results) if res is not None]
     wall = time.perf_counter() - t0
-    print(f"run cache: trained {run_key(cfg)} in {wall:.0f} s", file=sys.stderr, flush=True)
-    return run_key(cfg), wall
+    for c in done:
+        log.info("run cache: trained %s in %.0f s (task of %d)", run_key(c), wall, len(cfgs))
+    return [(run_key(c), wall) for c in done]
 
 
-def expected_ms_per_step(cfg: TrainConfig) -> float:
-    """A rough cost model (fitted by eye to this package's runs on one core), used only to start
-    the longest runs first so that the last ones to finish are short; never affects results."""
+def expected_ms_per_step(cfg: TrainConfig, size: int = 1) -> float:
+    """Cost model for ordering tasks (never affects results): ms per step of one run alone,
+    rough figures from this package's runs on one core, times `size` × the measured per-run
+    share of an ensemble of that size (`ensemble_cost`)."""
     base = {"uwm": 9.0, "mlp": 5.0, "supervised": 5.0}.get(cfg.model, 6.0)
-    return base + (0.0 if cfg.model == "uwm" else 2e-5 * cfg.batch * cfg.vector.hidden**2)
+    alone = base + (0.0 if cfg.model == "uwm" else 2e-5 * cfg.batch * cfg.vector.hidden**2)
+    return alone * size * ensemble_cost(cfg.model, size)
+
+
+ENSEMBLE_FALLBACK = {"uwm": 16, "vector": 64}
+"""Ensemble sizes used only when `data/bench.json` holds no ensemble measurement (a checkout
+that never ran `make bench`): the sizes the committed bench chose on the reference machine."""
+
+
+def _bench_rows() -> list:
+    path = paths.DATA / "bench.json"
+    try:
+        return json.loads(path.read_text()).get("ensemble", [])
+    except (OSError, ValueError):
+        return []
+
+
+def _family(model: str) -> str:
+    return "uwm" if model == "uwm" else "vector"
+
+
+def ensemble_size(model: str) -> int:
+    """The ensemble size the planner uses for `model`: the size with the lowest measured ms per
+    run-step in `data/bench.json` (UWM-JEPA's for UWM, LSTM-JEPA's for every vector model)."""
+    rows = [r for r in _bench_rows() if _family(r["model"]) == _family(model)]
+    if not rows:
+        return ENSEMBLE_FALLBACK[_family(model)]
+    return min(rows, key=lambda r: r["ms_per_run_step"])["size"]
+
+
+def ensemble_cost(model: str, size: int) -> float:
+    """Measured ms per run-step at `size` over ms at size 1 (1.0 without a measurement)."""
+    rows = {r["size"]: r["ms_per_run_step"] for r in _bench_rows() if _family(r["model"]) == _family(model)}
+    if 1 not in rows or not rows:
+        return 1.0
+    near = min(rows, key=lambda s: abs(s - size))
+    return rows[near] / rows[1]
+
+
+def plan(cfgs: list[TrainConfig]) -> list[list[TrainConfig]]:
+    """Tasks for `train_many`: runs equal up to the seed are grouped into ensembles of at most
+    `ensemble_size` members (split evenly), the rest stay alone; most expensive task first."""
+    from . import ensemble
+
+    groups: dict = {}
+    tasks = []
+    for c in cfgs:
+        key = ensemble.group_key(c)
+        if key is None:
+            tasks.append([c])
+        else:
+            groups.setdefault(key, []).append(c)
+    for members in groups.values():
+        n = math.ceil(len(members) / ensemble_size(members[0].model))
+        tasks += [members[i::n] for i in range(n)]
+    return sorted(tasks, key=lambda t: -t[0].steps * expected_ms_per_step(t[0], len(t)))
 
 
 def is_cached(cfg: TrainConfig, cache: Path | None = None) -> bool:
@@ -445,34 +578,43 @@ RUNNER = {"jobs": 1, "scheduler": None}
 
 def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | None = None,
                scheduler: str | None = None) -> list:
-    """Train every config not yet cached, longest first, `jobs` at a time (joblib; one torch
-    thread each), or on a Dask cluster through joblib's Dask backend when `scheduler` is an
-    address. Returns the (model, record) pairs in order, loaded from the cache.
+    """Train every config not yet cached, and return the (model, record) pairs in order,
+    loaded from the cache.
 
-    One line on stderr says how many runs were found cached and how many are trained, and one
-    per finished run: an interrupted `make data` shows, when started again, what it reused."""
+    The runs are planned into tasks (`plan`: ensembles of runs equal up to the seed, most
+    expensive first), run `jobs` at a time (joblib, one torch thread each) or on a Dask
+    cluster through joblib's Dask backend when `scheduler` is an address. One log line says how
+    many runs were found cached and how many are trained, a progress bar counts finished runs,
+    and one line per finished run says what it cost: an interrupted `make data` shows, when
+    started again, what it reused."""
     jobs = RUNNER["jobs"] if jobs is None else jobs
     scheduler = RUNNER["scheduler"] if scheduler is None else scheduler
     unique = list(dict.fromkeys(cfgs))
-    todo = sorted((c for c in unique if not is_cached(c, cache)),
-                  key=lambda c: -c.steps * expected_ms_per_step(c))
-    if todo:
-        where = f"on the Dask scheduler {scheduler}" if scheduler else f"with {jobs} job(s)"
-        print(f"run cache: {len(unique) - len(todo)} of {len(unique)} runs cached; "
-              f"training {len(todo)} {where}", file=sys.stderr, flush=True)
-    if todo and (jobs > 1 or scheduler):
-        import joblib
+    todo = [c for c in unique if not is_cached(c, cache)]
+    tasks = plan(todo)
+    where = f"on the Dask scheduler {scheduler}" if scheduler else f"with {jobs} job(s)"
+    log.info("run cache: %d of %d runs cached; training %d in %d task(s) %s",
+             len(unique) - len(todo), len(unique), len(todo), len(tasks), where)
+    with tqdm(total=len(todo), desc="runs", unit="run", file=sys.stderr, disable=not todo or None,
+              mininterval=2.0) as bar:
+        if tasks and (jobs > 1 or scheduler):
+            import joblib
 
-        if scheduler:
-            from dask.distributed import Client
+            def run(backend_kwargs):
+                gen = joblib.Parallel(return_as="generator_unordered", **backend_kwargs)(
+                    joblib.delayed(_train_task)(t, cache) for t in tasks)
+                for done in gen:
+                    bar.update(len(done))
 
-            # one client: joblib's Dask backend uses the current default client
-            with Client(scheduler), joblib.parallel_config(backend="dask"):
-                joblib.Parallel()(joblib.delayed(_train_one)(c, cache) for c in todo)
+            if scheduler:
+                from dask.distributed import Client
+
+                # one client: joblib's Dask backend uses the current default client
+                with Client(scheduler), joblib.parallel_config(backend="dask"):
+                    run({})
+            else:
+                run({"n_jobs": jobs, "backend": "loky"})
         else:
-            joblib.Parallel(n_jobs=jobs, backend="loky")(
-                joblib.delayed(_train_one)(c, cache) for c in todo)
-    else:
-        for c in todo:
-            _train_one(c, cache)
+            for t in tasks:
+                bar.update(len(_train_task(t, cache)))
     return [get_or_train(c, cache) for c in cfgs]
