@@ -63,6 +63,35 @@ def test_regularisers_use_each_members_own_batch(target, reg):
     assert _max_dev(member, alone) <= 1e-5
 
 
+def _uwm_with(**kw):
+    from uwm.model import UWMConfig
+
+    return {"uwm": UWMConfig(**kw)}
+
+
+def _vector_with(**kw):
+    from uwm.baselines import VectorConfig
+
+    return {"vector": VectorConfig(**kw)}
+
+
+@pytest.mark.parametrize("model,kw", [
+    ("uwm", _uwm_with(filter_tying="h0")), ("uwm", _uwm_with(filter_tying="unitary")),
+    ("uwm", {"warmup": 10, "tau_schedule": "cosine", "grad_clip": 0.5}),
+    ("uwm", {"target_projection": "orbit"}),
+    ("lstm", _vector_with(head_norm="layernorm", head_act="relu")),
+    ("lstm", {"warmup": 10, "tau_schedule": "cosine", "grad_clip": 0.05, "loss_norm": "l2"}),
+    ("lstm", {"regulariser": "ema_vicreg", "reg_on": "projection"}),
+    ("gru", {"regulariser": "ema_barlow", "reg_on": "latent"})])
+def test_protocol_axes_train_alike_in_the_engine(model, kw):
+    """Filter tying, the vector protocol's tuning axes, and the schedules: a member is the run
+    trained alone (clipping uses each member's own gradient norm)."""
+    cfgs = [_cfg(model, seed=s, **kw) for s in (42, 7)]
+    member = E.train_ensemble(cfgs)[0]
+    alone = T.train(cfgs[0], quiet=True)
+    assert _max_dev(member, alone) <= (0.0 if model == "uwm" and "grad_clip" not in kw else VECTOR_TOL)
+
+
 def test_a_diverging_member_is_dropped_and_the_others_go_on(monkeypatch, caplog):
     real = T.build_model
 

@@ -75,3 +75,17 @@ def test_oracle_flips_labels_under_wrong_actions():
     shares = oracle_flip_shares(CFG, n=1000)
     assert shares["wrong"] > 0.05  # the task needs the actions
     assert shares["negated"] > shares["shuffled_time"]
+
+
+def test_observation_phase_moves_the_tokens():
+    from uwm.env import EnvConfig, tokenize
+
+    x = np.zeros((1, 15))
+    for phase in (0, 2):
+        cfg = EnvConfig(obs_phase=phase)
+        seen = np.flatnonzero(tokenize(cfg, x)[0] != cfg.mask_token)
+        assert list(seen) == list(range(phase, 15, 3))
+        assert not cfg.observed(cfg.t_now + cfg.horizon)  # the indicator's step stays masked
+    assert EnvConfig(obs_phase=2).observed(14) and not EnvConfig().observed(14)
+    with pytest.raises(ValueError, match="obs_phase"):
+        EnvConfig(obs_phase=3)

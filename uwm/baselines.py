@@ -38,10 +38,24 @@ class VectorConfig:
     """steps an MLP encoder sees (the last `mlp_window`, left-padded with the mask token)"""
     mlp_encoder_hidden: int = 8
     """hidden width of the MLP encoder: 8 gives 1316 parameters, the LSTM encoder's 1298"""
+    head_norm: str = "none"
+    """none | layernorm: a LayerNorm after the first layer of the predictor, projection and
+    predictor head (choose; a tuning axis of the vector protocol, +384 parameters, 6 %)"""
+    head_act: str = "gelu"
+    """gelu | relu: the nonlinearity of those MLPs (choose; a tuning axis)"""
+
+    def __post_init__(self):
+        if self.head_norm not in ("none", "layernorm"):
+            raise ValueError(f"unknown head_norm {self.head_norm!r}; choose none or layernorm")
+        if self.head_act not in ("gelu", "relu"):
+            raise ValueError(f"unknown head_act {self.head_act!r}; choose gelu or relu")
 
 
-def _mlp(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(d_in, d_hidden), nn.GELU(), nn.Linear(d_hidden, d_out))
+def _mlp(d_in: int, d_hidden: int, d_out: int, norm: str = "none", act: str = "gelu") -> nn.Sequential:
+    """Linear → [LayerNorm] → GELU/ReLU → Linear."""
+    mid = [nn.LayerNorm(d_hidden)] if norm == "layernorm" else []
+    return nn.Sequential(nn.Linear(d_in, d_hidden), *mid, nn.GELU() if act == "gelu" else nn.ReLU(),
+                         nn.Linear(d_hidden, d_out))
 
 
 class OrthoRNN(nn.Module):
@@ -110,9 +124,10 @@ class VectorJEPA(nn.Module):
         self.cfg = cfg
         h = cfg.hidden
         self.encoder = VectorEncoder(cfg, env)
-        self.predictor = _mlp(h + cfg.action_embed, cfg.mlp_hidden, h)
-        self.projection = _mlp(h, cfg.mlp_hidden, h)
-        self.predictor_head = _mlp(h, cfg.mlp_hidden, h)
+        style = {"norm": cfg.head_norm, "act": cfg.head_act}
+        self.predictor = _mlp(h + cfg.action_embed, cfg.mlp_hidden, h, **style)
+        self.projection = _mlp(h, cfg.mlp_hidden, h, **style)
+        self.predictor_head = _mlp(h, cfg.mlp_hidden, h, **style)
         self.target_encoder = copy.deepcopy(self.encoder).requires_grad_(False)
         self.target_projection = copy.deepcopy(self.projection).requires_grad_(False)
         self.latent_dim = h
@@ -173,9 +188,13 @@ class SupervisedControl(nn.Module):
 
 
 def parameter_counts(model: nn.Module) -> dict[str, int]:
-    """Trainable parameters per top-level part, and the total (the EMA copies excluded)."""
-    counts = {name: sum(p.numel() for p in m.parameters() if p.requires_grad)
-              for name, m in model.named_children()}
+    """Trainable parameters per top-level part, and the total (the EMA copies excluded). A
+    parameter shared by two parts (UWM-JEPA's filter tying) counts once, in the first."""
+    seen, counts = set(), {}
+    for name, m in model.named_children():
+        own = [p for p in m.parameters() if p.requires_grad and id(p) not in seen]
+        seen |= {id(p) for p in own}
+        counts[name] = sum(p.numel() for p in own)
     counts = {k: v for k, v in counts.items() if v}
     counts["total"] = sum(counts.values())
     return counts

@@ -65,10 +65,17 @@ def _linear(x, W, b):
     return y.reshape(S, *shape, W.shape[1])
 
 
-def _mlp(P, name, x):
-    """`baselines._mlp`: Linear → GELU → Linear."""
-    h = F.gelu(_linear(x, P[f"{name}.0.weight"], P[f"{name}.0.bias"]))
-    return _linear(h, P[f"{name}.2.weight"], P[f"{name}.2.bias"])
+def _mlp(P, name, x, norm: str = "none", act: str = "gelu"):
+    """`baselines._mlp`: Linear → [LayerNorm] → GELU/ReLU → Linear."""
+    h = _linear(x, P[f"{name}.0.weight"], P[f"{name}.0.bias"])
+    last = 2
+    if norm == "layernorm":
+        w, b = P[f"{name}.1.weight"], P[f"{name}.1.bias"]  # (S, hidden)
+        S, d = h.shape[0], h.shape[-1]
+        flat = F.layer_norm(h.reshape(S, -1, d), (d,)) * w[:, None] + b[:, None]
+        h, last = flat.reshape(h.shape), 3
+    h = F.gelu(h) if act == "gelu" else F.relu(h)
+    return _linear(h, P[f"{name}.{last}.weight"], P[f"{name}.{last}.bias"])
 
 
 def _gather(table, idx):
@@ -114,31 +121,50 @@ class _Stack:
 
     def __init__(self, cfgs, models):
         self.cfg, self.template = cfgs[0], models[0]
-        states = [dict(m.named_parameters()) for m in models]
-        self.P = {n: torch.stack([s[n].detach() for s in states]).requires_grad_(p.requires_grad)
-                  for n, p in states[0].items()}
-        keys = set(models[0].state_dict())
-        if keys != set(self.P):  # buffers would need stacking too; none of these models has one
+        # a shared parameter (UWM-JEPA's filter tying) has several names; the stack holds one
+        # tensor per parameter, under every name it has
+        names = list(models[0].state_dict())
+        first: dict = {}
+        self.canonical = {n: first.setdefault(id(p), n)
+                          for n, p in models[0].named_parameters(remove_duplicate=False)}
+        if set(names) != set(self.canonical):  # buffers would need stacking too; none has one
             raise ValueError(f"{self.cfg.model}: state entries that are not parameters: "
-                             f"{sorted(keys - set(self.P))}")
+                             f"{sorted(set(names) - set(self.canonical))}")
+        states = [dict(m.named_parameters(remove_duplicate=False)) for m in models]
+        own = {n: torch.stack([s[n].detach() for s in states]).requires_grad_(states[0][n].requires_grad)
+               for n in set(self.canonical.values())}
+        self.P = {n: own[c] for n, c in self.canonical.items()}
         # EMA pairs (target name, online name), from the model's own `target_modules`
-        prefix = {id(m): n for n, m in models[0].named_modules()}
+        prefix = {id(m): n for n, m in models[0].named_modules(remove_duplicate=False)}
         self.ema = []
         if hasattr(models[0], "target_modules"):
             for online, target in models[0].target_modules():
                 po, pt = prefix[id(online)], prefix[id(target)]
                 self.ema += [(f"{pt}.{n}", f"{po}.{n}") for n, _ in online.named_parameters()]
 
+    def own(self) -> dict:
+        """One entry per parameter: its canonical name and stacked tensor."""
+        return {n: self.P[n] for n in dict.fromkeys(self.canonical.values())}
+
     def trainable(self):
-        return [p for p in self.P.values() if p.requires_grad]
+        return [p for p in self.own().values() if p.requires_grad]
 
     def select(self, keep: list[int]) -> dict:
         """New leaf tensors holding only the members `keep` (a diverged member is dropped)."""
         idx = torch.tensor(keep)
-        return {n: p.detach()[idx].clone().requires_grad_(p.requires_grad) for n, p in self.P.items()}
+        own = {n: p.detach()[idx].clone().requires_grad_(p.requires_grad) for n, p in self.own().items()}
+        return {n: own[c] for n, c in self.canonical.items()}
 
     def member_state(self, i: int) -> dict:
         return {n: p.detach()[i].clone() for n, p in self.P.items()}
+
+    def clip(self, max_norm: float) -> None:
+        """`clip_grad_norm_` applied to each member alone: its own global norm, its own scale."""
+        grads = [p.grad for p in self.trainable() if p.grad is not None]
+        norms = torch.stack([g.flatten(1).square().sum(1) for g in grads]).sum(0).sqrt()  # (S,)
+        scale = (max_norm / (norms + 1e-6)).clamp(max=1.0)
+        for g in grads:
+            g.mul_(scale.reshape(-1, *([1] * (g.dim() - 1))))
 
 
 class UWMStack(_Stack):
@@ -215,11 +241,15 @@ class VectorStack(_Stack):
         core = {"lstm": lstm, "gru": gru}[kind]
         return core(self.P, f"{pre}.core", self.inputs(pre, tokens, actions))
 
+    def _head(self, name, x):
+        v = self.cfg.vector
+        return _mlp(self.P, name, x, v.head_norm, v.head_act)
+
     def predict(self, z, actions, ops=None):
         residual = self.cfg.vector.predictor == "residual"
         for j in range(actions.shape[-1]):
             a = _gather(self.P["encoder.act.weight"], actions[..., j])
-            dz = _mlp(self.P, "predictor", torch.cat([z, a], -1))
+            dz = self._head("predictor", torch.cat([z, a], -1))
             z = z + dz if residual else dz
         return z
 
@@ -227,11 +257,11 @@ class VectorStack(_Stack):
         return z
 
     def project_online(self, z):
-        return _mlp(self.P, "predictor_head", _mlp(self.P, "projection", z))
+        return self._head("predictor_head", self._head("projection", z))
 
     def project_target(self, z):
         with torch.no_grad():
-            return _mlp(self.P, "target_projection", z)
+            return self._head("target_projection", z)
 
     def logit(self, tokens, actions):
         """The supervised control's logit of 1[v_{t+K} > 0]."""
@@ -260,13 +290,14 @@ def jepa_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
             z_plus = stack.encode(tgt_tok, tgt_act, target=use_target)
     # Step 2. predict k steps ahead
     z_hat = stack.predict(z_t, fed, ops["predictor"] if uwm else None)
+    z_plus = T.project_target_state(cfg, z_hat, z_plus)
     # Step 3. the JEPA loss ‖ĥ − sg[h⁺]‖² per member (+ regulariser on the member's own batch)
     h_hat, h_plus = stack.project_online(z_hat), stack.project_target(z_plus)
     losses = T.jepa_loss(h_hat, h_plus, cfg.loss_norm)
     reg = T.REG_TERMS.get(cfg.regulariser)
     if reg is not None:
         losses = losses + cfg.reg_weight * reg(*T._reg_inputs(cfg.regulariser, stack, z_t, z_hat,
-                                                               z_plus, h_hat, h_plus))
+                                                               z_plus, h_hat, h_plus, cfg.reg_on))
     return losses
 
 
@@ -326,12 +357,18 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
                 break
             opt.zero_grad(set_to_none=True)
             losses.sum().backward()  # member i's parameters reach only member i's loss
+            if cfg.grad_clip:
+                stack.clip(cfg.grad_clip)
+            if cfg.warmup:
+                for g in opt.param_groups:
+                    g["lr"] = cfg.lr_at(step)
             opt.step()
             # Step 4. ξ ← τξ + (1−τ)θ for every member at once
             if stack.ema:
                 with torch.no_grad():
                     tgt = [stack.P[t] for t, _ in stack.ema]
-                    torch._foreach_lerp_(tgt, [stack.P[o] for _, o in stack.ema], 1 - cfg.ema_tau)
+                    torch._foreach_lerp_(tgt, [stack.P[o] for _, o in stack.ema],
+                                         1 - cfg.tau_at(step + 1))
             bar.update()
             # Step 5. log every member
             if step % cfg.log_every == 0 or step == cfg.steps - 1:
@@ -359,11 +396,11 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
 def _drop(stack, opt, alive, bad):
     """Remove the diverged members from the stack and from Adam's state; returns a new optimiser."""
     keep = [pos for pos, i in enumerate(alive) if i not in bad]
-    old = {n: p for n, p in stack.P.items()}
+    old = stack.own()
     stack.P = stack.select(keep)
     new_opt = T.optimiser(stack.cfg, stack.trainable())
     idx = torch.tensor(keep)
-    for n, p in stack.P.items():
+    for n, p in stack.own().items():
         st = opt.state.get(old[n])
         if p.requires_grad and st:
             new_opt.state[p] = {k: (v if v.dim() == 0 else v[idx].clone()) for k, v in st.items()}

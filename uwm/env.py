@@ -29,7 +29,14 @@ class EnvConfig:
     n_bins: int = 16
     """position bins (fact: vocab 17 = 16 bins + 1 mask token)"""
     stride: int = 3
-    """a token every `stride` steps, counted from the context start (fact)"""
+    """a token every `stride` steps (fact)"""
+    obs_phase: int = 0
+    """observation phase (choose; a protocol axis): step t carries a token when
+    t ≡ obs_phase (mod stride). The paper says only "stride 3". 0: tokens at 0, 3, …, 12, so
+    the last context step t = 14 is masked and t+1 is observed; 2: tokens at 2, 5, …, 14, so
+    the context ends on an observation and t+1, t+2 are masked. 0 is the default because it
+    is the plain reading of a stride counted from the context start (step 0 observed), and
+    no validation criterion chose otherwise (notebook 08 maps both)"""
     context_len: int = 15
     """context steps 0…14 (fact)"""
     horizon: int = 5
@@ -55,6 +62,14 @@ class EnvConfig:
     """x_0, v_0 ~ U[-init_range, init_range] (choose)"""
     bin_range: float = 2.0
     """bins cover [-bin_range, bin_range]; positions outside are clipped to the edge bins (choose)"""
+
+    def __post_init__(self):
+        if not 0 <= self.obs_phase < self.stride:
+            raise ValueError(f"obs_phase must be in 0…{self.stride - 1}, got {self.obs_phase}")
+
+    def observed(self, t):
+        """Whether absolute step(s) t carry a token (an int or an array of steps)."""
+        return (np.asarray(t) - self.obs_phase) % self.stride == 0
 
     @property
     def vocab_size(self) -> int:
@@ -95,11 +110,12 @@ def step(cfg: EnvConfig, x, v, a_idx, rng: np.random.Generator | None):
 
 
 def tokenize(cfg: EnvConfig, x: np.ndarray, t0: int = 0) -> np.ndarray:
-    """Bin positions and mask every step whose absolute index t0+j is not ≡ 0 (mod stride)."""
+    """Bin positions and mask every step whose absolute index t0+j is unobserved
+    (`EnvConfig.observed`)."""
     edges = np.linspace(-cfg.bin_range, cfg.bin_range, cfg.n_bins + 1)[1:-1]
     tok = np.digitize(x, edges).astype(np.int64)
     t = t0 + np.arange(x.shape[-1])
-    return np.where(t % cfg.stride == 0, tok, cfg.mask_token)
+    return np.where(cfg.observed(t), tok, cfg.mask_token)
 
 
 def rollout(cfg: EnvConfig, x0, v0, actions: np.ndarray, rng, t0: int = 0):
@@ -152,8 +168,8 @@ def counterfactual(cfg: EnvConfig, b: Batch, t: int, cf_actions: np.ndarray,
 class IndicatorSet:
     """The hidden-velocity indicator task (protocol §4 row 05): y = 1[v_{t+K} > 0].
 
-    The token at t+K is masked by the stride (t+K = 19 ≢ 0 mod 3), so the label cannot be
-    read off an observed frame."""
+    The token at t+K is masked by the stride (t+K = 19 is unobserved at either phase), so the
+    label cannot be read off an observed frame."""
 
     context: Batch
     """full trajectories of length t+K+1 under the true actions"""
@@ -166,8 +182,8 @@ class IndicatorSet:
 def indicator_set(cfg: EnvConfig, n: int, rng: np.random.Generator) -> IndicatorSet:
     t, K = cfg.t_now, cfg.horizon
     b = trajectories(cfg, n, t + K + 1, rng)
-    assert (t + K) % cfg.stride != 0, "the indicator's target step must be unobserved"
-    last_obs = max(j for j in range(t + 1) if j % cfg.stride == 0)
+    assert not cfg.observed(t + K), "the indicator's target step must be unobserved"
+    last_obs = max(j for j in range(t + 1) if cfg.observed(j))
     return IndicatorSet(context=b, labels=(b.v[:, t + K] > 0).astype(np.int64),
                         last_token=b.tokens[:, last_obs])
 

@@ -58,6 +58,14 @@ class UWMConfig:
     """output width of g_φ, equal to the LSTM-JEPA's latent (choose)"""
     encoder_actions: bool = True
     """the encoder's between-observation unitary is action-conditioned (choose)"""
+    filter_tying: str = "none"
+    """what the belief filter's between-observation step shares with the predictor (choose; a
+    protocol axis). none: the encoder has its own generators H0_enc + a·H1_enc | h0: the
+    encoder's H0 is the predictor's H0 (its action term its own) | unitary: the encoder's step
+    is the predictor's U(a) itself, a belief filter's "prediction step" in the strict sense.
+    The paper calls the step a unitary conjugation and a prediction step without saying
+    which; none is the default as the reading that assumes least, and no validation
+    criterion chose otherwise (notebook 08 maps all three)"""
     head: str = "none"
     """g_φ: none (identity: the loss reads the 63 features) | mlp (63→head_hidden→head_out) |
     linear (63→head_out) | residual (63→63, identity at initialisation) (choose). Every
@@ -257,10 +265,20 @@ class UWMJEPA(nn.Module):
 
     def __init__(self, cfg: UWMConfig = UWMConfig(), env: EnvConfig = EnvConfig()):
         super().__init__()
+        if cfg.filter_tying not in ("none", "h0", "unitary"):
+            raise ValueError(f"unknown filter_tying {cfg.filter_tying!r}; choose none, h0 or unitary")
+        if cfg.filter_tying != "none" and not cfg.encoder_actions:
+            raise ValueError("filter_tying needs the action-conditioned encoder (encoder_actions)")
         self.cfg = cfg
         self.encoder = UWMEncoder(cfg, env)
         self.predictor = ActionUnitary(cfg.d_sys * cfg.d_env, cfg.h0_init_scale,
                                        cfg.h1_init_scale, cfg.dt)
+        # tying shares modules, so one parameter serves both places (and is counted once);
+        # the EMA target encoder below then tracks the shared generators like its own
+        if cfg.filter_tying == "unitary":
+            self.encoder.dyn = self.predictor
+        elif cfg.filter_tying == "h0":
+            self.encoder.dyn.H0 = self.predictor.H0
         n_feat = cfg.d_sys**2 - 1  # 63 real degrees of freedom of ρ_S
         if cfg.head == "none":  # the loss reads the 63 features directly
             self.head = nn.Identity()

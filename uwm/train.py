@@ -89,6 +89,23 @@ class TrainConfig:
     loss_norm: str = "none"
     """none: ‖ĥ − sg[h⁺]‖² as the paper writes it | l2: the same on L2-normalised ĥ and h⁺
     (BYOL's form) (choose)"""
+    target_projection: str = "none"
+    """none: the target latent h⁺ as the paper defines it | orbit: Corollary S2's
+    orbit-projected target, σ's eigenvectors with ρ̂'s spectrum (computed under stop-gradient
+    from the detached prediction), so no unitary floor separates prediction and target (ours,
+    UWM-JEPA only; the paper never trains with it)"""
+    reg_on: str = "default"
+    """where the regulariser acts: default (VICReg and log-det on the online context latent,
+    Barlow on predicted vs target latent, InfoNCE in the loss space; see `_reg_inputs`) |
+    latent (the predicted and target latents) | projection (ĥ and h⁺) (choose; a tuning axis)"""
+    warmup: int = 0
+    """linear learning-rate warm-up over this many steps; 0: none (choose; a tuning axis)"""
+    tau_schedule: str = "constant"
+    """constant: τ throughout | cosine: BYOL's τ_t = 1 − (1 − τ)(cos(πt/T) + 1)/2, rising to 1
+    (choose; a tuning axis)"""
+    grad_clip: float = 0.0
+    """clip the run's gradient to this global norm; 0: no clipping (choose; a tuning axis).
+    In an ensemble the norm is each member's own"""
     seed: int = 42
     """seeds torch and the trajectory generator"""
     threads: int = 1
@@ -119,6 +136,16 @@ class TrainConfig:
              "fed_actions 'random' is a teacher-target protocol"),
             ((self.model == "supervised") == (self.target == "label"),
              "the supervised control trains on target 'label', and only it does"),
+            (self.target_projection in ("none", "orbit"),
+             f"unknown target_projection {self.target_projection!r}; choose none or orbit"),
+            (self.target_projection == "none" or self.model == "uwm",
+             "target_projection 'orbit' needs a density-matrix latent (model uwm)"),
+            (self.reg_on in ("default", "latent", "projection"),
+             f"unknown reg_on {self.reg_on!r}; choose default, latent or projection"),
+            (self.warmup >= 0, f"warmup must be at least 0, got {self.warmup}"),
+            (self.tau_schedule in ("constant", "cosine"),
+             f"unknown tau_schedule {self.tau_schedule!r}; choose constant or cosine"),
+            (self.grad_clip >= 0, f"grad_clip must be at least 0, got {self.grad_clip}"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -127,6 +154,17 @@ class TrainConfig:
     @property
     def ema_tau(self) -> float:
         return 0.0 if self.regulariser in ("none", "contrastive") else self.tau
+
+    def tau_at(self, step: int) -> float:
+        """The EMA rate after `step` updates (`tau_schedule`)."""
+        tau = self.ema_tau
+        if self.tau_schedule == "cosine" and tau > 0:
+            return 1 - (1 - tau) * (math.cos(math.pi * step / self.steps) + 1) / 2
+        return tau
+
+    def lr_at(self, step: int) -> float:
+        """The learning rate of update `step` (linear warm-up, then constant)."""
+        return self.lr * min(1.0, (step + 1) / self.warmup) if self.warmup else self.lr
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -188,10 +226,18 @@ def _infonce(h, h_plus, temperature=0.1):
                            reduction="none").reshape(logits.shape[:-1]).mean(-1)
 
 
-def _reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus):
-    """What each regulariser sees: VICReg and log-det act on the online context latent (its
-    variance and covariance across the batch); Barlow Twins correlates the predicted and the
-    target latent; InfoNCE contrasts ĥ with the batch's h⁺ in the loss space."""
+def _reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus, where: str = "default"):
+    """What each regulariser sees. By default VICReg and log-det act on the online context
+    latent (its variance and covariance across the batch); Barlow Twins correlates the
+    predicted and the target latent; InfoNCE contrasts ĥ with the batch's h⁺ in the loss
+    space. `where` = latent or projection puts any of them on (predicted, target) latents or
+    on (ĥ, h⁺) instead."""
+    if where == "projection":
+        return h_hat, h_plus
+    if where == "latent":
+        with torch.no_grad():
+            target = model.latent(z_plus)
+        return model.latent(z_hat), target
     if name in ("ema_vicreg", "ema_logdet"):
         z = model.latent(z_t)
         return z, z
@@ -277,17 +323,34 @@ def _progress(cfg: TrainConfig, quiet: bool, desc: str | None = None):
                 file=sys.stderr, disable=quiet or None, leave=False, mininterval=1.0)
 
 
-def _update(opt, loss: torch.Tensor, what: str) -> None:
+def project_target_state(cfg: TrainConfig, z_hat, z_plus):
+    """The target state the loss compares with: z⁺ itself, or (target_projection = orbit) its
+    orbit projection onto ρ̂'s spectrum, under stop-gradient like the target itself."""
+    if cfg.target_projection != "orbit":
+        return z_plus
+    from .density import orbit_projection
+
+    with torch.no_grad():
+        return orbit_projection(z_hat.detach(), z_plus)
+
+
+def _update(cfg: TrainConfig, opt, loss: torch.Tensor, step: int, what: str) -> None:
     """Step 3's tail, shared by the JEPA and the supervised loop: refuse a NaN/inf loss, then
-    backward and one Adam step."""
+    backward, optional clipping, and one Adam step at the step's learning rate."""
     if not torch.isfinite(loss):
         raise TrainingDiverged(f"the loss became {loss.item()} ({what}); no record was written")
     opt.zero_grad(set_to_none=True)
     loss.backward()
+    params = [p for g in opt.param_groups for p in g["params"]]
+    if cfg.grad_clip:
+        torch.nn.utils.clip_grad_norm_(params, cfg.grad_clip)
+    if cfg.warmup:
+        for g in opt.param_groups:
+            g["lr"] = cfg.lr_at(step)
     opt.step()
 
 
-def jepa_step(cfg: TrainConfig, model, opt, batch) -> torch.Tensor:
+def jepa_step(cfg: TrainConfig, model, opt, batch, step: int = 0) -> torch.Tensor:
     """One optimisation step of the paper's algorithm; returns the (detached) loss."""
     ctx_tok, ctx_act, fed, tgt_tok, tgt_act = batch
     # Step 0. the operator tables (K(o), the five U(a)) once per step, shared by all samples
@@ -300,16 +363,17 @@ def jepa_step(cfg: TrainConfig, model, opt, batch) -> torch.Tensor:
         z_plus = model.encode(tgt_tok, tgt_act, target=cfg.ema_tau > 0, ops=ops)
     # Step 2. predict k steps ahead: ρ̂_{t+k} = U(a_{t+k−1})⋯U(a_t) ρ_t (⋯)†
     z_hat = model.predict(z_t, fed, ops=ops)
+    z_plus = project_target_state(cfg, z_hat, z_plus)
     # Step 3. JEPA loss ‖ĥ − sg[h⁺]‖² (+ regulariser), backward, step
     h_hat, h_plus = model.project_online(z_hat), model.project_target(z_plus)
     loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
     reg = REG_TERMS.get(cfg.regulariser)
     if reg is not None:
         loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
-                                                        z_plus, h_hat, h_plus))
-    _update(opt, loss, f"{cfg.model}, lr {cfg.lr}")
+                                                        z_plus, h_hat, h_plus, cfg.reg_on))
+    _update(cfg, opt, loss, step, f"{cfg.model}, lr {cfg.lr}")
     # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
-    ema_update(model, cfg.ema_tau)
+    ema_update(model, cfg.tau_at(step + 1))
     return loss.detach()
 
 
@@ -327,7 +391,7 @@ def train(cfg: TrainConfig, quiet: bool = False):
     with _progress(cfg, quiet) as bar:
         for step, batch in enumerate(batches(cfg, rng)):
             try:
-                loss = jepa_step(cfg, model, opt, batch)
+                loss = jepa_step(cfg, model, opt, batch, step)
             except TrainingDiverged as e:
                 raise TrainingDiverged(f"at step {step}, {e}") from None
             bar.update()
@@ -363,7 +427,7 @@ def _train_supervised(cfg, model, rng, quiet):
     with _progress(cfg, quiet) as bar:
         for step, (tok, act, y) in enumerate(batches(cfg, rng, supervised_batch)):
             loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
-            _update(opt, loss, f"supervised, step {step}")
+            _update(cfg, opt, loss, step, f"supervised, step {step}")
             bar.update()
             if step % cfg.log_every == 0 or step == cfg.steps - 1:
                 curve.append([step, loss.item()])
