@@ -103,6 +103,6 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     return {"config": {"tuning": [list(t) for t in TUNING], "supervised_hidden": list(SUPERVISED_HIDDEN),
                        "lstm": tuning[0][2].to_dict(), "supervised": sup[0][1].to_dict(),
                        "conditions": list(CONDITIONS), "n_train": n_tr, "n_eval": n_ev,
-                       "readout": probes.PROBE_SETTINGS["classification"],
-                       "probe": probes.PROBE_SETTINGS["regression"]},
+                       "readout": probes.settings()["classification"],
+                       "probe": probes.settings()["regression"]},
             "seeds": seeds, "rows": rows, "supervised": supervised, "full_state": fs}

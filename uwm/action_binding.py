@@ -63,11 +63,17 @@ LSTM's three MLPs to width 12 (2258 parameters, +10 % of UWM) for a comparison w
 
 
 def configs(prof, seeds):
+    """The runs; outside the default universe (`protocols.Universe.protocol_rows` off) only the
+    faithful teacher protocol and no single-seed rows: the multiverse maps claims, not the
+    investigation behind our defaults."""
+    rows = ex.protocols.active(prof.name).protocol_rows
     cf = [_uwm(prof, "counterfactual", s) for s in seeds]
-    teacher = {v: [_uwm(prof, "teacher", s, o) for s in seeds] for v, o in TEACHER_VARIANTS.items()}
+    teacher = {v: [_uwm(prof, "teacher", s, o) for s in seeds] for v, o in TEACHER_VARIANTS.items()
+               if rows or v == "teacher"}
     lstm = [ex.base_config(prof, model="lstm", target="counterfactual", seed=s) for s in seeds]
     small = [replace(c, vector=replace(c.vector, mlp_hidden=MATCHED_MLP_HIDDEN)) for c in lstm]
-    variants = {v: [_uwm(prof, "counterfactual", seeds[0], o)] for v, o in CF_VARIANTS.items()}
+    variants = {v: [_uwm(prof, "counterfactual", seeds[0], o)] for v, o in CF_VARIANTS.items()
+                if rows}
     return cf, {**teacher, **variants}, lstm, small
 
 
@@ -115,5 +121,5 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "teacher_variants": TEACHER_VARIANTS, "cf_variants": CF_VARIANTS,
                        "matched_mlp_hidden": MATCHED_MLP_HIDDEN, "conditions": list(CONDITIONS),
                        "battery": list(BATTERY), "n_train": n_tr, "n_eval": n_ev,
-                       "readout": probes.PROBE_SETTINGS["classification"]},
+                       "readout": probes.settings()["classification"]},
             "seeds": seeds, "rows": rows, "indicator": indicator, "battery": battery, "task": task}

@@ -118,7 +118,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     return {"config": {"train": cfgs[0][1].to_dict(), "variants": VARIANTS,
                        "n_train": prof.n_train, "n_eval": prof.n_eval,
                        "n_candidates": prof.n_candidates, "chance": 1 / prof.n_candidates,
-                       "probe": probes.PROBE_SETTINGS["regression"],
+                       "probe": probes.settings()["regression"],
                        "probe_target": "(x, v) at t+k, R² averaged over the two",
                        "retrieval_space": "probe latent (63 ρ_S features / z), Euclidean"},
             "seeds": seeds, "horizons": list(HORIZONS),

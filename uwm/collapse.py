@@ -19,8 +19,10 @@ REQUIRED = ("rows", "sweep", "config", "rule")
 ENCODERS = ("uwm", "lstm", "gru", "ortho", "mlp")
 R2_MIN, RANK_MIN = 0.05, 2.0
 COLLAPSE_RULE = f"collapsed when probe R² < {R2_MIN} or effective rank < {RANK_MIN}"
-DEFAULT = {"target": "teacher", "regulariser": "ema_only"}
-"""The representation-learning run shared by notebooks 02 and 03 (one training, two uses)."""
+DEFAULT = {"target": "teacher"}
+"""The representation-learning run shared by notebooks 02 and 03 (one training, two uses):
+teacher target, and otherwise the universe's protocol (for a vector JEPA in the tuned universe
+its regulariser, too, is the recipe's)."""
 
 
 LSTM_PROTOCOLS = {
@@ -57,7 +59,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     sweep = [ex.base_config(prof, model="uwm", target="teacher", regulariser=r, seed=s)
              for r in REGULARISERS for s in seeds]
     lstm = {name: ex.base_config(prof, model="lstm", seed=seeds[0], **{**DEFAULT, **o})
-            for name, o in LSTM_PROTOCOLS.items()}
+            for name, o in LSTM_PROTOCOLS.items() if ex.protocols.active(prof.name).protocol_rows}
     every = dash + sweep + list(lstm.values())
     runs = dict(zip(every, ex.train.train_many(every, jobs)))
     rows, sweep_rows = [], []
@@ -78,7 +80,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     return {"config": {"train": dash[0].to_dict(), "encoders": list(ENCODERS),
                        "lstm_protocols": LSTM_PROTOCOLS,
                        "regularisers": list(REGULARISERS), "n_train": prof.n_train,
-                       "n_eval": prof.n_eval, "probe": probes.PROBE_SETTINGS["regression"],
+                       "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
                        "probe_target": "v_t (hidden velocity at the last context step)"},
             "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows,
             "lstm_protocols": lstm_rows}

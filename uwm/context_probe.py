@@ -54,7 +54,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         for n in (1, 2)}
     welch = probes.welch(r2["uwm"], r2["lstm"]) if len(seeds) > 1 else {"t": None, "p": None}
     return {"config": {"train": cfgs[0].to_dict(), "window": WINDOW, "n_train": prof.n_train,
-                       "n_eval": prof.n_eval, "probe": probes.PROBE_SETTINGS["regression"],
+                       "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
                        "probe_target": f"v_{{w}} (hidden velocity one step after a {WINDOW}-step window)"},
             "seeds": seeds, "rows": rows, "welch": {"uwm_vs_lstm": welch},
             "token_baselines": baselines}

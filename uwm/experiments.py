@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import datafile, paths, provenance, train
+from . import datafile, paths, protocols, provenance, train
 
 PAPER_SEEDS_3 = (42, 123, 456)
 """The paper's seeds for its 3-seed experiments (the authors' records)."""
@@ -65,14 +65,25 @@ def get_profile(name: str) -> Profile:
     return PROFILES[name]
 
 
+CURRENT_PROFILE: list = []
+"""The profile of the experiment being computed (`run_experiment`), for `uwm.protocols`."""
+
+
 def base_config(prof: Profile, **overrides) -> train.TrainConfig:
-    """The default training run of a profile, with overrides (model, target, seed, …).
-    The learning rate defaults to `train.default_lr(model)`."""
-    overrides.setdefault("lr", train.default_lr(overrides.get("model", "uwm")))
+    """The default training run of a profile, with overrides (model, target, seed, …), as the
+    active universe (`uwm.protocols`) trains it. The learning rate defaults to
+    `train.default_lr(model)`."""
+    model = overrides.get("model", "uwm")
+    universe = protocols.active(prof.name)
+    top, vector = protocols.recipe(model, universe, prof.name)
+    overrides = {**top, **overrides}  # the experiment's explicit settings win over the recipe
+    overrides.setdefault("lr", train.default_lr(model))
     cfg = train.TrainConfig(steps=prof.steps, **overrides)
+    if vector:
+        cfg = replace(cfg, vector=replace(cfg.vector, **vector))
     if cfg.model == "supervised":
         cfg = replace(cfg, steps=prof.supervised_steps)
-    return cfg
+    return protocols.apply(cfg, universe)
 
 
 @dataclass(frozen=True)
@@ -101,7 +112,12 @@ REGISTRY = {e.name: e for e in [
     Experiment("blind_rollout", "04_blind_rollout", "teacher vs blind R² and top-1 retrieval over horizons", "blind_rollout"),
     Experiment("action_binding", "05_action_binding", "‖H1‖/‖H0‖, action-control battery, hidden-velocity indicator", "action_binding"),
     Experiment("ablations", "06_ablations", "LSTM-CF tuning, supervised control, full-state probe", "ablations"),
+    Experiment("lstm_tuning", "02_collapse", "Optuna search of the vector JEPA protocol on the validation seeds", "lstm_tuning"),
+    Experiment("protocol_validation", "08_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
+    Experiment("multiverse", "08_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
+VALIDATION = ("lstm_tuning", "protocol_validation")
+"""Experiments that fix the default universe; `run_all` runs them first."""
 
 
 def required(name: str) -> tuple:
@@ -118,7 +134,14 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     seeds = list(seeds) if seeds else None
     train.RUNNER.update(jobs=jobs, scheduler=scheduler)
     t0 = time.perf_counter()
-    payload = module.compute(prof.name, seeds, jobs)
+    CURRENT_PROFILE.append(prof.name)
+    try:
+        with protocols.data_dir(out_dir):
+            payload = module.compute(prof.name, seeds, jobs)
+            if name not in VALIDATION:  # the universe the experiment ran in, recorded
+                payload.setdefault("config", {})["universe"] = protocols.record()
+    finally:
+        CURRENT_PROFILE.pop()
     wall = time.perf_counter() - t0
     used = payload.get("seeds") or seeds or []
     out = {"experiment": name, "profile": prof.name,
@@ -149,12 +172,14 @@ def planned_runs(name: str, profile: str = "paper", seeds=None) -> list:
         raise _Planned(list(cfgs))
 
     original, train.train_many = train.train_many, record
+    CURRENT_PROFILE.append(get_profile(profile).name)
     try:
         module.compute(get_profile(profile).name, list(seeds) if seeds else None, 1)
     except _Planned as planned:
         return planned.args[0]
     finally:
         train.train_many = original
+        CURRENT_PROFILE.pop()
     raise RuntimeError(f"experiment {name!r} finished without asking train.train_many for its runs")
 
 
@@ -165,13 +190,30 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
     training time, and the total wall time of the whole reproduction."""
     t0 = time.perf_counter()
-    plans = {name: planned_runs(name, profile, seeds) for name in REGISTRY}
+    walls, plans, cached = {}, {}, set()
+    # 1. the validation experiments fix the default universe (on the validation seeds); the
+    # Optuna search asks for its runs batch by batch, so its runs are listed from its data
+    for name in VALIDATION:
+        before = {p.parent.name for p in train.cache_dir().glob("*/record.json")} if train.cache_dir().exists() else set()
+        t1 = time.perf_counter()
+        run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler)
+        walls[name] = time.perf_counter() - t1
+        plans[name] = validation_configs(name, profile, out_dir)
+        cached |= {train.run_key(c) for c in plans[name] if train.run_key(c) in before}
+    protocols.forget_defaults()
+    # 2. every other experiment's runs, planned in that universe, trained as one union
+    rest = [n for n in REGISTRY if n not in VALIDATION]
+    with protocols.data_dir(out_dir):
+        for name in rest:
+            plans[name] = planned_runs(name, profile, seeds)
+    todo = list(dict.fromkeys(c for n in rest for c in plans[n]))
+    cached |= {train.run_key(c) for c in todo if train.is_cached(c)}
+    t1 = time.perf_counter()
+    train.train_many(todo, jobs=jobs, scheduler=scheduler)
+    t_train = time.perf_counter() - t1
     union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
-    cached = {train.run_key(c) for c in union if train.is_cached(c)}
-    train.train_many(union, jobs=jobs, scheduler=scheduler)
-    t_train = time.perf_counter() - t0
-    walls = {}
-    for name in REGISTRY:
+    # 3. each experiment from the run cache
+    for name in rest:
         t1 = time.perf_counter()
         run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
         walls[name] = time.perf_counter() - t1
@@ -197,6 +239,14 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     path = Path(out_dir) / "runs.json"
     provenance.atomic_write_json(path, out)
     return path
+
+
+def validation_configs(name: str, profile: str, data_dir) -> list:
+    """Every run validation experiment `name` trained, rebuilt from its data file."""
+    data = datafile.load(name, data_dir)
+    prof = get_profile(profile)
+    module = REGISTRY[name].load_module()
+    return module.all_configs(prof, data)
 
 
 def load(name: str, data_dir=paths.DATA) -> dict:

@@ -1,6 +1,6 @@
 """Frozen-latent probes and collapse diagnostics (scikit-learn and scipy, no hand-written fits).
 
-Every linear probe standardises its features first (SPEC §8: density-matrix features are tiny
+Every linear probe standardises its features first by default (protocol §8: density-matrix features are tiny
 deviations from I/8, and an L2-regularised fit on raw features underfits them). The
 regularisation strengths are module constants so that each data file can record them.
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import stats
-from sklearn.linear_model import LogisticRegression, Ridge
+from sklearn.linear_model import LogisticRegression, Ridge, RidgeCV
 from sklearn.metrics import r2_score
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -17,12 +17,30 @@ RIDGE_ALPHA = 1.0
 """Ridge penalty of every regression probe (on standardised features)."""
 LOGISTIC_C = 1.0
 """Inverse L2 penalty of every classification readout (on standardised features)."""
-PROBE_SETTINGS = {"regression": f"StandardScaler + Ridge(alpha={RIDGE_ALPHA})",
-                  "classification": f"StandardScaler + LogisticRegression(C={LOGISTIC_C})"}
+RIDGE_CV_ALPHAS = tuple(10.0 ** np.arange(-6, 4))
+"""The α grid of the raw probe (`probe = raw_cv`): efficient leave-one-out CV over 1e-6…1e3."""
+
+
+def settings() -> dict:
+    """The probes of the active universe (`uwm.protocols`: the probe and readout axes), as
+    recorded in each data file's config."""
+    from . import protocols
+
+    u = protocols.active()
+    reg = (f"StandardScaler + Ridge(alpha={RIDGE_ALPHA})" if u.probe == "standardised"
+           else f"RidgeCV(alphas=1e-6…1e3) on raw features")
+    cls = ("StandardScaler + " if u.readout == "standardised" else "raw features + ") + \
+        f"LogisticRegression(C={LOGISTIC_C})"
+    return {"regression": reg, "classification": cls}
 
 
 def ridge_probe(X_train, y_train):
-    """A fitted linear regression probe (standardise → ridge)."""
+    """A fitted linear regression probe: standardise → ridge (α = 1), or, in the `raw_cv`
+    universe, ridge on the raw features with α chosen by leave-one-out cross-validation."""
+    from . import protocols
+
+    if protocols.active().probe == "raw_cv":
+        return RidgeCV(alphas=RIDGE_CV_ALPHAS).fit(X_train, y_train)
     return make_pipeline(StandardScaler(), Ridge(alpha=RIDGE_ALPHA)).fit(X_train, y_train)
 
 
@@ -36,8 +54,13 @@ def linear_probe_r2(X_train, y_train, X_test, y_test) -> float:
 
 
 def logistic_readout(X_train, y_train):
-    """A fitted linear classifier (standardise → logistic regression)."""
+    """A fitted linear classifier: standardise → logistic regression, or (the `raw` readout
+    universe) logistic regression on the raw features."""
+    from . import protocols
+
     clf = LogisticRegression(C=LOGISTIC_C, max_iter=2000)
+    if protocols.active().readout == "raw":
+        return make_pipeline(clf).fit(X_train, y_train)
     return make_pipeline(StandardScaler(), clf).fit(X_train, y_train)
 
 

@@ -1,0 +1,75 @@
+"""Experiment `multiverse`: the claims' experiments under every reading of the open choices.
+
+A *universe* (`uwm.protocols.Universe`) is one value on each axis the paper leaves open. The
+default universe is the package's reading; `universes` adds each other value of every axis,
+one at a time, and the full product of the two training axes that interact (observation phase
+× filter tying). In each, experiments 03–06 (the context probe, the blind rollout, action
+binding, the ablations) are computed again on the paper's three seeds, with their single-seed
+protocol rows left out; the audit then applies every claim's unchanged rule to each universe
+(`holds_in` in figures/claims.json) and notebook 08 draws the specification curves.
+
+The default universe itself is not recomputed: it is the committed data restricted to the
+paper's seeds.
+"""
+from __future__ import annotations
+
+import itertools
+import logging
+from dataclasses import replace
+
+from . import experiments as ex
+from . import protocols, train
+
+log = logging.getLogger(__name__)
+
+REQUIRED = ("universes", "default", "seeds")
+EXPERIMENTS = ("context_probe", "blind_rollout", "action_binding", "ablations")
+"""What each universe recomputes: the experiments behind the mapped claims."""
+
+
+def universes(default: protocols.Universe) -> list[protocols.Universe]:
+    """Every other value of each axis from the default, then phase × tying in full."""
+    out = []
+    base = replace(default, protocol_rows=False)
+    for axis, values in protocols.AXES.items():
+        for v in values:
+            if v != getattr(default, axis):
+                out.append(replace(base, **{axis: v}))
+    for phase, tying in itertools.product(protocols.AXES["obs_phase"], protocols.AXES["filter_tying"]):
+        u = replace(base, obs_phase=phase, filter_tying=tying)
+        if u.differs(default).keys() == {"obs_phase", "filter_tying"}:
+            out.append(u)
+    return list(dict.fromkeys(out))
+
+
+SMOKE_UNIVERSES = 2
+"""The smoke profile maps only the first universes: it proves the code runs, nothing more."""
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or ex.PAPER_SEEDS_3)
+    default = protocols.default(prof.name)
+    worlds = universes(default)
+    if prof.name == "smoke":
+        worlds = worlds[:SMOKE_UNIVERSES]
+    plans = []
+    for u in worlds:
+        with protocols.use(u):
+            for name in EXPERIMENTS:
+                plans += ex.planned_runs(name, prof.name, seeds)
+    # one call for every universe's runs: the planner stacks what it can
+    train.train_many(list(dict.fromkeys(plans)), jobs)
+    out = []
+    for i, u in enumerate(worlds):
+        log.info("multiverse: universe %d of %d: %s", i + 1, len(worlds), u.label(default))
+        with protocols.use(u):
+            data = {name: ex.REGISTRY[name].load_module().compute(prof.name, seeds, jobs)
+                    for name in EXPERIMENTS}
+        out.append({"label": u.label(default), "choices": u.choices(),
+                    "differs": u.differs(default), "data": data})
+    return {"config": {"axes": {k: list(v) for k, v in protocols.AXES.items()},
+                       "rules": protocols.DEFAULT_RULES, "experiments": list(EXPERIMENTS),
+                       "design": "each other value of every axis, one at a time from the default; "
+                                 "observation phase × filter tying in full"},
+            "seeds": seeds, "default": default.choices(), "universes": out}
