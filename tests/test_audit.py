@@ -21,6 +21,8 @@ FIXED_IDS = [f"ladder-{i}" for i in range(1, 9)] + [
     "action-term", "commutator", "action-controls", "indicator-uwm-cf", "indicator-lstm-cf", "lstm-cf-tuning",
     "supervised-control", "full-state-probe"]
 REQUIRED_FIELDS = ("id", "claim", "paper", "ours", "rule", "verdict", "profile", "notebook", "evidence")
+STABILITY_FIELDS = ("stability", "verdict_paper_seeds", "verdict_all_seeds", "n_seeds", "interval", "holds_in",
+                    "fragile")
 S3, S5 = [42, 123, 456], [42, 123, 456, 789, 2024]
 N = 500
 
@@ -418,7 +420,10 @@ def test_claims_json_and_md(tmp_path, paper_claims):
     assert all(all(k in o for k in REQUIRED_FIELDS) for o in objs)
     text = md.read_text(encoding="utf-8")
     assert text == audit.results_markdown(paper_claims)
-    assert "| id | claim | paper | ours | rule | verdict |" in text
+    assert ("| id | claim | paper | ours | rule | verdict (paper's 3 seeds) | verdict (all 3 seeds) | stability | "
+            "holds in | 95 % interval vs paper |") in text
+    assert "**Verdict stability**" in text
+    assert all(all(k in o for k in STABILITY_FIELDS) for o in objs)
     assert "no result file backs it" in text  # the missing-evidence ledger
     assert not [p for p in tmp_path.joinpath("figs").iterdir() if p.name.startswith(".")]  # no temp files left
 

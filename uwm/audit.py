@@ -84,7 +84,8 @@ from typing import Callable
 import numpy as np
 from scipy import stats
 
-from . import datafile, paths, provenance
+from . import datafile, experiments, paths, provenance
+from . import stats as ustats
 
 ALPHA = 0.05
 """Significance level of every test in the rules (a convention, not a number of the paper)."""
@@ -334,7 +335,8 @@ def _cmp(P: Paper, pid: str, values, quantity: str | None = None) -> dict:
     return {"paper_id": pid, "quantity": quantity or r.get("quantity", pid), "paper": P.text(pid),
             "paper_mean": pm if isinstance(pm, (int, float)) else None,
             "ours_mean": m, "ours_std": s, "n_seeds": len(vals),
-            "difference": (m - pm) if isinstance(pm, (int, float)) and m is not None else None}
+            "difference": (m - pm) if isinstance(pm, (int, float)) and m is not None else None,
+            "values": vals}
 
 
 def _verdict_all_some(n_ok: int, n: int) -> str:
@@ -1308,8 +1310,8 @@ def _clean(x):
     return x
 
 
-def _run_rule(c: Claim, data_dir, P: Paper, cache: dict) -> tuple[Finding, list[str]]:
-    """Load the claim's evidence (once per audit) and apply its rule; never raises."""
+def _load_evidence(c: Claim, data_dir, cache: dict) -> tuple[dict, list[str], list[str]]:
+    """The claim's evidence files (each loaded once per audit), the load problems, their profiles."""
     files, problems, profiles = {}, [], []
     for name in c.evidence:
         if name not in cache:
@@ -1322,14 +1324,25 @@ def _run_rule(c: Claim, data_dir, P: Paper, cache: dict) -> tuple[Finding, list[
         else:
             files[name] = cache[name]
             profiles.append(_profile_of(cache[name]))
+    return files, problems, profiles
+
+
+def _apply_rule(c: Claim, files: dict, P: Paper) -> Finding:
+    """The claim's rule on loaded evidence files (all of them, or restricted to a seed subset); never raises."""
+    try:
+        return c.rule(Data(files), P)
+    except Missing as e:
+        return Finding(NO_DATA, "—", str(e))
+    except Exception as e:  # malformed content: a no-data row, never a crash
+        return Finding(NO_DATA, "—", f"could not evaluate the rule ({type(e).__name__}: {e})")
+
+
+def _run_rule(c: Claim, data_dir, P: Paper, cache: dict) -> tuple[Finding, list[str]]:
+    """Load the claim's evidence (once per audit) and apply its rule; never raises."""
+    files, problems, profiles = _load_evidence(c, data_dir, cache)
     if problems:
         return Finding(NO_DATA, "—", " ".join(problems)), profiles
-    try:
-        return c.rule(Data(files), P), profiles
-    except Missing as e:
-        return Finding(NO_DATA, "—", str(e)), profiles
-    except Exception as e:  # malformed content: a no-data row, never a crash
-        return Finding(NO_DATA, "—", f"could not evaluate the rule ({type(e).__name__}: {e})"), profiles
+    return _apply_rule(c, files, P), profiles
 
 
 def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
@@ -1342,7 +1355,8 @@ def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
         own, profiles = _run_rule(c, data_dir, P, cache)
         out["ours"] = {"text": own.ours, "numbers": _clean(own.numbers), "seeds": list(own.seeds)}
         if own.comparison:
-            out["comparison"] = _clean(own.comparison)
+            out["comparison"] = _clean([{**x, "interval": ustats.interval(x.get("values", []))}
+                                        for x in own.comparison])
         seeds |= set(own.seeds)
         parts.append(("implementation check" if c.is_rung else c.id, own.verdict, own.verdict))
     if c.is_rung:
@@ -1421,7 +1435,135 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     for cid in NUMBER_CLAIMS + LADDER:  # number claims first: the rungs are derived from them
         if cid in need:
             done[cid] = _evaluate(REGISTRY[cid], data_dir, P, cache, done)
+    seeds = SeedSubsets(data_dir, P, cache, done)
+    for cid in done:
+        done[cid].update(seeds.fields(cid))
     return [done[i] for i in wanted if i in done]
+
+
+# =============================================================================== verdicts on seed subsets
+
+def paper_seeds(c: Claim) -> tuple:
+    """The seeds the paper reports a claim on: five for the context probe, three otherwise."""
+    return experiments.PAPER_SEEDS_5 if "context_probe" in c.evidence else experiments.PAPER_SEEDS_3
+
+
+class SeedSubsets:
+    """Each claim's rule re-applied to seed subsets of the evidence already loaded by `claims`.
+
+    A number claim's *reporting seeds* are the `seeds` of its evidence files; on a subset, every
+    file's rows of the other reporting seeds are left out (`uwm.stats.restrict`) and the rule is
+    applied unchanged. A claim with fewer reporting seeds than `uwm.stats.SUBSET_SIZE` (the
+    theorem check has one generator seed) is not resampled: its verdict is the same on every
+    subset. A rung is re-derived on each subset from its supporting claims' verdicts on that same
+    subset (their reporting seeds pooled); its implementation check reads configs only and is
+    evaluated once. Verdicts here are the rules' own, before the smoke / profile markers."""
+
+    def __init__(self, data_dir, P: Paper, cache: dict, done: dict):
+        self.data_dir, self.P, self.cache, self.done = data_dir, P, cache, done
+        self._files: dict = {}
+        self._verdicts: dict = {}
+        self._own: dict = {}
+
+    def universe(self, cid: str) -> frozenset:
+        """The claim's reporting seeds (a rung: those of its resampled supporting claims)."""
+        c = REGISTRY[cid]
+        if c.is_rung:
+            return frozenset(s for sup in c.supports for s in self._resampled(sup))
+        files, _, _ = _load_evidence(c, self.data_dir, self.cache)
+        return frozenset(s for f in files.values() for s in ustats.file_seeds(f))
+
+    def _resampled(self, cid: str) -> frozenset:
+        u = self.universe(cid)
+        return u if len(u) >= ustats.SUBSET_SIZE else frozenset()
+
+    def _file(self, name: str, obj: dict, keep: frozenset) -> dict:
+        key = (name, keep)
+        if key not in self._files:
+            self._files[key] = ustats.restrict(obj, ustats.file_seeds(obj), keep)
+        return self._files[key]
+
+    def verdict(self, cid: str, keep: frozenset | None = None) -> str:
+        """The rule's verdict of claim `cid` on the seeds `keep` (None: all its seeds)."""
+        key = (cid, keep)
+        if key in self._verdicts:
+            return self._verdicts[key]
+        c = REGISTRY[cid]
+        if c.is_rung:
+            parts = ([self._own_check(c)] if c.rule is not None else []) + [self.verdict(s, keep) for s in c.supports]
+            v = NO_DATA if NO_DATA in parts else _combine(parts)
+        else:
+            files, problems, _ = _load_evidence(c, self.data_dir, self.cache)
+            if problems:
+                v = NO_DATA
+            else:
+                if keep is not None and self._resampled(cid):
+                    files = {n: self._file(n, f, keep) for n, f in files.items()}
+                v = _apply_rule(c, files, self.P).verdict
+        self._verdicts[key] = v
+        return v
+
+    def _own_check(self, c: Claim) -> str:
+        if c.id not in self._own:
+            self._own[c.id] = _run_rule(c, self.data_dir, self.P, self.cache)[0].verdict
+        return self._own[c.id]
+
+    def paper_verdict(self, cid: str) -> str:
+        """The rule's verdict on the paper's seeds of the claim (a rung: from its supports' ones)."""
+        c = REGISTRY[cid]
+        if c.is_rung:
+            parts = ([self._own_check(c)] if c.rule is not None else []) + [self.paper_verdict(s) for s in c.supports]
+            return NO_DATA if NO_DATA in parts else _combine(parts)
+        u = self.universe(cid)
+        return self.verdict(cid, frozenset(s for s in paper_seeds(c) if s in u) if self._resampled(cid) else None)
+
+    def fields(self, cid: str) -> dict:
+        """`verdict_paper_seeds`, `verdict_all_seeds`, `n_seeds`, `stability` (+ how), `fragile`,
+        `interval`, `holds_in` of claim `cid` for claims.json."""
+        c, out = REGISTRY[cid], self.done[cid]
+        shown = out["verdict"]
+        marker = shown if shown == SMOKE or "rule_says" in out else None  # smoke / non-paper data
+        u = self.universe(cid)
+        ref = self.verdict(cid)
+        k = ustats.SUBSET_SIZE
+        res = {"verdict_paper_seeds": marker or self.paper_verdict(cid), "verdict_all_seeds": shown,
+               "n_seeds": len(u), "paper_seeds": [s for s in paper_seeds(c) if s in u] if not c.is_rung else
+               sorted({s for sup in c.supports for s in self.done[sup].get("paper_seeds", [])}),
+               "stability": None, "stability_subsets": 0, "stability_method": "none", "stability_note": "",
+               "fragile": False, "interval": _headline(c, out, self.done), "holds_in": None}
+        if shown == NO_DATA and marker is None:
+            res["stability_note"] = "no data: nothing to resample"
+        elif len(u) < k:
+            res["stability_note"] = (f"{len(u)} seed{'' if len(u) == 1 else 's'} in the data: fewer than the "
+                                     f"{k} of a resampled subset" if u else
+                                     "no per-seed data: an implementation check of the recorded configs")
+        else:
+            st = ustats.stability(lambda keep: self.verdict(cid, keep), u, ref, k)
+            res.update(stability=st["stability"], stability_subsets=st["n_subsets"], stability_method=st["method"])
+            if st["n_subsets"] == 1:
+                res["stability_note"] = f"trivial: the {len(u)} seeds are the only {k}-seed subset"
+            res["fragile"] = marker is None and st["stability"] < ustats.FRAGILE
+        return res
+
+
+def _headline(c: Claim, out: dict, done: dict) -> dict | None:
+    """The 95 % interval of the claim's statistic: the first of its quoted paper numbers that we
+    measure on two seeds or more (own comparisons, then the supporting claims')."""
+    comps = list(out.get("comparison", [])) + [x for s in c.supports for x in done[s].get("comparison", [])]
+    by = {}
+    for x in comps:
+        by.setdefault(x["paper_id"], x)
+    for _, pid in c.paper:
+        x = by.get(pid)
+        iv = (x or {}).get("interval") or {}
+        if iv.get("low") is None:
+            continue
+        paper = x.get("paper_mean")
+        return {"statistic": x["quantity"], "paper_id": pid, "mean": iv["mean"], "low": iv["low"],
+                "high": iv["high"], "paper": paper, "method": iv["method"], "n": iv["n"],
+                "confidence": iv["confidence"],
+                "paper_inside": None if paper is None else bool(iv["low"] <= paper <= iv["high"])}
+    return None
 
 
 # =============================================================================== paper-internal checks, ledger
@@ -1508,12 +1650,76 @@ def _verdict_cell(c: dict) -> str:
     return f"{v}: {_cell(c['reason'])}" if c.get("reason") and c["verdict"] != SMOKE else v
 
 
+def _common(counts) -> int | None:
+    counts = [n for n in counts if n]
+    return max(set(counts), key=counts.count) if counts else None
+
+
+def _n_note(n, common) -> str:
+    return f" ({n} seeds)" if n and n != common else ""
+
+
+def _stability_cell(c: dict) -> str:
+    st = c.get("stability")
+    if st is None:
+        return f"— ({_cell(c['stability_note'])})" if c.get("stability_note") else "—"
+    text = f"{st:.2f}" + (" **fragile**" if c.get("fragile") else "")
+    return text + (f" ({_cell(c['stability_note'])})" if c.get("stability_note") else
+                   f" ({c['stability_subsets']} subsets)")
+
+
+def _interval_cell(c: dict) -> str:
+    iv = c.get("interval")
+    if not iv:
+        return "—"
+    where = "" if iv.get("paper_inside") is None else (" (paper inside)" if iv["paper_inside"] else " (paper outside)")
+    return (f"{_cell(iv['statistic'])}: {_f(iv['mean'])} [{_f(iv['low'])}, {_f(iv['high'])}], {iv['method']}, "
+            f"{iv['n']} seeds; paper {_f(iv['paper'])}{where}")
+
+
+def seed_columns(claims: list[dict]) -> tuple[int | None, int | None]:
+    """The most common number of paper's seeds and of all seeds over the claims (the headers)."""
+    return (_common([len(c.get("paper_seeds", [])) for c in claims]),
+            _common([c.get("n_seeds") for c in claims]))
+
+
 def markdown(claims: list[dict]) -> str:
-    """The claims table (Markdown): id, claim, paper, ours, rule, verdict."""
-    lines = ["| id | claim | paper | ours | rule | verdict |", "|---|---|---|---|---|---|"]
+    """The claims table (Markdown): id, claim, paper, ours, rule, the verdict on the paper's seeds and
+    on all seeds, its stability over 3-seed subsets, where it holds (multiverse), and the 95 %
+    interval of the claim's statistic against the paper's value."""
+    k, n = seed_columns(claims)
+    lines = [f"| id | claim | paper | ours | rule | verdict (paper's {k or '—'} seeds) | verdict (all {n or 'N'} seeds) | "
+             f"stability | holds in | 95 % interval vs paper |", "|---|---|---|---|---|---|---|---|---|---|"]
     for c in claims:
+        paper_v = c.get("verdict_paper_seeds", c["verdict"])
         lines.append(f"| `{c['id']}` | {_cell(c['claim'])} | {_cell(c['paper']['text'])} | "
-                     f"{_cell(c['ours']['text'])} | {_cell(c['rule'])} | {_verdict_cell(c)} |")
+                     f"{_cell(c['ours']['text'])} | {_cell(c['rule'])} | "
+                     f"**{paper_v}**{_n_note(len(c.get('paper_seeds', [])), k)} | "
+                     f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)} | {_stability_cell(c)} | "
+                     f"{_cell(c['holds_in']) if c.get('holds_in') else '—'} | {_interval_cell(c)} |")
+    return "\n".join(lines) + "\n"
+
+
+def robustness_markdown(claims: list[dict]) -> str:
+    """Which verdicts are fragile (stability below `uwm.stats.FRAGILE` over 3-seed subsets), which
+    `not reproduced` ones are robust, and where the paper's seeds and all seeds disagree."""
+    k = ustats.SUBSET_SIZE
+    judged = [c for c in claims if c.get("stability") is not None and c["verdict"] not in (NO_DATA, SMOKE)]
+    fragile = [c for c in judged if c.get("fragile")]
+    robust_not = [c for c in judged if not c.get("fragile") and c["verdict"] == NOT_REPRODUCED
+                  and c.get("stability_subsets", 0) > 1]
+    differ = [c for c in claims if c.get("verdict_paper_seeds", c["verdict"]) != c["verdict"]]
+    trivial = [c for c in judged if c.get("stability_subsets") == 1]
+    ids = lambda cs: ", ".join(f"`{c['id']}`" for c in cs) or "none"  # noqa: E731
+    lines = [f"**Verdict stability** (the share of {k}-seed subsets of the reporting seeds whose verdict is the "
+             f"all-seeds verdict; below {ustats.FRAGILE:g} is fragile): {len(judged)} claims resampled.", "",
+             f"- fragile: {ids(fragile)}" + (f" (of them reproduced: {ids([c for c in fragile if c['verdict'] == REPRODUCED])})"
+                                            if fragile else ""),
+             f"- `not reproduced` and not fragile over more than one subset: {ids(robust_not)}",
+             f"- verdict on the paper's seeds differs from the verdict on all seeds: {ids(differ)}"]
+    if trivial:
+        lines.append(f"- {len(trivial)} of them have only {k} reporting seeds, so their one subset is all the "
+                     f"data and the stability 1 says nothing yet: {ids(trivial)}")
     return "\n".join(lines) + "\n"
 
 
@@ -1556,10 +1762,12 @@ def rung_markdown(claims: list[dict], rung: str) -> str:
         lines.append(markdown(sub))
     rows = [x for s in sub for x in s.get("comparison", [])]
     if rows:
-        lines += ["| quantity | paper | ours | seeds | ours − paper |", "|---|---|---|---|---|"]
+        lines += ["| quantity | paper | ours | 95 % interval | seeds | ours − paper |", "|---|---|---|---|---|---|"]
         for x in rows:
             ours = _f(x["ours_mean"]) + (f" ± {_f(x['ours_std'])}" if x.get("ours_std") is not None else "")
-            lines.append(f"| {_cell(x['quantity'])} | {_cell(x['paper'])} | {ours} | {x['n_seeds']} | "
+            iv = x.get("interval") or {}
+            ci = f"[{_f(iv['low'])}, {_f(iv['high'])}] ({iv['method']})" if iv.get("low") is not None else "—"
+            lines.append(f"| {_cell(x['quantity'])} | {_cell(x['paper'])} | {ours} | {ci} | {x['n_seeds']} | "
                          f"{_f(x['difference'])} |")
         lines.append("")
     return "\n".join(lines)
@@ -1580,7 +1788,7 @@ def results_markdown(claims: list[dict], reference_dir=None) -> str:
     """The README results section and `figures/claims.md`: intro line, claims table, ledger."""
     return ("Generated by `notebooks/07_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
             "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + "\n\n"
-            + markdown(claims) + "\n" + ledger_markdown(reference_dir))
+            + markdown(claims) + "\n" + robustness_markdown(claims) + "\n" + ledger_markdown(reference_dir))
 
 
 def write_outputs(claims: list[dict], figures_dir) -> list[Path]:

@@ -19,6 +19,14 @@ SEEDS_3 = [42, 123, 456]
 """Seeds of the 3-seed experiments (SPEC §4)."""
 SEEDS_5 = [42, 123, 456, 789, 2024]
 """Seeds of the context probe (SPEC §4)."""
+REPORTING_SEEDS = (42, 123, 456, 789, 2024, 1, 2, 3, 4, 5)
+"""Seeds every headline experiment reports on: the paper's seeds first, then five more."""
+PAPER_SEEDS_3 = (42, 123, 456)
+"""The paper's seeds of its 3-seed experiments."""
+PAPER_SEEDS_5 = (42, 123, 456, 789, 2024)
+"""The paper's seeds of the context probe."""
+VALIDATION_SEEDS = (9001, 9002, 9003)
+"""Seeds for choosing settings, disjoint from the reporting seeds."""
 
 
 @dataclass(frozen=True)
