@@ -559,3 +559,89 @@ def test_cost_markdown_reads_runs_and_bench(tmp_path):
     text = audit.cost_markdown(tmp_path)
     assert "3 training runs, 2 trained and 1 found in the run cache, on a machine with 2 CPUs" in text
     assert "**10.0 min** wall" in text and "collapse 12 s" in text and "No `bench.json` here" in text
+
+
+# ------------------------------------------------------------------ verdicts on seed subsets
+
+def _ten_seed_commutator(files):
+    """The commutator claim on the ten reporting seeds: the paper's three at 0 (commuting), the
+    other seven at 0.6 (the paper's order). All ten: mean 0.42, reproduced; a 3-seed subset is
+    reproduced iff it holds at most one of the three zeros (mean ≥ 0.4 > 0.68 / √10)."""
+    from uwm import experiments
+
+    f = copy.deepcopy(files)
+    rows = [r for r in f["action_binding"]["rows"] if r["protocol"] != "counterfactual"]
+    for s in experiments.REPORTING_SEEDS:
+        rows.append({"model": "uwm", "protocol": "counterfactual", "seed": s, "h1_h0_ratio": 1.0,
+                     "commutator_ratio": 0.0 if s in experiments.PAPER_SEEDS_3 else 0.6})
+    f["action_binding"]["rows"] = rows
+    return f
+
+
+def test_stability_of_a_claim_is_the_share_of_subsets_with_its_verdict(tmp_path):
+    import math
+
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "d", _ten_seed_commutator(paper_like())))}
+    c = cl["commutator"]
+    assert c["verdict"] == c["verdict_all_seeds"] == "reproduced" and c["n_seeds"] == 10
+    assert c["verdict_paper_seeds"] == "not reproduced" and c["paper_seeds"] == [42, 123, 456]
+    exact = (math.comb(7, 3) + math.comb(7, 2) * math.comb(3, 1)) / math.comb(10, 3)
+    assert c["stability_subsets"] == 120 and c["stability"] == pytest.approx(exact)
+    assert c["fragile"] is True and c["holds_in"] is None
+    assert "**fragile**" in audit.markdown([c]) and "`commutator`" in audit.robustness_markdown([c])
+    assert "verdict (paper's 3 seeds)" in audit.markdown([c]) and "verdict (all 10 seeds)" in audit.markdown([c])
+
+
+def test_claims_without_seeds_to_resample_say_so(paper_claims):
+    by = {c["id"]: c for c in paper_claims}
+    assert by["theorem"]["stability"] is None and "1 seed" in by["theorem"]["stability_note"]
+    assert by["ladder-1"]["stability"] is None and "no per-seed data" in by["ladder-1"]["stability_note"]
+    three = by["commutator"]  # three seeds: one subset, the data themselves
+    assert three["stability"] == 1.0 and three["stability_subsets"] == 1 and "trivial" in three["stability_note"]
+    assert not any(c["fragile"] for c in paper_claims)
+
+
+def test_a_rung_is_rederived_on_each_subset(tmp_path):
+    files = paper_like()
+    uwm = dict(zip(S5, [0.95, 0.96, 0.97, 0.88, 0.87]))  # on 42, 123, 456 alone UWM is significantly higher
+    for r in files["context_probe"]["rows"]:
+        if r["model"] == "uwm":
+            r["probe_r2"] = uwm[r["seed"]]
+    folder = write(tmp_path / "d", files)
+    cl = {c["id"]: c for c in audit.claims(folder)}
+    cp, rung = cl["context-probe"], cl["ladder-4"]
+    assert cp["verdict"] == "reproduced" and cp["stability_subsets"] == 10 and cp["stability"] == pytest.approx(0.9)
+    assert cp["paper_seeds"] == S5  # the context probe's paper seeds are five
+    assert rung["stability"] == cp["stability"] and rung["n_seeds"] == 5
+    P = audit.Paper.load()
+    sub = audit.SeedSubsets(folder, P, {}, {})
+    assert sub.verdict("context-probe", frozenset(S3)) == sub.verdict("ladder-4", frozenset(S3)) == "partly"
+
+
+def test_the_all_seeds_subset_of_the_committed_data_gives_the_audit_verdict():
+    cl = audit.claims(paths.DATA)
+    sub = audit.SeedSubsets(paths.DATA, audit.Paper.load(), {}, {c["id"]: c for c in cl})
+    for c in cl:
+        u = sub.universe(c["id"])
+        if c["verdict"] in (audit.NO_DATA, audit.SMOKE) or not u:
+            continue
+        assert sub.verdict(c["id"], frozenset(u)) == sub.verdict(c["id"]) == c["verdict"], c["id"]
+        assert c["verdict_all_seeds"] == c["verdict"]
+
+
+def test_comparisons_and_claims_carry_a_bootstrap_interval(paper_claims):
+    by = {c["id"]: c for c in paper_claims}
+    iv = by["commutator"]["interval"]
+    assert iv["paper_id"] == "commutator" and iv["method"] == "BCa" and iv["n"] == 3
+    assert iv["low"] <= iv["mean"] <= iv["high"] and iv["paper"] == pytest.approx(0.68)
+    assert all("interval" in x for c in paper_claims for x in c.get("comparison", []))
+    assert by["theorem"]["interval"] is None  # nothing measured per seed
+    assert "95 % interval" in audit.rung_markdown(paper_claims, "ladder-7")
+
+
+def test_the_audit_with_stability_is_fast():
+    import time
+
+    t0 = time.perf_counter()
+    audit.claims(paths.DATA)
+    assert time.perf_counter() - t0 < 20

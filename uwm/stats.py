@@ -70,7 +70,8 @@ def interval(values, confidence: float = CONFIDENCE) -> dict:
             ci = _st.bootstrap((a,), np.mean, n_resamples=N_RESAMPLES, confidence_level=confidence,
                                method=method, vectorized=True, rng=np.random.default_rng(BOOTSTRAP_SEED)
                                ).confidence_interval
-        low, high = float(ci.low), float(ci.high)
+        # a resampled mean lies in [min, max]; clipping removes only the rounding of the sums
+        low, high = (float(np.clip(x, a.min(), a.max())) for x in (ci.low, ci.high))
         if math.isfinite(low) and math.isfinite(high):
             return {**out, "low": low, "high": high, "method": method}
     return out
