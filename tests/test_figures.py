@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from uwm import stats as ustats
 from uwm import figures, report, style
 
 SEEDS = [42, 123, 456]
@@ -217,8 +218,39 @@ def test_mean_std_is_over_seeds_with_ddof_1():
     data = context_probe()
     header, rows = figures.table_context_probe(data)
     uwm = [r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"]
-    cell = rows[[r[0] for r in rows].index("UWM")][header.index("probe R²")]
-    assert cell == style.fmt_pm(np.mean(uwm), np.std(uwm, ddof=1), 3)
+    cell = rows[[r[0] for r in rows].index("UWM")][header.index(f"probe R² (all {len(uwm)} seeds)")]
+    iv = ustats.interval(uwm)
+    assert cell == (style.fmt_pm(np.mean(uwm), np.std(uwm, ddof=1), 3)
+                    + f" [{style.fmt_pm(iv['low'], None, 3)}, {style.fmt_pm(iv['high'], None, 3)}]")
+
+
+def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
+    from uwm import experiments
+
+    seeds = list(experiments.REPORTING_SEEDS)
+    data = context_probe(seeds=seeds)
+    header, rows = figures.table_context_probe(data)
+    i_paper, i_all = header.index("probe R² (paper's 5 seeds)"), header.index("probe R² (all 10 seeds)")
+    assert i_all == i_paper + 1 and "seeds (paper's 5 seeds)" in header
+    uwm = {r["seed"]: r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"}
+    row = rows[[r[0] for r in rows].index("UWM")]
+    first5 = [uwm[s] for s in experiments.PAPER_SEEDS_5]
+    assert row[i_paper].startswith(style.fmt_pm(np.mean(first5), np.std(first5, ddof=1), 3) + " [")
+    assert row[i_all].startswith(style.fmt_pm(np.mean(list(uwm.values())), np.std(list(uwm.values()), ddof=1), 3))
+    assert "parameters" in header  # a column equal on both seed sets, without a mean, stays single
+    h3, _ = figures.table3_delta_r2(blind_rollout(seeds=seeds))
+    assert "k = 1 (paper's 3 seeds)" in h3 and "k = 1 (all 10 seeds)" in h3
+
+
+def test_error_bars_are_the_bootstrap_interval():
+    from matplotlib.figure import Figure as F
+
+    ax = F().subplots()
+    v = [0.1, 0.5, 0.3, 0.9]
+    figures._errorbar_points(ax, 0, v, "black")
+    seg = ax.collections[-1].get_segments()[0]  # the error bar's vertical line
+    iv = ustats.interval(v)
+    assert sorted(seg[:, 1]) == pytest.approx([iv["low"], iv["high"]])
 
 
 def test_one_seed_has_no_std():
@@ -229,7 +261,8 @@ def test_one_seed_has_no_std():
 def test_delta_r2_table_reads_string_horizons():
     data = blind_rollout()
     header, rows = figures.table3_delta_r2(data)
-    assert header == ["model", "k = 1", "k = 3", "k = 5", "k = 10", "k = 20"]
+    assert header == ["model"] + [f"k = {k} ({which})" for k in (1, 3, 5, 10, 20)
+                                  for which in ("paper's 3 seeds", "all 3 seeds")]
     assert [r[0] for r in rows] == ["UWM", "LSTM+MLP", "LSTM+residual"]
 
 
@@ -259,7 +292,11 @@ def test_protocol_labels_say_what_a_variant_changes():
 def test_table2_keeps_the_paper_comparison_all_models_elsewhere():
     data = action_binding()
     header, _ = figures.table2_indicator(data)
-    assert header == ["condition", "UWM-CF", "LSTM-CF", "LSTM-CF (matched)", "UWM-TF"]
+    # a model on one seed has the same single-seed cells on both seed sets: one column
+    assert header == ["condition"] + [f"{m} ({which})" for m in ("UWM-CF", "LSTM-CF")
+                                      for which in ("paper's 3 seeds", "all 3 seeds")] + [
+        "LSTM-CF (matched)", "UWM-TF (paper's 3 seeds)", "UWM-TF (all 3 seeds)"]
+    assert {r["seed"] for r in data["indicator"] if r["model"] == "lstm_cf_matched"} == {42}
     _, rows = figures.table_indicator_all(data)
     assert len(rows) == len({r["model"] for r in data["indicator"]})
     assert rows[-1][1] == "3" and "±" in rows[-1][2]  # uwm_teacher_small_h1: every seed

@@ -8,7 +8,8 @@ markdown cells may state a number only when it is
    horizons, dimensions, the figure / table / notebook numbering), a seed, a profile budget
    (`uwm.experiments.PROFILES`), a default of the configuration dataclasses (and 1/d for the
    density-matrix dimensions d: the maximally mixed state), or a constant of an experiment
-   module (ablation grid, horizons, rollout steps, the collapse rule's thresholds).
+   module (ablation grid, horizons, rollout steps, the collapse rule's thresholds), or a setting
+   of `uwm.stats` (the intervals' confidence in percent, the subset size, the fragility threshold).
 
 Our own results are never typed: they reach the reader through generated text (the README's
 results section, notebook outputs). Code (fenced blocks, `inline code`), URLs and cross-references
@@ -24,6 +25,7 @@ import re
 import pytest
 
 from uwm import audit, paths
+from uwm import stats as ustats
 
 SUPERSCRIPT = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻", "0123456789-")
 SCI = re.compile(r"(\d+(?:\.\d+)?)\s*[×x·]\s*10\s*(?:\^\s*\{?\s*([-−]?\d+)\s*\}?|([⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+))")
@@ -58,6 +60,8 @@ def config_constants() -> set[float]:
 
     out = {float(n) for n in range(0, max(blind_rollout.HORIZONS) + 1)}
     out |= {float(s) for s in experiments.SEEDS_3 + experiments.SEEDS_5}
+    out |= {float(s) for s in experiments.REPORTING_SEEDS + experiments.VALIDATION_SEEDS}
+    out |= {100 * ustats.CONFIDENCE, ustats.FRAGILE, float(ustats.SUBSET_SIZE)}  # the statistics' settings
     for prof in experiments.PROFILES.values():
         out |= set(_leaves([v for v in dataclasses.asdict(prof).values()]))
     cfg = TrainConfig().to_dict()

@@ -6,12 +6,17 @@ shown, nothing saved (notebooks save through ``uwm.style.save_figure``). Each ``
 function returns ``(header, rows)`` of strings for ``uwm.style.write_table``.
 
 Rows in the data files are per seed (and per model / variant / condition); every mean ± std
-here is computed from them (sample std, ddof = 1), never read from a pre-averaged field.
+here is computed from them (sample std, ddof = 1), never read from a pre-averaged field. Table
+cells give the 95 % bootstrap interval of the mean over seeds in brackets (`uwm.stats.interval`),
+and the error bars of every plot are that interval; plots also show every seed's point. The
+tables that match one of the paper's give each value column twice: on the paper's seeds and on
+all seeds of the data.
 Optional keys are looked up defensively: a missing metric shows as "—" in a table and is
 skipped in a plot. Call ``style.apply()`` first so that the shared rcParams are in force.
 """
 from __future__ import annotations
 
+import functools
 import math
 import re
 
@@ -20,7 +25,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from . import style
+from . import experiments, style
+from . import stats as ustats
 
 PAPER_DRIFT_BOUND = 2.4e-7
 """The paper's largest invariant drift over 30 steps in float32 (Fig. S1 caption)."""
@@ -85,8 +91,47 @@ def mean_std(values) -> tuple[float, float | None]:
 
 
 def _pm(values, digits: int = 3) -> str:
+    """"mean ± std [95 % bootstrap interval]" of the finite values (no interval below two)."""
     m, s = mean_std(values)
-    return MISSING if math.isnan(m) else style.fmt_pm(m, s, digits)
+    if math.isnan(m):
+        return MISSING
+    ci = ustats.format_interval(ustats.interval(_finite(values)), lambda x: style.fmt_pm(x, None, digits))
+    return style.fmt_pm(m, s, digits) + (f" {ci}" if ci else "")
+
+
+def _ci_err(v: np.ndarray, m: float) -> tuple[float, float]:
+    """Error-bar lengths (below, above the mean) of the 95 % bootstrap interval; 0 without one."""
+    iv = ustats.interval(v)
+    if iv["low"] is None:
+        return 0.0, 0.0
+    return max(m - iv["low"], 0.0), max(iv["high"] - m, 0.0)
+
+
+def paper_vs_all(paper_seeds=experiments.PAPER_SEEDS_3, keep: int = 1):
+    """Decorator of a paper-matched table: every column after the first `keep` (the row labels)
+    that holds a mean (or differs between the two seed sets) appears twice, on the paper's seeds
+    and on all seeds of the data; rows are matched by their labels."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def table(data: dict):
+            header, rows = fn(data)
+            seeds = ustats.file_seeds(data)
+            paper = [s for s in paper_seeds if s in seeds]
+            _, prows = fn(ustats.restrict(data, seeds, paper))
+            by = {tuple(r[:keep]): r for r in prows}
+            both = [by.get(tuple(r[:keep]), [MISSING] * len(r)) for r in rows]
+            double = [any("±" in r[j] or r[j] != p[j] for r, p in zip(rows, both)) for j in range(len(header))]
+            head, out = list(header[:keep]), [list(r[:keep]) for r in rows]
+            for j in range(keep, len(header)):
+                if double[j]:
+                    head += [f"{header[j]} (paper's {len(paper)} seeds)", f"{header[j]} (all {len(seeds)} seeds)"]
+                else:
+                    head.append(header[j])
+                for o, r, p in zip(out, rows, both):
+                    o += [p[j], r[j]] if double[j] else [r[j]]
+            return head, out
+        return table
+    return wrap
 
 
 def _sci(x, digits: int = 1) -> str:
@@ -205,7 +250,7 @@ def _offsets(n: int, width: float) -> np.ndarray:
 
 def _errorbar_points(ax, x, values, col, width=0.5, bar=False, marker="o", hatch=None,
                      label=None, mean_size=4.5, lines_to=None):
-    """Per-seed points (small, spread over `width`) and the mean ± std (ddof = 1) at x.
+    """Per-seed points (small, spread over `width`) and the mean with its 95 % bootstrap interval at x.
 
     bar: draw a light bar to the mean as well. Returns the mean (nan when no data)."""
     v = _finite(values)
@@ -219,24 +264,25 @@ def _errorbar_points(ax, x, values, col, width=0.5, bar=False, marker="o", hatch
     jit = _offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
     ax.scatter(x + jit, v, s=6, color=col, alpha=0.75, linewidths=0, zorder=3)
     face = "white" if hatch else col
-    ax.errorbar([x], [m], yerr=[[s or 0.0], [s or 0.0]], fmt=marker, ms=mean_size, color=col,
+    lo, hi = _ci_err(v, m)
+    ax.errorbar([x], [m], yerr=[[lo], [hi]], fmt=marker, ms=mean_size, color=col,
                 mfc=face, mec=col, capsize=2, elinewidth=0.8, capthick=0.8, label=label, zorder=4)
     return m
 
 
 def _line_band(ax, ks, per_seed, col, label=None, ls="-", marker="o", offset=0.0, points=True):
-    """Mean ± std over seeds along k (per_seed: list of per-seed lists aligned with ks).
+    """Mean and 95 % bootstrap interval over seeds along k (per_seed: list of per-seed lists aligned with ks).
     points=False: a plain reference line of the means (no error bars, no seeds)."""
     arr = np.asarray([[_num(v) for v in row] for row in per_seed], float).reshape(-1, len(ks))
     if arr.size == 0:
         return arr
     x = np.asarray(ks, float) + offset
     means = np.array([mean_std(arr[:, j])[0] for j in range(len(ks))])
-    stds = np.array([mean_std(arr[:, j])[1] or 0.0 for j in range(len(ks))])
+    err = np.array([_ci_err(_finite(arr[:, j]), means[j]) for j in range(len(ks))]).reshape(-1, 2).T
     if not points:
         ax.plot(x, means, color=col, ls=ls, marker=marker, ms=2.5, lw=0.8, alpha=0.8, label=label, zorder=2)
         return arr
-    ax.errorbar(x, means, yerr=stds, color=col, ls=ls, marker=marker, ms=3, capsize=2,
+    ax.errorbar(x, means, yerr=err, color=col, ls=ls, marker=marker, ms=3, capsize=2,
                 elinewidth=0.7, label=label, zorder=3)
     for row in arr:
         ax.scatter(x, row, s=4, color=col, alpha=0.45, linewidths=0, zorder=2)
@@ -463,6 +509,7 @@ def table_collapse(data: dict):
     return header, rows
 
 
+@paper_vs_all()
 def table_s1_anticollapse(data: dict):
     """Per regulariser of the UWM sweep: probe R² mean ± std, min over seeds, collapsed seeds."""
     r2_min, rank_min = collapse_thresholds(data)
@@ -510,7 +557,7 @@ def welch_p(data: dict):
 
 
 def fig4_context_probe(data: dict) -> Figure:
-    """Fig. 4: held-out probe R² per model, per-seed points and mean ± std; Welch p of UWM vs
+    """Fig. 4: held-out probe R² per model, per-seed points and the mean with its 95 % bootstrap CI; Welch p of UWM vs
     LSTM (from the data) over a bracket."""
     groups = _groups(data["rows"], "model")
     models = _order(groups, CONTEXT_ORDER)
@@ -534,10 +581,11 @@ def fig4_context_probe(data: dict) -> Figure:
         ax.text((i + j) / 2, y + 0.01 * (hi - lo), f"Welch p = {_fmt_p(p)}", ha="center", va="bottom")
         ax.set_ylim(lo, max(hi, y + 0.12 * (hi - lo)))
     n = len(_seeds(data))
-    ax.set_title(f"mean ± std over {n} seeds", loc="right", fontsize=6)
+    ax.set_title(f"mean, error bar 95 % bootstrap CI, {n} seeds", loc="right", fontsize=6)
     return fig
 
 
+@paper_vs_all(experiments.PAPER_SEEDS_5)
 def table_context_probe(data: dict):
     """Per model: probe R² mean ± std, seeds, parameter counts (total and per component)."""
     groups = _groups(data["rows"], "model")
@@ -638,6 +686,7 @@ def fig3_blind_rollout(data: dict) -> Figure:
     return fig
 
 
+@paper_vs_all()
 def table3_delta_r2(data: dict):
     """ΔR² mean ± std per model (rows) and horizon k (columns)."""
     groups = _groups(data["rows"], "model")
@@ -792,14 +841,15 @@ def fig2_action_binding(data: dict) -> Figure:
         v = _finite([r.get("h1_h0_ratio") for r in groups[p]])
         if not v.size:
             continue
-        mu, sd = mean_std(v)
+        mu = mean_std(v)[0]
         variant = p not in ("teacher", "counterfactual")
         a.barh(i, mu, height=0.6, color=cols[p], alpha=0.15 if variant else 0.3, edgecolor=cols[p], lw=0.6,
                hatch="///" if variant else None)
         a.scatter(v, i + _offsets(v.size, 0.35), s=6, color=cols[p], linewidths=0, zorder=3)
-        a.errorbar([mu], [i], xerr=[[sd or 0.0], [sd or 0.0]], fmt="o", ms=4, color=cols[p],
+        lo, hi = _ci_err(v, mu)
+        a.errorbar([mu], [i], xerr=[[lo], [hi]], fmt="o", ms=4, color=cols[p],
                    capsize=2, elinewidth=0.8, zorder=4)
-        a.annotate(f"{mu:.2f}", (max(mu + (sd or 0.0), v.max()), i), xytext=(3, 0),
+        a.annotate(f"{mu:.2f}", (max(mu + hi, v.max()), i), xytext=(3, 0),
                    textcoords="offset points", va="center", fontsize=6)
     a.set_yticks(range(len(ps)))
     a.set_yticklabels([protocol_label(data, p) for p in ps], fontsize=5.5)
@@ -882,6 +932,7 @@ def fig_ratio_curves(data: dict) -> Figure:
     return fig
 
 
+@paper_vs_all()
 def table1_action_controls(data: dict):
     """HS distance to the CF target per test-time condition (mean ± std over seeds), one column
     per model in the battery, and the commutator ratio in the last row."""
@@ -895,6 +946,7 @@ def table1_action_controls(data: dict):
     return header, rows
 
 
+@paper_vs_all()
 def table2_indicator(data: dict):
     """Indicator accuracy per condition (rows) and model (columns): the readout on target
     latents first, then blind rollouts per action condition, then the majority class."""
@@ -999,6 +1051,7 @@ def tuning_label(h, lr) -> str:
     return f"h = {h}, lr {_fmt_lr(lr)}"
 
 
+@paper_vs_all()
 def table_s2_lstm_cf_tuning(data: dict):
     """LSTM-CF per (hidden, lr): target-latent accuracy and blind accuracy per condition."""
     groups = _groups(data["rows"], ("hidden", "lr"))
@@ -1014,6 +1067,7 @@ def table_s2_lstm_cf_tuning(data: dict):
     return header, rows
 
 
+@paper_vs_all()
 def table_s3_supervised_control(data: dict):
     """The supervised recurrent control per hidden size: accuracy with correct / wrong actions."""
     sup = data.get("supervised") or []
@@ -1032,6 +1086,7 @@ FULL_STATE = (("target_mean_r2",), ("blind_mean_r2",), ("per_component", "positi
               ("target_velocity_sign_accuracy",))
 
 
+@paper_vs_all()
 def table_full_state(data: dict):
     """Full-state probe per model: target and blind mean R², per-component R², velocity-sign
     accuracy after blind rollout (and on target latents)."""

@@ -134,9 +134,13 @@ _CAPTIONS = {
 
 def caption(name: str, data: dict) -> str:
     """The caption of table `name`, with the seed count (and rule, steps) from the data."""
-    text = _CAPTIONS.get(name, "")
-    return text.format(n=len(F._seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
-                       steps=(data.get("config") or {}).get("n_steps", "the"))
+    text = _CAPTIONS.get(name, "").format(n=len(F._seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
+                                          steps=(data.get("config") or {}).get("n_steps", "the"))
+    if "mean ± std" in text:
+        text += " In brackets: the 95 % bootstrap interval of the mean over seeds."
+    if getattr(getattr(F, name, None), "__wrapped__", None) is not None:  # a `figures.paper_vs_all` table
+        text += " Each value column on the paper's seeds, then on all seeds of the data."
+    return text
 
 
 # ============================================================================ 01 invariants
@@ -442,7 +446,7 @@ def ablations_tuning(data: dict) -> str:
 
 
 def ablations_supervised(data: dict) -> str:
-    _, rows = F.table_s3_supervised_control(data)
+    _, rows = F.table_s3_supervised_control.__wrapped__(data)  # all seeds only: the prose is not paper-matched
     return _bullets(f"{cfg}: correct {c}, wrong {w}, correct − wrong {d}." for cfg, _, c, w, d in rows) \
         or "The data hold no supervised control."
 
