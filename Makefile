@@ -23,15 +23,16 @@ SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
 # Library code the notebooks call: editing a plot function re-runs the notebooks (not training).
 LIB := $(wildcard uwm/*.py)
 
-# Notebook number -> the data files it reads (CONTRIBUTING.md); 07 audits them all.
+# Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
+# values from paper_reported; 07 audits them all and writes the cost block from bench and runs.
 data_00 := theorem
 data_01 := invariants
 data_02 := collapse
-data_03 := context_probe
+data_03 := context_probe paper_reported
 data_04 := blind_rollout
-data_05 := action_binding
+data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(EXPERIMENTS) paper_reported
+data_07 := $(EXPERIMENTS) paper_reported bench runs
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 

@@ -84,7 +84,7 @@ from typing import Callable
 import numpy as np
 from scipy import stats
 
-from . import datafile, paths, provenance
+from . import datafile, numbers, paths, provenance
 
 ALPHA = 0.05
 """Significance level of every test in the rules (a convention, not a number of the paper)."""
@@ -266,9 +266,8 @@ def _first_key(d: dict, keys) -> str | None:
 # =============================================================================== statistics
 
 def _ms(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1; None for one value)."""
-    a = np.asarray(list(values), float)
-    return float(a.mean()), (float(a.std(ddof=1)) if len(a) > 1 else None)
+    """Mean and sample std (ddof = 1; None for one value): `uwm.numbers`, as the tables."""
+    return numbers.mean_std(list(values))
 
 
 def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
@@ -300,17 +299,10 @@ def _same_order(ours: float, paper: float) -> bool:
 
 
 def _f(x) -> str:
-    """A number as text: 3 decimals, 4 below 0.01, scientific below 1e-3 or above 1e4."""
-    if x is None or not isinstance(x, (int, float)) or not math.isfinite(x):
-        return "—"
-    a = abs(x)
-    if a == 0:
-        return "0"
-    if a < 1e-3 or a >= 1e4:
-        return f"{x:.1e}"
-    if a < 0.01:
-        return f"{x:.4f}"
-    return f"{x:.3f}"
+    """A number as text, by the one rule of tables and prose (`uwm.numbers.fmt`)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return numbers.MISSING
+    return numbers.fmt(x)
 
 
 def _pm(values) -> str:

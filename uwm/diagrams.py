@@ -14,6 +14,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyArrowPatch, FancyBboxPatch
 
+from . import style
+
 # one colour per Hilbert-space dimension in the theorem panels (Okabe-Ito, distinct from the
 # model colours of uwm.style)
 DIM_COLORS = {2: "#E69F00", 4: "#009E73", 16: "#CC79A7"}
@@ -172,10 +174,17 @@ def _arrow(ax, p, q, text=None, offset=(0, 0.16), color=EDGE, ls="-", fontsize=7
         ax.text(mx, my, text, ha="center", va="bottom", fontsize=fontsize, color=color, zorder=3, **kw)
 
 
-def architecture_figure() -> Figure:
+def architecture_figure(head: str = "none") -> Figure:
     """Fig. 1b. Online branch: o<=t -> filter E_theta -> rho_t -> unitary predictor (actions in)
     -> Tr_env -> g_phi -> h_hat. Target branch: o<=t+k -> EMA encoder E_xi -> Tr_env -> g_phi ->
-    sg[h+]. Both meet in the JEPA loss; the EMA update links E_theta to E_xi."""
+    sg[h+]. Both meet in the JEPA loss; the EMA update links E_theta to E_xi.
+
+    head: the model's projection head (`uwm.model.UWMConfig.head`, default "none", checked by
+    the tests). The figure draws what runs: with "none" the g_phi boxes are dashed and marked
+    optional, and the loss reads the 63 features of the reduced state directly."""
+    optional = head == "none"
+    g_text = r"$g_\phi$" + ("\n(optional)" if optional else "")
+    g_kw = dict(ls=(0, (3, 2)), ec="#888888", color="#666666", fontsize=6.0) if optional else {}
     fig = _figure(figsize=(7.0, 2.75))
     ax = fig.add_axes([0.0, 0.0, 1.0, 1.0])
     ax.set_xlim(0, 14.2)
@@ -192,7 +201,7 @@ def architecture_figure() -> Figure:
               "unitary predictor\n" r"$U(a)=e^{-i(H_0+aH_1)\Delta t}$" "\n"
               r"$\hat\rho_{t+k}=U_{t+k-1}\cdots U_t\,\rho_t\,U_t^\dagger\cdots$", PREDICT)
     t1 = _box(ax, (9.45, yt), 1.0, 0.7, r"$\mathrm{Tr}_{\mathrm{env}}$", "white")
-    g1 = _box(ax, (10.9, yt), 0.85, 0.7, r"$g_\phi$", ONLINE)
+    g1 = _box(ax, (10.9, yt), 0.95, 0.7, g_text, "white" if optional else ONLINE, **g_kw)
     act = _box(ax, (6.85, 5.1), 2.6, 0.5, r"actions $a_t,\ldots,a_{t+k-1}$", "white", fontsize=6.8)
     _arrow(ax, (o1[1], yt), (e1[0], yt))
     _arrow(ax, (e1[1], yt), (p1[0], yt), r"$\rho_t$", fontsize=7.5)
@@ -206,7 +215,7 @@ def architecture_figure() -> Figure:
     o2 = _box(ax, (0.85, yb), 1.35, 0.8, "observations\n" r"$o_{\leq t+k}$", "white")
     e2 = _box(ax, (3.25, yb), 2.75, 0.9, r"EMA target encoder $E_\xi$" "\n(same filter, no gradient)", TARGET)
     t2 = _box(ax, (9.45, yb), 1.0, 0.7, r"$\mathrm{Tr}_{\mathrm{env}}$", "white")
-    g2 = _box(ax, (10.9, yb), 0.85, 0.7, r"$g_\phi$", TARGET)
+    g2 = _box(ax, (10.9, yb), 0.95, 0.7, g_text, "white" if optional else TARGET, **g_kw)
     _arrow(ax, (o2[1], yb), (e2[0], yb))
     _arrow(ax, (e2[1], yb), (t2[0], yb), r"$\tilde\rho_{t+k}$", fontsize=7.5)
     _arrow(ax, (t2[1], yb), (g2[0], yb))
@@ -234,6 +243,9 @@ def architecture_figure() -> Figure:
     ax.text(0.15, yt + 0.85, "online branch (trained)", fontsize=6.5, color="#1F5F8B", ha="left",
             fontweight="bold")
     ax.text(0.15, yb - 0.75, "target branch", fontsize=6.5, color="#555555", ha="left", fontweight="bold")
+    if optional:
+        ax.text(14.1, 0.12, r"default: no head ($g_\phi$ = identity), the loss reads the 63 features of $\rho_S$",
+                fontsize=6, color="#666666", ha="right", va="bottom")
     return fig
 
 
@@ -287,7 +299,7 @@ def orbit_figure(orbit: dict) -> Figure:
         ax3.plot(*np.stack([-e, e]).T, color="#999999", lw=0.4)
         ax3.text(*(1.25 * e), f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
     ax3.view_init(elev=22, azim=150)
-    ax3.set_title(r"(a) unitary orbit of $\rho$ (qubit, Bloch ball)", fontsize=7, pad=-2)
+    style.panel(ax3, "A", r"unitary orbit of $\rho$ (qubit, Bloch ball)", pad=-2)
     ax3.legend(loc="lower left", bbox_to_anchor=(0.02, -0.16), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
 
     # (b) loss vs angle on the orbit
@@ -304,7 +316,7 @@ def orbit_figure(orbit: dict) -> Figure:
     ax_a.set_xlim(0, np.pi)
     ax_a.set_ylim(0, None)
     ax_a.legend(loc="upper left", fontsize=5.5, handlelength=1.4)
-    ax_a.set_title("(b) loss on the orbit", fontsize=7, loc="left")
+    style.panel(ax_a, "B", "loss on the orbit")
 
     # (c) convergence of the optimiser to the closed form
     for tr in orbit["traces"]:
@@ -319,7 +331,7 @@ def orbit_figure(orbit: dict) -> Figure:
     ax_p.set_xlabel("Newton iteration (one random start)")
     ax_p.set_ylabel(r"|loss $-$ closed form|")
     ax_p.legend(loc="upper right", fontsize=5.5)
-    ax_p.set_title("(c) descent to the bound", fontsize=7, loc="left")
+    style.panel(ax_p, "C", "descent to the bound")
     return fig
 
 
@@ -357,9 +369,9 @@ def theorem_figure(data: dict) -> Figure:
         ax.set_xlabel(r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")
     ax_s.set_ylabel(r"numerical $\min_U \|U\rho U^\dagger-\sigma\|_F^2$")
     ax_s.legend(loc="upper left", fontsize=5.5, markerscale=1.5, handletextpad=0.2)
-    ax_s.set_title("(a) optimiser vs closed form", fontsize=7, loc="left")
+    style.panel(ax_s, "A", "optimiser vs closed form")
     ax_c.set_ylabel(r"best of Haar-random $U$")
-    ax_c.set_title("(c) no unitary beats the bound", fontsize=7, loc="left")
+    style.panel(ax_c, "C", "no unitary beats the bound")
     ax_c.text(0.97, 0.04, "all points on or above $y=x$\n(Corollary S1)", transform=ax_c.transAxes,
               fontsize=5.5, ha="right", va="bottom")
 
@@ -379,5 +391,5 @@ def theorem_figure(data: dict) -> Figure:
     ax_h.set_xlabel("|loss − closed form|  (exact 0 at 1e-18)")
     ax_h.set_ylabel("pairs")
     ax_h.legend(loc="center right", bbox_to_anchor=(1.0, 0.55), fontsize=5.5, handlelength=1.2)
-    ax_h.set_title("(b) absolute error", fontsize=7, loc="left")
+    style.panel(ax_h, "B", "absolute error")
     return fig

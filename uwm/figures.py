@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from . import style
+from . import numbers, style
 
 PAPER_DRIFT_BOUND = 2.4e-7
 """The paper's largest invariant drift over 30 steps in float32 (Fig. S1 caption)."""
@@ -71,22 +71,13 @@ def _get(d, *path, default=None):
     return d
 
 
-def _finite(values) -> np.ndarray:
-    v = np.asarray([_num(x) for x in values], float)
-    return v[np.isfinite(v)]
-
-
-def mean_std(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1) of the finite values; std None below two values."""
-    v = _finite(values)
-    if v.size == 0:
-        return math.nan, None
-    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else None
+# One rule for every table, prose and the audit (uwm.numbers).
+_finite = numbers.finite
+mean_std = numbers.mean_std
 
 
 def _pm(values, digits: int = 3) -> str:
-    m, s = mean_std(values)
-    return MISSING if math.isnan(m) else style.fmt_pm(m, s, digits)
+    return numbers.pm(values, digits)
 
 
 def _sci(x, digits: int = 1) -> str:
@@ -186,6 +177,25 @@ def _fmt_p(p) -> str:
     return f"{p:.2f}" if p >= 0.01 else f"{p:.1e}"
 
 
+def paper_numbers(ref_dir=None) -> dict:
+    """{id: (value or mean, std or None)} of the paper's numbers, read from the committed
+    `data/paper_reported.json` (never typed here); figures draw them as faint references."""
+    from . import datafile, paths
+
+    rows = datafile.load("paper_reported", paths.DATA if ref_dir is None else ref_dir).get("rows") or []
+    out = {}
+    for r in rows:
+        v = r.get("mean", r.get("value")) if isinstance(r, dict) else None
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            s = r.get("std")
+            out[r.get("id")] = (float(v), float(s) if isinstance(s, (int, float)) else None)
+    return out
+
+
+PAPER_STYLE = dict(marker="D", s=14, facecolors="none", edgecolors="#555555", linewidths=0.7, alpha=0.6, zorder=5)
+"""The paper's value: a faint open grey diamond, the same in every figure."""
+
+
 # --------------------------------------------------------------------------- plot helpers
 
 def _figure(width, height, nrows=1, ncols=1, **kw):
@@ -194,8 +204,7 @@ def _figure(width, height, nrows=1, ncols=1, **kw):
     return fig, axes.ravel()
 
 
-def _panel(ax, letter: str, title: str = "") -> None:
-    ax.set_title(f"{letter}  {title}" if title else letter, loc="left", fontweight="bold")
+_panel = style.panel
 
 
 def _offsets(n: int, width: float) -> np.ndarray:
@@ -243,14 +252,41 @@ def _line_band(ax, ks, per_seed, col, label=None, ls="-", marker="o", offset=0.0
     return arr
 
 
-def _symlog_if_wide(ax, values, limit=3.0):
-    """Switch to a symlog y axis (linear on [−1, 1]) when |values| exceed `limit`: a blind R²
-    far below zero would otherwise flatten every other curve. Returns True when switched."""
+def _clip_linear(ax, values, limit=3.0, hi_min=None) -> int:
+    """Keep a linear y axis readable when some |values| exceed `limit` (a blind R² far below
+    zero would flatten every other curve): the axis spans the values within ±limit, and the
+    points beyond it are marked ▲/▼ on the edge, with their count and the extreme value per
+    x position. Call after drawing. Returns the number of clipped points."""
     v = _finite(np.ravel(values))
-    if v.size and np.abs(v).max() > limit:
-        ax.set_yscale("symlog", linthresh=1.0, linscale=1.0)
-        return True
-    return False
+    if not v.size or np.abs(v).max() <= limit:
+        return 0
+    inside = v[np.abs(v) <= limit]
+    lo = min(0.0, inside.min()) if inside.size else -limit
+    hi = max(hi_min if hi_min is not None else 0.0, inside.max()) if inside.size else limit
+    pad = 0.12 * (hi - lo or 1.0)
+    lo, hi = lo - pad, hi + pad
+    ax.set_ylim(lo, hi)
+    out: dict = {}
+    for coll in ax.collections:
+        offs = np.asarray(coll.get_offsets(), float).reshape(-1, 2)
+        col = coll.get_facecolor()
+        for x, y in offs:
+            if np.isfinite(y) and not lo <= y <= hi:
+                key = (round(float(x)), y > hi)
+                out.setdefault(key, {"x": [], "y": [], "color": col[0] if len(col) else "black"})
+                out[key]["x"].append(x)
+                out[key]["y"].append(y)
+    n = 0
+    for (xk, up), g in sorted(out.items()):
+        edge = hi if up else lo
+        ax.scatter(g["x"], [edge] * len(g["x"]), marker="^" if up else "v", s=10, color="black",
+                   clip_on=False, zorder=6, linewidths=0)
+        extreme = max(g["y"]) if up else min(g["y"])
+        ax.annotate(f"{len(g['y'])}× to {numbers.fmt(extreme)}", (xk, edge), xytext=(2.5, -4 if up else 4),
+                    textcoords="offset points", ha="left", va="top" if up else "bottom", rotation=90,
+                    fontsize=4.5, color="#444444", annotation_clip=False)
+        n += len(g["y"])
+    return n
 
 
 def _log_axis(ax, which, lo, hi):
@@ -417,10 +453,17 @@ def fig_s2_collapse(data: dict) -> Figure:
     fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.6)
     ranks = _finite([r.get("effective_rank") for r in rows])
     r2s = _finite([r.get("probe_r2") for r in rows])
-    x_lo = min(1.0, ranks.min() * 0.8) if ranks.size else 1.0
+    # A fully collapsed run has effective rank 0, which a log axis cannot show: the axis starts
+    # below the smallest positive rank and such runs sit on its left edge (and say so).
+    pos = ranks[ranks > 0]
+    x_lo = min(1.0, pos.min() * 0.8) if pos.size else 1.0
+    n_zero = int((ranks <= 0).sum())
     x_hi = max(2 * rank_min, ranks.max() * 1.4) if ranks.size else 100.0
     y_lo = min(-0.05, r2s.min() - 0.05) if r2s.size else -0.05
     y_hi = max(1.02, r2s.max() + 0.05) if r2s.size else 1.02
+    # Log scale and limits before anything is drawn: a linear autoscale first would put the
+    # left limit at or below 0, which matplotlib then warns about when switching to log.
+    _log_axis(ax, "x", x_lo, x_hi)
     shade = dict(color=style.COLORS["baseline"], alpha=0.2, lw=0)
     # the failure region {R² < r2_min} ∪ {rank < rank_min}: one L-shaped patch
     ax.fill([x_lo, x_hi, x_hi, rank_min, rank_min, x_lo],
@@ -434,9 +477,9 @@ def fig_s2_collapse(data: dict) -> Figure:
         ax.scatter(x, y, s=9, color=col, alpha=0.6, linewidths=0, zorder=2)
         ax.scatter([x.mean()], [y.mean()], s=45, color=col, edgecolors="black", linewidths=0.6,
                    zorder=3, label=f"{label(m)} ({k}/{len(rs)} collapsed)")
-    _log_axis(ax, "x", x_lo, x_hi)
     ax.set_ylim(y_lo, y_hi)
-    ax.set_xlabel("covariance effective rank (held-out latents)")
+    ax.set_xlabel("covariance effective rank (held-out latents)"
+                  + (f"; {n_zero} run(s) of rank 0 on the left edge" if n_zero else ""))
     ax.set_ylabel("held-out probe R² (v_t)")
     handles, labels = ax.get_legend_handles_labels()
     handles.append(Patch(**shade))
@@ -509,14 +552,23 @@ def welch_p(data: dict):
     return w.get("t"), w.get("p")
 
 
-def fig4_context_probe(data: dict) -> Figure:
+def fig4_context_probe(data: dict, paper: dict | None = None) -> Figure:
     """Fig. 4: held-out probe R² per model, per-seed points and mean ± std; Welch p of UWM vs
-    LSTM (from the data) over a bracket."""
+    LSTM (from the data) over a bracket. paper: `paper_numbers()`; the paper's mean ± std of
+    each model (id context_probe.MODEL) is drawn beside ours as a faint diamond."""
+    paper = paper or {}
+    drew_paper = False
     groups = _groups(data["rows"], "model")
     models = _order(groups, CONTEXT_ORDER)
     fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.3)
     for i, m in enumerate(models):
         _errorbar_points(ax, i, [r.get("probe_r2") for r in groups[m]], color(m), width=0.6, bar=True)
+        ref = paper.get(f"context_probe.{m}")
+        if ref:
+            ax.errorbar([i + 0.38], [ref[0]], yerr=[[ref[1] or 0.0], [ref[1] or 0.0]], fmt="none",
+                        ecolor="#555555", elinewidth=0.6, alpha=0.6, capsize=1.5, zorder=5)
+            ax.scatter([i + 0.38], [ref[0]], **PAPER_STYLE)
+            drew_paper = True
     ax.axhline(0, color="black", lw=0.5)
     _categorical(ax, [label(m) for m in models])
     ax.set_ylabel("held-out probe R² (v, next step)")
@@ -535,6 +587,9 @@ def fig4_context_probe(data: dict) -> Figure:
         ax.set_ylim(lo, max(hi, y + 0.12 * (hi - lo)))
     n = len(_seeds(data))
     ax.set_title(f"mean ± std over {n} seeds", loc="right", fontsize=6)
+    if drew_paper:
+        ax.legend([Line2D([], [], ls="", marker="D", mfc="none", mec="#555555", alpha=0.6, ms=3.5)],
+                  ["paper (Fig. 4)"], loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5)
     return fig
 
 
@@ -617,12 +672,11 @@ def fig3_blind_rollout(data: dict) -> Figure:
     handles += [Line2D([], [], color="black", ls="--", marker="s", ms=3),
                 Line2D([], [], color=style.COLORS["baseline"], ls=":")]
     labels += ["no predictor (context latent)", f"chance 1/{n}" if n else "chance"]
-    a.legend(handles, labels, loc="best")
+    a.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncols=2)
 
     hk = _horizons(data, "horizons", "delta_r2")
     drawn = [_line_band(b, hk, _per_seed(groups[m], "delta_r2", hk), _blind_color(m), label(m), offset=off)
              for m, off in zip(models, offs)]
-    symlog = _symlog_if_wide(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [])
     b.axhline(0, color="black", lw=0.5)
     k_train = trained_horizon(data)
     if k_train is not None:
@@ -632,9 +686,10 @@ def fig3_blind_rollout(data: dict) -> Figure:
                   lw=0, label=f"k ≥ {EXTRAPOLATION_K}: weak-teacher regime")
         b.set_xlim(min(hk) - 1, max(hk) + 1)
     _horizon_axis(b, hk)
-    b.set_ylabel("ΔR² = R²(teacher) − R²(blind)" + (" (symlog)" if symlog else ""))
+    clipped = _clip_linear(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [], hi_min=1.0)
+    b.set_ylabel("ΔR² = R²(teacher) − R²(blind)" + (f"\n(▲▼: {clipped} seed values beyond the axis)" if clipped else ""))
     _panel(b, "B", "ΔR² under blind rollout (lower is better)")
-    b.legend(loc="best")
+    b.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
 
 
@@ -779,12 +834,16 @@ def _battery_conditions(data) -> list:
         [c for r in data.get("battery", []) for c in (r.get("hs_distance") or {})], ()))
 
 
-def fig2_action_binding(data: dict) -> Figure:
+def fig2_action_binding(data: dict, paper: dict | None = None) -> Figure:
     """Fig. 2: A, ‖H1‖/‖H0‖ at the end of training per protocol (bars = mean, points = seeds);
     B, HS distance of the final predicted state to the CF target per test-time condition
     (seeds joined by thin lines); C, indicator accuracy per condition and model with the
-    majority-class line (the target-latent readout first, for reference)."""
-    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.7, 1, 3, width_ratios=[1.05, 1.2, 1.55])
+    majority-class line (the target-latent readout first, for reference).
+    paper: `paper_numbers()`; the paper's ‖H1‖/‖H0‖ of a protocol (id h1h0.PROTOCOL) is drawn
+    in A as a faint diamond."""
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 3.0, 1, 3, width_ratios=[1.05, 1.2, 1.55])
+    paper = paper or {}
+    drew_paper = False
     ps = protocols(data)
     cols = _protocol_colors(ps)
     groups = _groups(data["rows"], "protocol")
@@ -799,13 +858,20 @@ def fig2_action_binding(data: dict) -> Figure:
         a.scatter(v, i + _offsets(v.size, 0.35), s=6, color=cols[p], linewidths=0, zorder=3)
         a.errorbar([mu], [i], xerr=[[sd or 0.0], [sd or 0.0]], fmt="o", ms=4, color=cols[p],
                    capsize=2, elinewidth=0.8, zorder=4)
-        a.annotate(f"{mu:.2f}", (max(mu + (sd or 0.0), v.max()), i), xytext=(3, 0),
+        ref = paper.get(f"h1h0.{p}")
+        if ref:
+            a.scatter([ref[0]], [i], **PAPER_STYLE)
+            drew_paper = True
+        a.annotate(f"{mu:.2f}", (max(mu + (sd or 0.0), v.max(), ref[0] if ref else 0.0), i), xytext=(3, 0),
                    textcoords="offset points", va="center", fontsize=6)
     a.set_yticks(range(len(ps)))
     a.set_yticklabels([protocol_label(data, p) for p in ps], fontsize=5.5)
     a.invert_yaxis()
     a.set_xlabel("‖H₁‖ / ‖H₀‖ (end of training)")
     a.set_xlim(0, a.get_xlim()[1] * 1.2)
+    if drew_paper:
+        a.legend([Line2D([], [], ls="", marker="D", mfc="none", mec="#555555", alpha=0.6, ms=3.5)], ["paper"],
+                 loc="lower right", fontsize=5.5)
     _panel(a, "A", "action term")
 
     conds = _battery_conditions(data)
@@ -824,8 +890,6 @@ def fig2_action_binding(data: dict) -> Figure:
                              label=label(m) if j == 0 else None)
     _categorical(b, [cond_label(k) for k in conds], rotation=35)
     b.set_ylabel("HS distance to CF target")
-    if len(bmodels) > 1:
-        b.legend(loc="best")
     _panel(b, "B", "action-control battery")
 
     columns = _indicator_columns(data)
@@ -843,12 +907,21 @@ def fig2_action_binding(data: dict) -> Figure:
         c.axhline(maj, color="black", ls="--", lw=0.8, label="majority class")
     c.axvline(0.5, color=style.COLORS["baseline"], ls=":", lw=0.6)
     _categorical(c, [cond_label(k) for k in columns], rotation=35)
-    c.set_ylim(0, 1.3)  # headroom for the legend
+    c.set_ylim(0, 1.02)
     c.set_yticks(np.linspace(0, 1, 6))
     K = _get(data, "config", "counterfactual", "env", "horizon", default="K")
     c.set_ylabel(f"accuracy on 1[v(t+{K}) > 0]")
-    c.legend(loc="upper center", ncols=3, fontsize=5.5, handlelength=1.5, columnspacing=1.0)
     _panel(c, "C", "hidden-velocity indicator")
+    # One legend for B and C, below the axes: inside, it covered data.
+    handles, labels = {}, []
+    for ax in (b, c):
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            if l not in handles:
+                handles[l] = h
+                labels.append(l)
+    if labels:
+        fig.legend([handles[l] for l in labels], labels, loc="outside lower right", ncols=min(len(labels), 6),
+                   fontsize=5.5, handlelength=1.5, columnspacing=1.0)
     return fig
 
 
@@ -876,7 +949,9 @@ def fig_ratio_curves(data: dict) -> Figure:
         if j == 0:
             ax.set_ylabel("‖H₁‖ / ‖H₀‖")
         _panel(ax, "ABCDEFGH"[j % 8] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
-        ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="best", fontsize=5)
+        # below the panel, not over the curves
+        ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="upper center",
+                  bbox_to_anchor=(0.5, -0.2), fontsize=5)
     fig.legend([Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))],
                [f"seed {s}" for s in seeds], loc="outside lower center", ncols=len(seeds), fontsize=5.5)
     return fig
@@ -1089,11 +1164,11 @@ def fig_s3_ablations(data: dict) -> Figure:
             _errorbar_points(c, i + off, [r.get(key) for r in fs[m]], color(m), width=0.3, bar=True,
                              hatch=None if k == 0 else "///", mean_size=3)
     c.axhline(0, color="black", lw=0.5)
-    symlog = _symlog_if_wide(c, [r.get(key) for rs in fs.values() for r in rs for key in keys])
     _categorical(c, [label(m).replace(" h", "\nh") for m in models])
-    c.set_ylabel("full-state probe mean R²" + (" (symlog)" if symlog else ""))
-    c.set_ylim(top=1.6)  # R² ≤ 1: room for the legend only
+    clipped = _clip_linear(c, [r.get(key) for rs in fs.values() for r in rs for key in keys], hi_min=1.0)
+    c.set_ylabel("full-state probe mean R²" + (f"\n(▲▼: {clipped} seed values beyond the axis)" if clipped else ""))
     c.legend([Patch(facecolor="grey", alpha=0.4), Patch(facecolor="white", edgecolor="grey", hatch="///")],
-             ["target latents", "blind rollout"], loc="best", fontsize=5.5)
+             ["target latents", "blind rollout"], loc="upper center", bbox_to_anchor=(0.5, -0.25), fontsize=5.5,
+             ncols=2)
     _panel(c, "C", "full-state probe")
     return fig

@@ -1,72 +1,57 @@
-"""`build/report/index.html`: links to every executed notebook, every figure and table.
+"""`build/report/`: every executed notebook as HTML, and an index of every figure and table.
 
-Stdlib only. Everything is escaped; links are relative to the report folder so the page
-opens straight from disk. Usage (the Makefile's `html` target):
+Markdown goes through markdown-it-py (CommonMark + tables), pages through the jinja2 templates
+in `uwm/templates/`, and MathJax is copied next to the pages, so the report renders with no
+network. Every link is relative to the report folder: the folder can be moved or zipped.
+Each figure and table is named by the heading of the notebook section that writes it (the
+paper's number and caption, "Fig. S2 · Collapse diagnostic on held-out data"), found in the
+executed notebooks rather than typed here. Usage (the Makefile's `html` target):
 
     python -m uwm.htmlreport --executed build/executed --report build/report --figures figures
 """
-
 from __future__ import annotations
 
 import argparse
-import html
 import json
+import logging
 import os
 import re
+import shutil
+import sys
 from pathlib import Path
 from urllib.parse import quote
 
+import jinja2
+from markdown_it import MarkdownIt
+
 from .provenance import atomic_write_text
 
-CSS = """
-body { font-family: sans-serif; max-width: 60em; margin: 2em auto; padding: 0 1em; color: #222; }
-h2 { border-bottom: 1px solid #ccc; margin-top: 2em; }
-img { max-width: 100%; border: 1px solid #eee; }
-table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
-td, th { border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: left; }
-.fail { color: #b00; font-weight: bold; }
-.meta { color: #666; font-size: 0.9em; }
-pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; }
-"""
+log = logging.getLogger(__name__)
 
-_SEP_ROW = re.compile(r"^\|?\s*:?-{3,}:?\s*(\|\s*:?-{3,}:?\s*)*\|?$")
+TEMPLATES = Path(__file__).with_name("templates")
+MATHJAX_DIR = "mathjax"
+# MathJax 2's own config name, as nbconvert's default CDN address uses it.
+MATHJAX_QUERY = "?config=TeX-AMS_CHTML-full,Safe"
+_FIGURE_EXT = (".png", ".pdf", ".svg")
+_WRITES = re.compile(r"""(?:save_figure\(\s*\w+\s*,|write_table\()\s*["']([\w.-]+)["']""")
+_HEADING = re.compile(r"^#{1,3}\s+(.+?)\s*$", re.M)
+
+
+class ReportError(Exception):
+    """Something the report cannot be built without: one sentence for the user."""
+
+
+def markdown() -> MarkdownIt:
+    return MarkdownIt("commonmark", {"html": False}).enable("table")
 
 
 def _href(target: Path, base: Path) -> str:
     return quote(Path(os.path.relpath(target, base)).as_posix())
 
 
-def _split_row(line: str) -> list[str]:
-    line = line.strip().strip("|")
-    cells = re.split(r"(?<!\\)\|", line)
-    return [c.strip().replace("\\|", "|") for c in cells]
-
-
 def table_html(md: str) -> str:
-    """Render one of our Markdown tables (optional bold caption, then a pipe table)."""
-    lines = [ln for ln in md.splitlines() if ln.strip()]
-    caption = ""
-    if lines and lines[0].startswith("**") and lines[0].endswith("**"):
-        caption, lines = lines[0][2:-2], lines[1:]
-    if len(lines) < 2 or not all(ln.lstrip().startswith("|") for ln in lines) or not _SEP_ROW.match(lines[1].strip()):
-        return f"<pre>{html.escape(md)}</pre>"  # not a plain pipe table: show it as is
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in _split_row(lines[0]))
-    body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in _split_row(ln)) + "</tr>\n"
-        for ln in lines[2:]
-    )
-    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
-    return f"<table>{cap}<thead><tr>{head}</tr></thead>\n<tbody>\n{body}</tbody></table>"
-
-
-def _notebook_info(path: Path) -> tuple[dict, bool]:
-    """(papermill parameters, failed?) from an executed notebook; ({}, False) if unreadable."""
-    try:
-        nb = json.loads(path.read_text(encoding="utf-8"))
-        pm = nb.get("metadata", {}).get("papermill", {})
-        return dict(pm.get("parameters") or {}), bool(pm.get("exception"))
-    except (OSError, ValueError, AttributeError):
-        return {}, False
+    """One of our Markdown tables (bold caption line, then a pipe table) as HTML."""
+    return markdown().render(md)
 
 
 def executed_notebooks(executed_dir: Path) -> list[Path]:
@@ -74,64 +59,130 @@ def executed_notebooks(executed_dir: Path) -> list[Path]:
     return sorted(p for p in Path(executed_dir).glob("*.ipynb") if ".tmp" not in p.name)
 
 
+def _read_nb(path: Path) -> dict:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def _notebook_info(nb: dict) -> tuple[dict, bool]:
+    """(papermill parameters, failed?) of an executed notebook."""
+    pm = (nb.get("metadata") or {}).get("papermill") or {}
+    return dict(pm.get("parameters") or {}), bool(pm.get("exception"))
+
+
+def _source(cell) -> str:
+    s = cell.get("source", "")
+    return "".join(s) if isinstance(s, list) else str(s)
+
+
+def notebook_title(nb: dict, fallback: str) -> str:
+    """The notebook's first heading ("02 · Collapse — Fig. S2, Table S1")."""
+    for cell in nb.get("cells", []):
+        if cell.get("cell_type") == "markdown":
+            m = _HEADING.search(_source(cell))
+            if m:
+                return m.group(1)
+    return fallback
+
+
+def written_files(nb: dict) -> dict[str, str]:
+    """{figure or table stem: heading of the section whose code writes it}."""
+    out, heading = {}, ""
+    for cell in nb.get("cells", []):
+        src = _source(cell)
+        if cell.get("cell_type") == "markdown":
+            found = _HEADING.findall(src)
+            heading = found[-1] if found else heading
+        elif cell.get("cell_type") == "code":
+            for stem in _WRITES.findall(src):
+                out.setdefault(stem, heading)
+    return out
+
+
+def copy_mathjax(report_dir: Path) -> str:
+    """Copy MathJax (from the jupyter-server-mathjax package) into the report; its URL."""
+    try:
+        import jupyter_server_mathjax
+    except ImportError:
+        raise ReportError("MathJax is not installed (package jupyter-server-mathjax); "
+                          "run `make setup` to install requirements.lock")
+    src = Path(jupyter_server_mathjax.__file__).with_name("static")
+    dst = Path(report_dir) / MATHJAX_DIR
+    if not (dst / "MathJax.js").exists():
+        shutil.copytree(src, dst, dirs_exist_ok=True)
+    return f"{MATHJAX_DIR}/MathJax.js{MATHJAX_QUERY}"
+
+
+def render_notebook(nb_path: Path, report_dir: Path, mathjax_url: str) -> Path:
+    """`report_dir/STEM.html`: the lab template with a link back to the index."""
+    from nbconvert import HTMLExporter
+    import nbformat
+
+    exporter = HTMLExporter(template_name="uwm_lab", extra_template_basedirs=[str(TEMPLATES / "nbconvert")],
+                            mathjax_url=mathjax_url)
+    body, _ = exporter.from_notebook_node(nbformat.read(str(nb_path), as_version=4),
+                                          resources={"uwm_index_href": "index.html"})
+    return atomic_write_text(Path(report_dir) / f"{Path(nb_path).stem}.html", body)
+
+
+def _files(stem: str, figures_dir: Path, report_dir: Path, exts) -> list[dict]:
+    return [{"ext": ext[1:].upper() if ext != ".tex" else "LaTeX", "href": _href(figures_dir / f"{stem}{ext}", report_dir)}
+            for ext in exts if (figures_dir / f"{stem}{ext}").exists()]
+
+
 def build_index(executed_dir: str | os.PathLike, report_dir: str | os.PathLike,
-                figures_dir: str | os.PathLike, title: str = "uwm: notebooks, figures and tables") -> Path:
+                figures_dir: str | os.PathLike, title: str = "uwm: notebooks, figures and tables",
+                mathjax_url: str | None = None) -> Path:
     """Write `report_dir/index.html` and return its path."""
     executed_dir, report_dir, figures_dir = Path(executed_dir), Path(report_dir), Path(figures_dir)
-    e = html.escape
-    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-           f"<title>{e(title)}</title><style>{CSS}</style></head><body>", f"<h1>{e(title)}</h1>",
-           '<p class="meta">Generated by <code>make html</code> from the executed notebooks and '
-           "the files in <code>figures/</code>; nothing is re-run.</p>"]
+    report_dir.mkdir(parents=True, exist_ok=True)
 
-    out.append("<h2>Notebooks</h2>")
-    notebooks = executed_notebooks(executed_dir)
-    if not notebooks:
-        out.append("<p>No executed notebooks yet: run <code>make figures</code>.</p>")
-    out.append("<ul>")
-    for nb in notebooks:
-        page = report_dir / f"{nb.stem}.html"
+    notebooks, section_of, source_of = [], {}, {}
+    for path in executed_notebooks(executed_dir):
+        nb = _read_nb(path)
         params, failed = _notebook_info(nb)
-        name = (f'<a href="{e(_href(page, report_dir))}">{e(nb.stem)}</a>' if page.exists() else e(nb.stem))
-        extra = f' (<a href="{e(_href(nb, report_dir))}">ipynb</a>)'
-        if params:
-            extra += ' <span class="meta">' + e(", ".join(f"{k}={v!r}" for k, v in params.items())) + "</span>"
-        if failed:
-            extra += ' <span class="fail">failed</span>'
-        out.append(f"<li>{name}{extra}</li>")
-    out.append("</ul>")
+        page = report_dir / f"{path.stem}.html"
+        entry = {"title": notebook_title(nb, path.stem), "ipynb": _href(path, report_dir),
+                 "page": _href(page, report_dir) if page.exists() else None, "failed": failed,
+                 "params": ", ".join(f"{k}={v!r}" for k, v in params.items())}
+        notebooks.append(entry)
+        for stem, heading in written_files(nb).items():
+            section_of.setdefault(stem, heading)
+            source_of.setdefault(stem, {"title": entry["title"], "href": entry["page"] or entry["ipynb"]})
 
-    stems = sorted({p.stem for p in figures_dir.glob("*") if p.suffix in {".png", ".pdf", ".md", ".tex", ".svg"}})
-    figs = [s for s in stems if (figures_dir / f"{s}.png").exists() or (figures_dir / f"{s}.pdf").exists()]
-    tables = [s for s in stems if (figures_dir / f"{s}.md").exists()]
+    md = markdown()
+    stems = sorted({p.stem for p in figures_dir.glob("*")
+                    if p.suffix in {*_FIGURE_EXT, ".md", ".tex"} and p.stem != "claims"})
+    figures, tables = [], []
+    for s in stems:
+        base = {"stem": s, "title": section_of.get(s) or s, "notebook": source_of.get(s)}
+        if any((figures_dir / f"{s}{ext}").exists() for ext in _FIGURE_EXT):
+            png = figures_dir / f"{s}.png"
+            figures.append({**base, "anchor": f"fig-{s}", "png": _href(png, report_dir) if png.exists() else None,
+                            "files": _files(s, figures_dir, report_dir, (".pdf", ".png", ".svg"))})
+        elif (figures_dir / f"{s}.md").exists():
+            tables.append({**base, "anchor": f"tab-{s}",
+                           "html": md.render((figures_dir / f"{s}.md").read_text(encoding="utf-8")),
+                           "files": _files(s, figures_dir, report_dir, (".md", ".tex"))})
+    claims = figures_dir / "claims.md"
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    page = env.get_template("index.html.j2").render(
+        title=title, notebooks=notebooks, figures=figures, tables=tables, mathjax_url=mathjax_url,
+        claims=md.render(claims.read_text(encoding="utf-8")) if claims.exists() else "")
+    return atomic_write_text(report_dir / "index.html", page)
 
-    out.append("<h2>Figures</h2>")
-    if not figs:
-        out.append("<p>No figures yet.</p>")
-    for s in figs:
-        out.append(f'<h3 id="fig-{e(s)}">{e(s)}</h3>')
-        png, links = figures_dir / f"{s}.png", []
-        if png.exists():
-            out.append(f'<p><img src="{e(_href(png, report_dir))}" alt="{e(s)}"></p>')
-        for ext in ("pdf", "png", "svg"):
-            f = figures_dir / f"{s}.{ext}"
-            if f.exists():
-                links.append(f'<a href="{e(_href(f, report_dir))}">{ext.upper()}</a>')
-        out.append(f"<p>{' · '.join(links)}</p>")
 
-    out.append("<h2>Tables</h2>")
-    if not tables:
-        out.append("<p>No tables yet.</p>")
-    for s in tables:
-        md = (figures_dir / f"{s}.md").read_text(encoding="utf-8")
-        out.append(f'<h3 id="tab-{e(s)}">{e(s)}</h3>')
-        out.append(table_html(md))
-        tex = figures_dir / f"{s}.tex"
-        if tex.exists():
-            out.append(f'<p><a href="{e(_href(tex, report_dir))}">LaTeX</a></p>')
-
-    out.append("</body></html>")
-    return atomic_write_text(report_dir / "index.html", "\n".join(out) + "\n")
+def build_report(executed_dir, report_dir, figures_dir) -> Path:
+    """MathJax, every executed notebook's page, then the index; the index's path."""
+    report_dir = Path(report_dir)
+    report_dir.mkdir(parents=True, exist_ok=True)
+    url = copy_mathjax(report_dir)
+    for nb in executed_notebooks(Path(executed_dir)):
+        log.debug("html %s", render_notebook(nb, report_dir, url))
+    return build_index(executed_dir, report_dir, figures_dir, mathjax_url=url)
 
 
 def main(argv=None) -> int:
@@ -139,8 +190,17 @@ def main(argv=None) -> int:
     ap.add_argument("--executed", default="build/executed")
     ap.add_argument("--report", default="build/report")
     ap.add_argument("--figures", default="figures")
+    ap.add_argument("-v", "--verbose", action="store_true", help="one line per page written")
+    ap.add_argument("-q", "--quiet", action="store_true", help="errors only")
     args = ap.parse_args(argv)
-    print(build_index(args.executed, args.report, args.figures))
+    level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(message)s")
+    try:
+        index = build_report(args.executed, args.report, args.figures)
+    except ReportError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    log.info("report: %s", index)
     return 0
 
 

@@ -81,7 +81,9 @@ def welch(a, b) -> dict:
     return {"t": float(res.statistic), "p": float(res.pvalue)}
 
 
-def mean_std(x) -> tuple[float, float]:
-    """Mean and sample standard deviation (ddof = 1, as the paper's ± over seeds)."""
-    x = np.asarray(x, float)
-    return float(x.mean()), float(x.std(ddof=1)) if len(x) > 1 else 0.0
+def mean_std(x) -> tuple[float, float | None]:
+    """Mean and sample standard deviation (ddof = 1, as the paper's ± over seeds); std None
+    for one value (`uwm.numbers.mean_std`, the one helper)."""
+    from . import numbers
+
+    return numbers.mean_std(x)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from . import figures as F
-from . import style
+from . import numbers, style
 
 SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code runs.**"
 
@@ -21,8 +21,8 @@ SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code
 # --------------------------------------------------------------------------- helpers
 
 def _pm(values, digits: int = 3) -> str:
-    m, s = F.mean_std(values)
-    return "n/a" if math.isnan(m) else style.fmt_pm(m, s, digits)
+    text = numbers.pm(values, digits)
+    return "n/a" if text == numbers.MISSING else text
 
 
 def _mean(values) -> float:

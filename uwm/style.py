@@ -10,6 +10,7 @@ import os
 import re
 from pathlib import Path
 
+from . import numbers
 from .provenance import atomic_write_bytes, atomic_write_text
 
 # Okabe-Ito palette (colour-blind safe); one colour per model across all figures.
@@ -83,25 +84,22 @@ def save_figure(fig, name: str, figures_dir: str | os.PathLike, formats=("pdf", 
     return out
 
 
+def panel(ax, letter: str, title: str = "", **kw) -> None:
+    """The one panel-label style: bold letter (A, B, C), then the panel's title, top left."""
+    ax.set_title(f"{letter}  {title}" if letter and title else letter or title, loc="left",
+                 fontweight="bold", **kw)
+
+
 # --------------------------------------------------------------------------- numbers
 
-def _fixed(x: float, digits: int) -> str:
-    s = f"{x:.{digits}f}"
-    return s[1:] if s.startswith("-") and float(s) == 0 else s  # no "-0.000"
-
-
 def fmt_pm(mean, std, digits: int = 3) -> str:
-    """"0.901 ± 0.032"; just the mean when `std` is None."""
-    if std is None:
-        return _fixed(float(mean), digits)
-    return f"{_fixed(float(mean), digits)} ± {_fixed(float(std), digits)}"
+    """"0.901 ± 0.032"; just the mean when `std` is None (the rule of `uwm.numbers`)."""
+    return numbers.fmt_pm(mean, std, digits)
 
 
 def fmt_pm_tex(mean, std, digits: int = 3) -> str:
     """"$0.901 \\pm 0.032$" (math mode, so minus signs are real minus signs)."""
-    if std is None:
-        return f"${_fixed(float(mean), digits)}$"
-    return f"${_fixed(float(mean), digits)} \\pm {_fixed(float(std), digits)}$"
+    return "$" + numbers.fmt_pm(mean, std, digits).replace("±", r"\pm") + "$"
 
 
 # --------------------------------------------------------------------------- tables

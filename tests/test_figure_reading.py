@@ -1,0 +1,128 @@
+"""What a reader sees in the figures: the paper's values as references, legends off the data,
+one panel-label style, linear axes with clipped outliers, no matplotlib warnings."""
+from __future__ import annotations
+
+import json
+import re
+import warnings
+
+import numpy as np
+import pytest
+from matplotlib.collections import PathCollection
+
+from uwm import diagrams, figures, model, style
+from test_figures import ablations, action_binding, blind_rollout, collapse, context_probe
+
+
+@pytest.fixture(autouse=True)
+def _style():
+    style.apply()
+
+
+def _diamonds_at(ax, value, tol=1e-9):
+    """Paper markers (open diamonds) drawn at `value` on either axis."""
+    out = []
+    for c in ax.collections:
+        if isinstance(c, PathCollection) and len(c.get_offsets()) and len(c.get_facecolors()) == 0:
+            out += [xy for xy in np.asarray(c.get_offsets()) if np.isclose(xy, value, atol=tol).any()]
+    return out
+
+
+def test_paper_numbers_come_from_the_committed_file(tmp_path):
+    rows = [{"id": "context_probe.uwm", "mean": 0.123, "std": 0.01}, {"id": "h1h0.teacher", "value": 0.456},
+            {"id": "text.only", "text": "no number"}]
+    (tmp_path / "paper_reported.json").write_text(json.dumps({"provenance": {}, "rows": rows}))
+    p = figures.paper_numbers(tmp_path)
+    assert p == {"context_probe.uwm": (0.123, 0.01), "h1h0.teacher": (0.456, None)}
+    real = figures.paper_numbers()  # the committed file has both figures' references
+    assert "h1h0.counterfactual" in real and "context_probe.lstm" in real
+
+
+def test_fig4_marks_the_paper_values():
+    paper = {"context_probe.uwm": (0.123, 0.02), "context_probe.lstm": (0.789, None)}
+    fig = figures.fig4_context_probe(context_probe(), paper=paper)
+    ax = fig.axes[0]
+    assert _diamonds_at(ax, 0.123) and _diamonds_at(ax, 0.789)
+    assert figures.fig4_context_probe(context_probe()).axes[0].get_legend() is None  # no paper, no key
+
+
+def test_fig2_marks_the_paper_values_and_keeps_legends_off_the_data():
+    paper = {"h1h0.teacher": (0.0321, None), "h1h0.counterfactual": (1.234, 0.15)}
+    fig = figures.fig2_action_binding(action_binding(), paper=paper)
+    a, b, c = fig.axes[:3]
+    assert _diamonds_at(a, 0.0321) and _diamonds_at(a, 1.234)
+    assert b.get_legend() is None and c.get_legend() is None
+    assert fig.legends, "B and C share one legend outside the axes"
+
+
+def _legend_overlaps_axes(fig, ax):
+    fig.canvas.draw()
+    leg = ax.get_legend()
+    if leg is None:
+        return False
+    lb, ab = leg.get_window_extent(), ax.get_window_extent()
+    return lb.overlaps(ab)
+
+
+def test_ratio_curves_legends_outside_the_axes():
+    fig = figures.fig_ratio_curves(action_binding())
+    assert all(not _legend_overlaps_axes(fig, ax) for ax in fig.axes)
+
+
+def test_wide_delta_r2_stays_linear_with_clipped_points_marked():
+    data = blind_rollout()
+    for r in data["rows"]:
+        if r["model"] != "uwm":
+            r["delta_r2"] = {k: v * 1e30 for k, v in r["delta_r2"].items()}
+    fig = figures.fig3_blind_rollout(data)
+    b = fig.axes[1]
+    assert b.get_yscale() == "linear"
+    lo, hi = b.get_ylim()
+    assert -10 < lo < hi < 10
+    notes = [t.get_text() for t in b.texts]
+    assert any(re.search(r"\d+× to .*e\+", t) for t in notes), notes
+    assert "beyond the axis" in b.get_ylabel()
+
+
+def test_full_state_probe_linear_too():
+    data = ablations()
+    for r in data.get("full_state", []):
+        if r["model"] != "uwm_cf":
+            r["blind_mean_r2"] = -6.9e36
+    fig = figures.fig_s3_ablations(data)
+    c = fig.axes[2]
+    assert c.get_yscale() == "linear" and c.get_ylim()[0] > -10
+
+
+def test_rank_zero_gives_no_log_axis_warning():
+    data = collapse()
+    data["rows"][0]["effective_rank"] = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig = figures.fig_s2_collapse(data)
+        fig.canvas.draw()
+    assert "rank 0" in fig.axes[0].get_xlabel()
+
+
+def _titles(fig):
+    return [t for ax in fig.axes for t in (ax.get_title(loc="left"),) if t]
+
+
+def test_one_panel_label_style_everywhere():
+    figs = [figures.fig2_action_binding(action_binding()), figures.fig3_blind_rollout(blind_rollout()),
+            figures.fig_s3_ablations(ablations())]
+    for fig in figs:
+        for ax in fig.axes:
+            t = ax.title if ax.get_title(loc="left") == "" else ax._left_title
+            if t.get_text():
+                assert re.match(r"^[A-Z](  |$)", t.get_text()), t.get_text()
+                assert t.get_fontweight() in ("bold", 700)
+    src = open(diagrams.__file__, encoding="utf-8").read()
+    assert not re.search(r'set_title\(r?"\([a-z]\)', src), "diagrams use style.panel, not '(a)' titles"
+
+
+def test_architecture_draws_what_runs():
+    assert model.UWMConfig().head == "none", "update diagrams.architecture_figure's default"
+    texts = lambda f: " ".join(t.get_text() for t in f.axes[0].texts)  # noqa: E731
+    assert "optional" in texts(diagrams.architecture_figure())
+    assert "optional" not in texts(diagrams.architecture_figure(head="mlp"))

@@ -1,0 +1,46 @@
+import math
+
+import numpy as np
+import pytest
+
+from uwm import audit, figures, numbers, probes, report, style
+
+
+@pytest.mark.parametrize("x, expected", [
+    (0.9012, "0.901"), (0.0082, "0.0082"), (42.576, "42.6"), (5.882, "5.88"), (1667.265, "1667"),
+    (-6928305899318866118007276631448616960.0, "-6.9e+36"), (4.1e4, "4.1e+04"), (9999.4, "9999"),
+    (2.4e-7, "2.4e-07"), (0.0, "0.000"), (None, "—"), (math.nan, "—"), (math.inf, "—"), ("x", "—"),
+])
+def test_one_rule(x, expected):
+    assert numbers.fmt(x) == expected
+
+
+def test_no_number_prints_more_than_five_digits():
+    for e in range(-40, 40):
+        for m in (1.0, 1.23456789, 9.87654321):
+            for sign in (1, -1):
+                digits = sum(c.isdigit() for c in numbers.fmt(sign * m * 10.0 ** e).split("e")[0])
+                assert digits <= 5, (m, e)
+
+
+def test_single_value_has_no_std_everywhere():
+    # One seed has no spread: every helper says so the same way (std None, no "±").
+    assert numbers.mean_std([0.5]) == (0.5, None)
+    assert probes.mean_std([0.5]) == (0.5, None)
+    assert figures.mean_std([0.5]) == (0.5, None)
+    assert audit._ms([0.5]) == (0.5, None)
+    assert numbers.pm([0.5]) == "0.500"
+    assert figures._pm([0.5]) == report._pm([0.5]) == audit._pm([0.5]) == "0.500"
+    assert style.fmt_pm(0.5, None) == "0.500"
+
+
+def test_mean_std_over_seeds_ddof_1_and_drops_missing():
+    m, s = numbers.mean_std([1.0, 2.0, None, math.nan, 3.0])
+    assert m == 2.0 and s == pytest.approx(np.std([1, 2, 3], ddof=1))
+    assert numbers.mean_std([]) == (pytest.approx(math.nan, nan_ok=True), None)
+    assert numbers.pm([]) == "—"
+
+
+def test_tables_prose_and_audit_agree():
+    vals = [-6.9e36, -1.2e37, -1.5e36]
+    assert figures._pm(vals) == report._pm(vals) == audit._pm(vals) == "-6.8e+36 ± 5.3e+36"
