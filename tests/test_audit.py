@@ -301,7 +301,7 @@ def _sign_lost(f):
             r["blind_velocity_sign_accuracy"] = 0.5
 
 
-def _lstm_cf_solves(f):  # on one seed of three: seed-fragile, as in SPEC §8's prototype
+def _lstm_cf_solves(f):  # on one seed of three: seed-fragile, protocol §8
     next(r for r in f["action_binding"]["indicator"] if r["model"] == "lstm_cf")["conditions"]["correct"]["accuracy"] = 0.8
 
 
@@ -444,7 +444,11 @@ def test_update_readme_rewrites_only_between_the_markers(tmp_path, paper_claims)
     assert new.split(start)[0] == README.split(start)[0]
     assert new.split(end)[1] == README.split(end)[1]
     inside = new.split(start)[1].split(end)[0]
-    assert "old generated text" not in inside and audit.results_markdown(paper_claims) in inside
+    assert "old generated text" not in inside and audit.results_markdown(paper_claims, rules=False) in inside
+    # compact: the rules live in figures/claims.md and notebook 07, not in the README
+    assert "| rule |" not in inside and "figures/claims.md" in inside
+    assert all(c["rule"] not in inside for c in paper_claims if len(c["rule"]) > 40)
+    assert "| rule |" in audit.results_markdown(paper_claims)
     audit.update_readme(paper_claims, readme)
     assert readme.read_text(encoding="utf-8") == new  # idempotent
 
@@ -539,7 +543,7 @@ def test_audit_module_types_none_of_the_papers_numbers():
 def test_paper_internal_checks():
     checks = {c["check"]: c for c in audit.paper_checks()}
     welch = next(c for k, c in checks.items() if k.startswith("Welch p"))
-    assert welch["consistent"] is True and "0.699" in welch["result"]  # SPEC §6
+    assert welch["consistent"] is True and "0.699" in welch["result"]  # protocol §6
     assert any(c["consistent"] is False for c in checks.values())  # the two drift bounds disagree
     assert len(audit.ledger()) >= 6
 

@@ -126,3 +126,22 @@ def test_architecture_draws_what_runs():
     texts = lambda f: " ".join(t.get_text() for t in f.axes[0].texts)  # noqa: E731
     assert "optional" in texts(diagrams.architecture_figure())
     assert "optional" not in texts(diagrams.architecture_figure(head="mlp"))
+
+
+def test_tex_table_has_caption_label_and_bold_best(tmp_path):
+    rows = [["correct", "0.0082 ± 0.0012"], ["wrong", "0.0114 ± 0.0021"], ["commutator ratio", "0.001 ± 0.0"]]
+    header = ["condition", "HS distance"]
+    bold = figures.best_cells("table1_action_controls", header, rows)
+    assert bold == {(0, 1)}  # the commutator row does not compete
+    md, tex = style.write_table("table1_action_controls", header, rows, tmp_path, caption="HS 5% & more", bold=bold)
+    body = tex.read_text()
+    assert r"\begin{table}" in body and r"\end{table}" in body
+    assert r"\caption{HS 5\% \& more}" in body and r"\label{tab:table1_action_controls}" in body
+    assert r"$\mathbf{0.0082 \pm 0.0012}$" in body and r"$0.0114 \pm 0.0021$" in body
+    assert "| **0.0082 ± 0.0012** |" in md.read_text()
+
+
+def test_best_cells_leaves_ties_and_unknown_tables_plain():
+    header, rows = ["c", "a", "b"], [["correct", "0.5 ± 0.1", "0.3"], ["wrong", "0.5 ± 0.2", "0.1"]]
+    assert figures.best_cells("table2_indicator", header, rows) == {(0, 2)}
+    assert figures.best_cells("ours_table_collapse", header, rows) == set()

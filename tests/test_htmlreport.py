@@ -1,4 +1,5 @@
 import json
+import re
 
 from uwm import htmlreport, style
 
@@ -32,11 +33,63 @@ def test_index_links_everything_relative(tmp_path):
     assert ".tmp" not in page
     assert '<img src="../../figures/fig1%20orbit.png"' in page
     assert 'href="../../figures/fig1%20orbit.pdf"' in page and 'href="../../figures/fig3.pdf"' in page
-    assert "<caption>A &amp; B</caption>" in page and "<th>R² &lt;b&gt;</th>" in page
+    # Markdown through a real parser: the caption line bold, the pipe table a <table>, all escaped
+    assert "<strong>A &amp; B</strong>" in page and "<th>R² &lt;b&gt;</th>" in page
     assert "<td>0.9 ± 0.1</td>" in page
-    assert "<pre>not a table &lt;script&gt;</pre>" in page
+    assert "not a table &lt;script&gt;" in page and "<script>" not in page
     assert 'href="../../figures/tab1.tex"' in page
     assert str(tmp_path) not in page  # opens from disk wherever the folder is moved
+
+
+def test_escaped_pipes_and_tables_render(tmp_path):
+    figs = tmp_path / "figures"
+    figs.mkdir()
+    style.write_table("ours_table_x", ["a|b", "R²"], [["x | y", "0.5"]], figs, caption="|numerical − closed| ok")
+    html = htmlreport.table_html((figs / "ours_table_x.md").read_text())
+    assert "\\|" not in html and "|numerical − closed| ok" in html
+    assert "<th>a|b</th>" in html and "<td>x | y</td>" in html
+
+
+def _nb(path, cells):
+    path.write_text(json.dumps({"cells": cells, "nbformat": 4, "nbformat_minor": 5, "metadata": {}}))
+
+
+def test_entries_are_named_by_the_notebook_sections_that_write_them(tmp_path):
+    ex, rep, figs = tmp_path / "executed", tmp_path / "report", tmp_path / "figures"
+    for d in (ex, rep, figs):
+        d.mkdir()
+    _nb(ex / "05_x.ipynb", [
+        {"cell_type": "markdown", "metadata": {}, "source": "# 05 · Action binding"},
+        {"cell_type": "markdown", "metadata": {}, "source": "## Fig. 2 · Action-binding evidence"},
+        {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": 1,
+         "source": 'pdf, png = style.save_figure(fig, "fig2_action_binding", d)'},
+        {"cell_type": "markdown", "metadata": {}, "source": "## Table 1 · Action perturbation controls"},
+        {"cell_type": "code", "metadata": {}, "outputs": [], "execution_count": 2,
+         "source": 'style.write_table("table1_action_controls", header, rows, d, caption)'}])
+    (figs / "fig2_action_binding.png").write_bytes(b"\x89PNG")
+    style.write_table("table1_action_controls", ["a"], [["1"]], figs)
+    page = htmlreport.build_index(ex, rep, figs).read_text()
+    assert '<h3 id="fig-fig2_action_binding">Fig. 2 · Action-binding evidence</h3>' in page
+    assert '<h3 id="tab-table1_action_controls">Table 1 · Action perturbation controls</h3>' in page
+    assert '<a href="#fig-fig2_action_binding">Fig. 2 · Action-binding evidence</a>' in page  # contents
+    assert "05 · Action binding" in page  # the notebook by its title
+
+
+def test_report_is_self_contained_with_offline_mathjax(tmp_path):
+    ex, figs = tmp_path / "executed", tmp_path / "figures"
+    ex.mkdir(), figs.mkdir()
+    _nb(ex / "00_t.ipynb", [{"cell_type": "markdown", "metadata": {}, "source": "# 00 · T\n\n$\\rho$"}])
+    (figs / "fig1.png").write_bytes(b"\x89PNG")
+    index = htmlreport.build_report(ex, tmp_path / "report", figs)
+    rep = index.parent
+    assert (rep / "mathjax" / "MathJax.js").exists()
+    page = (rep / "00_t.html").read_text()
+    head = page.split("<body")[0]
+    assert 'src="mathjax/MathJax.js?config=' in head and not re.search(r"(src|href)=\"https?:", page)
+    assert 'href="index.html"' in page  # back to the index
+    text = index.read_text()
+    assert 'src="figures/fig1.png"' in text and 'href="notebooks/00_t.ipynb"' in text
+    assert (rep / "figures" / "fig1.png").exists() and (rep / "notebooks" / "00_t.ipynb").exists()
 
 
 def test_index_when_empty(tmp_path):

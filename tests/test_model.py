@@ -115,7 +115,7 @@ def test_thirty_step_rollout_preserves_spectrum(model, dtype, tol):
 
 def test_parameter_counts():
     """The authors' LSTM-JEPA-CF to the parameter; UWM-JEPA (no learned head, see UWMConfig.head)
-    has 2048, and the width-12 LSTM of notebook 05 is within 15 % of it (SPEC §3)."""
+    has 2048, and the width-12 LSTM of notebook 05 is within 15 % of it (protocol §3)."""
     from uwm.action_binding import MATCHED_MLP_HIDDEN
     from uwm.baselines import VectorConfig, VectorJEPA, parameter_counts
 

@@ -12,7 +12,7 @@
     with class counts, majority accuracy, predicted-class counts, margins and the distance
     between predicted and target latents.
 
-Task diagnostics (SPEC §8): the simulator-oracle share of labels each perturbation flips, the
+Task diagnostics (protocol §8): the simulator-oracle share of labels each perturbation flips, the
 label balance, and how well the last observed token alone predicts the label.
 """
 from __future__ import annotations
@@ -32,7 +32,7 @@ TEACHER_VARIANTS = {
     "teacher_online_future": {"online_sees_future": True},
     "teacher_fed_random": {"fed_actions": "random"},
 }
-"""Teacher-forced protocols (SPEC §8: where could the paper's 0.03 come from?): the faithful
+"""Teacher-forced protocols (protocol §8: where could the paper's 0.03 come from?): the faithful
 one; a tiny H1 initialisation (ratio ≈ 0.03 at step 0) with 100× the weight decay; and one in
 which the online encoder also reads the observed future, leaving the predictor nothing to do;
 and one whose predictor is fed fresh random actions, unrelated to the future the target

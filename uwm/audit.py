@@ -7,7 +7,7 @@ from the committed `data/paper_reported.json` (transcribed from the paper's LaTe
 module types none of them).
 
 **Rules.** One small function per claim; its docstring is the rule in words and is printed
-beside the verdict. The rules were written from the paper's claims and SPEC.md before any
+beside the verdict. The rules were written from the paper's claims and the protocol (docs/protocol.md) before any
 paper-profile data existed, and decide the *finding* (direction, ordering, rough magnitude,
 significance where the paper claims it), never closeness to the paper's digits. Conventions
 shared by all rules:
@@ -16,7 +16,7 @@ shared by all rules:
 - "significant": p < `ALPHA` (0.05); Welch's t-test between models, a one-sided binomial test
   of an accuracy against the evaluation set's majority-class rate ("above chance");
 - "same order of magnitude" (rough magnitude): |log10(ours / paper)| < `HALF_DECADE`;
-- the paper's "shuffled" is our `shuffled_batch` (sequences shuffled across the batch, SPEC §8;
+- the paper's "shuffled" is our `shuffled_batch` (sequences shuffled across the batch, protocol §8;
   `shuffled_time` is reported, not judged).
 
 **Verdicts.** `reproduced`: every part of the rule holds. `not reproduced`: the rule's main
@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import logging
 import math
 import sys
 import warnings
@@ -1433,7 +1434,7 @@ def paper_checks(reference_dir=None) -> list[dict]:
     add(f"Welch p of the context probe (UWM vs LSTM, Fig. 4), stated as {P.text('context_probe.welch_p')}",
         f"the paper gives no per-seed values; from its rounded means and stds ({u['n_seeds']} + {l['n_seeds']} seeds) "
         f"Welch's test gives p = {p:.3f}; from the authors' per-seed result files it is "
-        f"{P.text('context_probe.welch_p_from_seeds')} (SPEC §6)", abs(p - stated) <= 0.01)
+        f"{P.text('context_probe.welch_p_from_seeds')} (protocol §6)", abs(p - stated) <= 0.01)
     n0, n1 = P.num("indicator.class0"), P.num("indicator.class1")
     maj = n0 / (n0 + n1)
     lstm = P.num("indicator.lstm_cf.correct")
@@ -1468,7 +1469,7 @@ def paper_checks(reference_dir=None) -> list[dict]:
 
 
 def ledger(reference_dir=None) -> list[str]:
-    """The missing-evidence ledger: facts about the authors' published material (SPEC §6)."""
+    """The missing-evidence ledger: facts about the authors' published material (protocol §6)."""
     P = Paper.load(reference_dir)
     tables = P.provenance.get("tables", [])
     return [
@@ -1500,8 +1501,14 @@ def _verdict_cell(c: dict) -> str:
     return f"{v}: {_cell(c['reason'])}" if c.get("reason") and c["verdict"] != SMOKE else v
 
 
-def markdown(claims: list[dict]) -> str:
-    """The claims table (Markdown): id, claim, paper, ours, rule, verdict."""
+def markdown(claims: list[dict], rules: bool = True) -> str:
+    """The claims table (Markdown): id, claim, paper, ours, rule, verdict; without the rule
+    column when `rules` is False (the README's compact table)."""
+    if not rules:
+        lines = ["| id | claim | paper | ours | verdict |", "|---|---|---|---|---|"]
+        lines += [f"| `{c['id']}` | {_cell(c['claim'])} | {_cell(c['paper']['text'])} | "
+                  f"{_cell(c['ours']['text'])} | {_verdict_cell(c)} |" for c in claims]
+        return "\n".join(lines) + "\n"
     lines = ["| id | claim | paper | ours | rule | verdict |", "|---|---|---|---|---|---|"]
     for c in claims:
         lines.append(f"| `{c['id']}` | {_cell(c['claim'])} | {_cell(c['paper']['text'])} | "
@@ -1559,7 +1566,7 @@ def rung_markdown(claims: list[dict], rung: str) -> str:
 
 def ledger_markdown(reference_dir=None) -> str:
     """The missing-evidence ledger and the paper-internal checks, as Markdown."""
-    lines = ["**What the authors' published material lacks** (facts about their public repository, SPEC §6):", ""]
+    lines = ["**What the authors' published material lacks** (facts about their public repository, protocol §6):", ""]
     lines += [f"- {x}" for x in ledger(reference_dir)]
     lines += ["", "**The paper's numbers checked against each other** (recomputed from data/paper_reported.json):", ""]
     for c in paper_checks(reference_dir):
@@ -1568,11 +1575,14 @@ def ledger_markdown(reference_dir=None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def results_markdown(claims: list[dict], reference_dir=None) -> str:
-    """The README results section and `figures/claims.md`: intro line, claims table, ledger."""
+def results_markdown(claims: list[dict], reference_dir=None, rules: bool = True) -> str:
+    """`figures/claims.md` (rules: True) and the README results section (rules: False, a compact
+    table pointing to the rules): intro line, claims table, ledger."""
+    where = "" if rules else ("The rule behind each verdict is in [`figures/claims.md`](figures/claims.md) "
+                              "and [notebook 07](notebooks/executed/07_claim_audit.ipynb). ")
     return ("Generated by `notebooks/07_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
-            "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + "\n\n"
-            + markdown(claims) + "\n" + ledger_markdown(reference_dir))
+            "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + " " + where
+            + "\n\n" + markdown(claims, rules=rules) + "\n" + ledger_markdown(reference_dir))
 
 
 def write_outputs(claims: list[dict], figures_dir) -> list[Path]:
@@ -1611,7 +1621,7 @@ def update_readme(claims: list[dict], readme_path=paths.README) -> Path:
     Refuses smoke-profile claims: the README shows the committed paper-profile data only."""
     if "smoke" in profiles(claims):
         raise ValueError("refusing to write smoke-profile claims into the README")
-    return replace_readme_block(MARKERS, results_markdown(claims), readme_path)
+    return replace_readme_block(MARKERS, results_markdown(claims, rules=False), readme_path)
 
 
 COST_MARKERS = ("<!-- cost:start -->", "<!-- cost:end -->")
@@ -1672,7 +1682,7 @@ def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:
         print(markdown(cl))
     if figures_dir is not None:
         for p in write_outputs(cl, figures_dir):
-            print(f"wrote {datafile.display_path(p)}", file=sys.stderr)
+            logging.getLogger(__name__).info("wrote %s", datafile.display_path(p))
     if strict and any(c["verdict"] == NOT_REPRODUCED for c in cl):
         return 1
     return 0

@@ -8,6 +8,7 @@ encoders, predictor, loss, backward, Adam, EMA) that says where the time goes. W
 """
 from __future__ import annotations
 
+import logging
 import os
 import statistics
 import time
@@ -138,5 +139,5 @@ def main(out_dir="data", repeats: int = 5) -> int:
     path.parent.mkdir(parents=True, exist_ok=True)
     provenance.atomic_write_json(path, res)
     print(table(res))
-    print(f"wrote {path}")
+    logging.getLogger(__name__).info("wrote %s", path)
     return 0

@@ -1,14 +1,19 @@
 """`python -m uwm`: train one run, list or run experiments, check data, audit, benchmark.
 
 Bad input gets one sentence on stderr and exit status 2; no traceback, no partial file.
+Status goes through `logging` to stderr (`-v` for more, `-q` for errors only); stdout carries
+only what a command is asked for (the audit table, `list`).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import sys
 from pathlib import Path
+
+log = logging.getLogger("uwm")
 
 
 class UsageError(Exception):
@@ -44,17 +49,18 @@ def _cmd_train(args) -> int:
         raise UsageError(f"training diverged: {e}")
     train.save_run(model, record, out)
     ratio = f", ‖H1‖/‖H0‖ {record['h1_h0_ratio']:.3f}" if "h1_h0_ratio" in record else ""
-    print(f"wrote {out / 'record.json'} and {out / 'model.pt'}: final loss "
-          f"{record['final_loss']:.4g}, {record['parameters']['total']} parameters, "
-          f"{record['wall_time_s']:.1f} s{ratio}")
+    log.info("wrote %s and %s: final loss %.4g, %s parameters, %.1f s%s", out / "record.json",
+             out / "model.pt", record["final_loss"], record["parameters"]["total"], record["wall_time_s"], ratio)
     return 0
 
 
 def _cmd_list(args) -> int:
     from .experiments import REGISTRY
 
-    for e in REGISTRY.values():
-        print(f"{e.name:15s} notebooks/{e.notebook}.ipynb  {e.summary}")
+    rows = [(e.name, f"notebooks/{e.notebook}.ipynb", e.summary) for e in REGISTRY.values()]
+    widths = [max(len(r[i]) for r in rows) for i in range(2)]
+    for name, nb, summary in rows:
+        print(f"{name:<{widths[0]}}  {nb:<{widths[1]}}  {summary}")
     return 0
 
 
@@ -71,13 +77,12 @@ def _cmd_run(args) -> int:
         path = experiments.run_all(args.profile, args.seeds, out, jobs=args.jobs,
                                    scheduler=args.scheduler)
         summary = json.loads(path.read_text())["summary"]
-        print(f"wrote every experiment and {path}: {summary['runs']} runs "
-              f"({summary['trained']} trained, {summary['cached']} cached), "
-              f"{summary['wall_time_s'] / 60:.1f} min")
+        log.info("wrote every experiment and %s: %s runs (%s trained, %s cached), %.1f min", path,
+                 summary["runs"], summary["trained"], summary["cached"], summary["wall_time_s"] / 60)
         return 0
     path = experiments.run_experiment(args.experiment, args.profile, args.seeds, out,
                                       jobs=args.jobs, scheduler=args.scheduler)
-    print(f"wrote {path}")
+    log.info("wrote %s", path)
     return 0
 
 
@@ -92,7 +97,7 @@ def _cmd_check_data(args) -> int:
             problems.append(str(e))
     problems += datafile.check_all(args.data, datafile.REFERENCE_FILES)
     for p in problems:
-        print(p, file=sys.stderr)
+        log.error("%s", p)
     return 2 if problems else 0
 
 
@@ -112,8 +117,14 @@ def _cmd_bench(args) -> int:
 def parser() -> argparse.ArgumentParser:
     from .train import MODELS, REGULARISERS, TARGETS
 
-    p = argparse.ArgumentParser(prog="python -m uwm", description=(
-        "UWM-JEPA reproduction: train runs, run experiments into data/, audit the paper's claims."))
+    from . import __version__
+
+    p = argparse.ArgumentParser(prog="uwm", description=(
+        "UWM-JEPA reproduction: train runs, run experiments into data/, audit the paper's claims. "
+        "Also `python -m uwm`."))
+    p.add_argument("--version", action="version", version=f"uwm {__version__}")
+    p.add_argument("-v", "--verbose", dest="log_verbose", action="store_true", help="more status on stderr")
+    p.add_argument("-q", "--quiet", dest="log_quiet", action="store_true", help="errors only on stderr")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     t = sub.add_parser("train", help="train one model and write its record and checkpoint")
@@ -161,24 +172,34 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def setup_logging(verbose: bool = False, quiet: bool = False) -> None:
+    """Status lines on stderr, bare (no logger names): INFO by default."""
+    level = logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr, force=True)
+    # Libraries' own chatter stays out unless asked for.
+    for name in ("matplotlib", "distributed", "papermill", "numexpr"):
+        logging.getLogger(name).setLevel(logging.DEBUG if verbose else logging.WARNING)
+
+
 def main(argv=None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    setup_logging(args.log_verbose, args.log_quiet)
     try:
         return args.func(args)
     except UsageError as e:
-        print(f"error: {e}", file=sys.stderr)
+        log.error("error: %s", e)
         return 2
     except BrokenPipeError:  # `python -m uwm audit | head`: the reader left, nothing to report
         sys.stderr.close()
         return 0
     except KeyboardInterrupt:
-        print("interrupted; finished runs stay cached and are not retrained", file=sys.stderr)
+        log.error("interrupted; finished runs stay cached and are not retrained")
         return 130
     except Exception as e:  # a DataFileError or ValueError from bad input: one line
         from .datafile import DataFileError
 
         if isinstance(e, (DataFileError, ValueError, FileNotFoundError)):
-            print(f"error: {e}", file=sys.stderr)
+            log.error("error: %s", e)
             return 2
         raise

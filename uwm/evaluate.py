@@ -41,7 +41,7 @@ def rollout(model, state, actions, h1_scale: float = 1.0):
 
 def indicator(model, env: EnvConfig, n_train: int = 1000, n_eval: int = 500, seed: int = 0,
               conditions=("correct", "none", "shuffled_batch", "shuffled_time", "wrong")) -> dict:
-    """The hidden-velocity indicator (SPEC §4 row 05).
+    """The hidden-velocity indicator (protocol §4 row 05).
 
     A linear readout is fitted on target-encoder latents E_ξ(o≤t+K) of `n_train` trajectories
     (true actions) and evaluated on blind rollouts P_K(E_θ(o≤t), a) of `n_eval` other

@@ -16,9 +16,9 @@ from pathlib import Path
 from . import datafile, paths, provenance, train
 
 SEEDS_3 = [42, 123, 456]
-"""Seeds of the 3-seed experiments (SPEC §4)."""
+"""Seeds of the 3-seed experiments (protocol §4)."""
 SEEDS_5 = [42, 123, 456, 789, 2024]
-"""Seeds of the context probe (SPEC §4)."""
+"""Seeds of the context probe (protocol §4)."""
 
 
 @dataclass(frozen=True)

@@ -196,6 +196,39 @@ PAPER_STYLE = dict(marker="D", s=14, facecolors="none", edgecolors="#555555", li
 """The paper's value: a faint open grey diamond, the same in every figure."""
 
 
+TABLE_BEST = {
+    "table1_action_controls": ("min", ("commutator",)),  # nearest the CF target; not the commutator row
+    "table2_indicator": ("max", ("target latent", "majority")),  # blind rollouts only
+    "table3_delta_r2": ("min", ()),  # lower ΔR² is better
+}
+"""The paper's tables set the best value of a column in bold: (which is best, first-cell
+prefixes of the rows that do not compete)."""
+
+
+def best_cells(name: str, header, rows) -> set:
+    """(row, column) of the strictly best mean in each numeric column of table `name` (see
+    TABLE_BEST; no cell when tied, as the paper leaves a constant column plain)."""
+    if name not in TABLE_BEST:
+        return set()
+    rule, skip = TABLE_BEST[name]
+    out = set()
+    for j in range(1, len(header)):
+        vals = {}
+        for i, r in enumerate(rows):
+            if str(r[0]).startswith(skip):
+                continue
+            m = re.match(r"^[+\-−]?(?:\d+\.?\d*|\.\d+)(?:[eE][+\-]?\d+)?", str(r[j]).strip())
+            if m:
+                vals[i] = float(m.group(0).replace("−", "-"))
+        if len(vals) < 2:
+            continue
+        best = (min if rule == "min" else max)(vals.values())
+        winners = [i for i, v in vals.items() if v == best]
+        if len(winners) == 1:
+            out.add((winners[0], j))
+    return out
+
+
 # --------------------------------------------------------------------------- plot helpers
 
 def _figure(width, height, nrows=1, ncols=1, **kw):

@@ -30,8 +30,9 @@ log = logging.getLogger(__name__)
 
 TEMPLATES = Path(__file__).with_name("templates")
 MATHJAX_DIR = "mathjax"
-# MathJax 2's own config name, as nbconvert's default CDN address uses it.
-MATHJAX_QUERY = "?config=TeX-AMS_CHTML-full,Safe"
+# The configs jupyter-server-mathjax ships (the classic notebook's trimmed MathJax 2: HTML-CSS
+# and SVG output, no CommonHTML), so not nbconvert's default TeX-AMS_CHTML-full.
+MATHJAX_QUERY = "?config=TeX-AMS-MML_HTMLorMML-full,Safe"
 _FIGURE_EXT = (".png", ".pdf", ".svg")
 _WRITES = re.compile(r"""(?:save_figure\(\s*\w+\s*,|write_table\()\s*["']([\w.-]+)["']""")
 _HEADING = re.compile(r"^#{1,3}\s+(.+?)\s*$", re.M)
@@ -120,8 +121,10 @@ def render_notebook(nb_path: Path, report_dir: Path, mathjax_url: str) -> Path:
     from nbconvert import HTMLExporter
     import nbformat
 
+    quiet = logging.getLogger("uwm.htmlreport.nbconvert")
+    quiet.setLevel(logging.ERROR)  # its per-page notes (e.g. images without alt text) are not news
     exporter = HTMLExporter(template_name="uwm_lab", extra_template_basedirs=[str(TEMPLATES / "nbconvert")],
-                            mathjax_url=mathjax_url)
+                            mathjax_url=mathjax_url, log=quiet)
     body, _ = exporter.from_notebook_node(nbformat.read(str(nb_path), as_version=4),
                                           resources={"uwm_index_href": "index.html"})
     return atomic_write_text(Path(report_dir) / f"{Path(nb_path).stem}.html", body)
@@ -175,14 +178,29 @@ def build_index(executed_dir: str | os.PathLike, report_dir: str | os.PathLike,
     return atomic_write_text(report_dir / "index.html", page)
 
 
+def _copy_fresh(files, dst: Path) -> Path:
+    """`dst` holding exactly copies of `files` (stale copies from an earlier build removed)."""
+    if dst.exists():
+        shutil.rmtree(dst)
+    dst.mkdir(parents=True)
+    for f in files:
+        shutil.copy2(f, dst / f.name)
+    return dst
+
+
 def build_report(executed_dir, report_dir, figures_dir) -> Path:
-    """MathJax, every executed notebook's page, then the index; the index's path."""
+    """A self-contained report folder: MathJax, copies of the figures and of the executed
+    notebooks, every notebook's page, then the index; the index's path. Nothing links outside
+    the folder, so it survives being moved, copied or zipped."""
     report_dir = Path(report_dir)
     report_dir.mkdir(parents=True, exist_ok=True)
     url = copy_mathjax(report_dir)
-    for nb in executed_notebooks(Path(executed_dir)):
+    figs = _copy_fresh(sorted(p for p in Path(figures_dir).glob("*")
+                              if p.suffix in {*_FIGURE_EXT, ".md", ".tex", ".json"}), report_dir / "figures")
+    nbs = _copy_fresh(executed_notebooks(Path(executed_dir)), report_dir / "notebooks")
+    for nb in executed_notebooks(nbs):
         log.debug("html %s", render_notebook(nb, report_dir, url))
-    return build_index(executed_dir, report_dir, figures_dir, mathjax_url=url)
+    return build_index(nbs, report_dir, figs, mathjax_url=url)
 
 
 def main(argv=None) -> int:
@@ -193,8 +211,8 @@ def main(argv=None) -> int:
     ap.add_argument("-v", "--verbose", action="store_true", help="one line per page written")
     ap.add_argument("-q", "--quiet", action="store_true", help="errors only")
     args = ap.parse_args(argv)
-    level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
-    logging.basicConfig(level=level, format="%(message)s")
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    log.setLevel(logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO)
     try:
         index = build_report(args.executed, args.report, args.figures)
     except ReportError as e:

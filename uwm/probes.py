@@ -1,6 +1,6 @@
 """Frozen-latent probes and collapse diagnostics (scikit-learn and scipy, no hand-written fits).
 
-Every linear probe standardises its features first (SPEC §8: density-matrix features are tiny
+Every linear probe standardises its features first (protocol §8: density-matrix features are tiny
 deviations from I/8, and an L2-regularised fit on raw features underfits them). The
 regularisation strengths are module constants so that each data file can record them.
 """

@@ -450,7 +450,7 @@ def _sci(x, digits: int = 1) -> str:
 
 
 def summary_table(data: dict) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of table_s0_theorem (one row per d), from ``data["summary"]``."""
+    """Header and rows of ours_table_theorem (one row per d), from ``data["summary"]``."""
     header = ["d", "pairs", "starts/pair", "max |num − closed|", "max rel. err.", "max |U* − closed|",
               "min (num − closed)", "max S2 residual", "starts at min", "held"]
     n_starts = data["config"]["n_starts"]

@@ -1,0 +1,40 @@
+"""docs/protocol.md is the package's own account of the paper; everything cites it, not an
+internal document that does not ship."""
+from __future__ import annotations
+
+import re
+
+from uwm import paths
+
+PROTOCOL = paths.ROOT / "docs" / "protocol.md"
+# The run-cache-hashed modules are edited by their owner only; their references are switched
+# in the same commit that changes their hash.
+HASHED = {"env.py", "density.py", "model.py", "baselines.py", "train.py"}
+
+
+def _shipped():
+    files = [paths.README, paths.ROOT / "CONTRIBUTING.md", *paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"),
+             *(paths.ROOT / "tests").glob("*.py"), *(p for p in (paths.ROOT / "uwm").glob("*.py") if p.name not in HASHED)]
+    return [f for f in files if f.exists()]
+
+
+def _sections() -> set[str]:
+    return set(re.findall(r"^#{2,3} (\d+b?)\. ", PROTOCOL.read_text(encoding="utf-8"), re.M))
+
+
+def test_protocol_keeps_the_numbering():
+    assert _sections() == {"1", "2", "3", "4", "5", "5b", "6", "7", "8", "9"}
+
+
+def test_nothing_cites_the_internal_spec():
+    bad = [f"{f.relative_to(paths.ROOT)}: {m.group(0)}" for f in _shipped()
+           for m in re.finditer(r"\bSPEC\b(?:\.md| §\w+|'s)?", f.read_text(encoding="utf-8"))
+           if f.name != "test_protocol.py"]
+    assert not bad, bad
+
+
+def test_every_protocol_reference_exists():
+    secs = _sections()
+    cited = {(f.name, m.group(1)) for f in _shipped() for m in re.finditer(r"protocol §(\d+b?)", f.read_text(encoding="utf-8"))}
+    assert cited, "nothing cites the protocol"
+    assert all(s in secs for _, s in cited), sorted(x for x in cited if x[1] not in secs)

@@ -1,0 +1,81 @@
+"""`python -m uwm.papermill_runner IN OUT [-p NAME VALUE]...`: run one notebook with papermill.
+
+What the Makefile's notebook rules call instead of the papermill CLI, for a quiet log: the
+kernel talks over IPC sockets in a private temporary folder (no "Kernel is running over TCP
+without encryption" line, and no port race between parallel kernels), cell output stays in
+the executed notebook instead of the make log, and each notebook gets one line with its wall
+time. A failed notebook gets one sentence naming the cell and the error, and exit status 1;
+papermill still writes the executed copy, with the error in it.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+log = logging.getLogger("uwm.notebook")
+
+
+def _value(text: str):
+    """A parameter value as papermill's CLI reads it (True, False, None, int, float, str)."""
+    for literal, v in (("True", True), ("False", False), ("None", None)):
+        if text == literal:
+            return v
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
+def run(input_path, output_path, parameters: dict, kernel: str = "python3", cwd=None) -> float:
+    """Execute `input_path` into `output_path`; the wall time in seconds."""
+    import papermill as pm
+    from traitlets.config import Config
+
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="uwm-kernel-") as tmp:
+        # IPC wants an absolute socket path prefix.
+        config = Config({"KernelManager": {"transport": "ipc", "ip": str(Path(tmp).resolve() / "kernel")}})
+        pm.execute_notebook(str(input_path), str(output_path), parameters=parameters, kernel_name=kernel,
+                            cwd=cwd, log_output=False, progress_bar=False, config=config)
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("input")
+    ap.add_argument("output")
+    ap.add_argument("-p", "--parameters", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
+    ap.add_argument("-k", "--kernel", default="python3")
+    ap.add_argument("--cwd", default=None)
+    ap.add_argument("-v", "--verbose", action="store_true", help="also papermill's own log")
+    ap.add_argument("-q", "--quiet", action="store_true", help="errors only")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="%(message)s")
+    # papermill logs every cell at INFO; its warnings are for debugging, not for the make log.
+    logging.getLogger("papermill").setLevel(logging.INFO if args.verbose else logging.ERROR)
+
+    import papermill as pm
+
+    params = {name: _value(value) for name, value in args.parameters}
+    name = Path(args.input).name
+    try:
+        seconds = run(args.input, args.output, params, kernel=args.kernel, cwd=args.cwd)
+    except pm.PapermillExecutionError as e:
+        log.error("%s failed at cell %s: %s: %s (executed copy with the error: %s)",
+                  name, e.cell_index, e.ename, e.evalue, args.output)
+        return 1
+    except Exception as e:  # kernel death, timeout, unreadable notebook: one sentence
+        log.error("%s failed: %s: %s", name, type(e).__name__, e)
+        return 1
+    log.info("%-26s %6.1f s", name, seconds)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
