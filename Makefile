@@ -64,7 +64,7 @@ $(STAMP): requirements.lock pyproject.toml
 		sys.exit(0 if d.startswith(sys.prefix) else 'python3 kernelspec is not inside the venv: ' + d)"
 	touch $@
 
-setup: $(STAMP)  ## create .venv from requirements.lock (done automatically by every target)
+setup: $(STAMP)  ## create .venv from requirements.lock (done first by every other target)
 
 # ---------------------------------------------------------------- figures (main job)
 
@@ -97,6 +97,10 @@ $(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb))))
 # (`test -f` keeps `make -B` from failing on files that do exist.)
 $(DATA)/paper_reported.json:
 	@test -f $@ || { echo "$@ is missing; restore it from the repository (it is committed, not generated)." >&2; exit 2; }
+$(DATA)/bench.json:
+	@test -f $@ || { echo "$@ is missing; regenerate it with \`make bench\`." >&2; exit 2; }
+$(DATA)/runs.json:
+	@test -f $@ || { echo "$@ is missing; regenerate it with \`make data\` (it records what make data trained)." >&2; exit 2; }
 $(DATA)/%.json:
 	@test -f $@ || { echo "$@ is missing; regenerate it with \`make data-$*\`." >&2; exit 2; }
 
