@@ -78,7 +78,7 @@ def test_entries_are_named_by_the_notebook_sections_that_write_them(tmp_path):
 def test_report_is_self_contained_with_offline_mathjax(tmp_path):
     ex, figs = tmp_path / "executed", tmp_path / "figures"
     ex.mkdir(), figs.mkdir()
-    _nb(ex / "00_t.ipynb", [{"cell_type": "markdown", "metadata": {}, "source": "# 00 · T\n\n$\\rho$"}])
+    _nb(ex / "00_t.ipynb", [{"cell_type": "markdown", "id": "c0", "metadata": {}, "source": "# 00 · T\n\n$\\rho$"}])
     (figs / "fig1.png").write_bytes(b"\x89PNG")
     index = htmlreport.build_report(ex, tmp_path / "report", figs)
     rep = index.parent

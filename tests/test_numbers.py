@@ -44,3 +44,11 @@ def test_mean_std_over_seeds_ddof_1_and_drops_missing():
 def test_tables_prose_and_audit_agree():
     vals = [-6.9e36, -1.2e37, -1.5e36]
     assert figures._pm(vals) == report._pm(vals) == audit._pm(vals) == "-6.8e+36 ± 5.3e+36"
+
+
+def test_audit_keeps_a_diverged_seed():
+    # A table skips a missing metric; the audit must not drop an infinite (diverged) seed.
+    vals = [0.1, float("-inf"), 0.3]
+    assert numbers.mean_std(vals)[0] == pytest.approx(0.2)
+    assert audit._ms(vals)[0] == float("-inf")
+    assert math.isnan(audit._ms([0.1, math.nan])[0])

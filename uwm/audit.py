@@ -267,8 +267,8 @@ def _first_key(d: dict, keys) -> str | None:
 # =============================================================================== statistics
 
 def _ms(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1; None for one value): `uwm.numbers`, as the tables."""
-    return numbers.mean_std(list(values))
+    """Mean and sample std (ddof = 1; None for one value; a non-finite seed is kept, not skipped)."""
+    return numbers.mean_std(list(values), skip_missing=False)
 
 
 def _welch_p(a, b, alternative: str = "two-sided") -> float | None:

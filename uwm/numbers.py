@@ -30,12 +30,14 @@ def finite(values) -> np.ndarray:
     return v[np.isfinite(v)]
 
 
-def mean_std(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1, the paper's ± over seeds) of the finite values.
+def mean_std(values, skip_missing: bool = True) -> tuple[float, float | None]:
+    """Mean and sample std (ddof = 1, the paper's ± over seeds).
 
-    (nan, None) when there is none; std None for a single value: one seed has no spread,
-    and printing "± 0.000" would claim one."""
-    v = finite(values)
+    skip_missing: over the finite values only (tables and figures: a missing metric is "—");
+    False: over every value, so a nan or an infinite seed makes the mean nan or infinite (the
+    audit: a diverged seed must not vanish from a verdict). (nan, None) when there is no value;
+    std None for a single value: one seed has no spread, and "± 0.000" would claim one."""
+    v = finite(values) if skip_missing else np.asarray([_float(x) for x in values], float)
     if v.size == 0:
         return math.nan, None
     return float(v.mean()), (float(v.std(ddof=1)) if v.size > 1 else None)
