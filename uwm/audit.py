@@ -307,8 +307,7 @@ def _f(x) -> str:
 
 
 def _pm(values) -> str:
-    m, s = _ms(values)
-    return _f(m) if s is None else f"{_f(m)} ± {_f(s)}"
+    return numbers.fmt_pm(*_ms(values))
 
 
 def _seeds_text(seeds) -> str:

@@ -299,7 +299,7 @@ def orbit_figure(orbit: dict) -> Figure:
         ax3.plot(*np.stack([-e, e]).T, color="#999999", lw=0.4)
         ax3.text(*(1.25 * e), f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
     ax3.view_init(elev=22, azim=150)
-    style.panel(ax3, "A", r"unitary orbit of $\rho$ (qubit, Bloch ball)", pad=-2)
+    style.panel(ax3, "A", r"unitary orbit of $\rho$ (qubit, Bloch ball)", pad=6)
     ax3.legend(loc="lower left", bbox_to_anchor=(0.02, -0.16), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
 
     # (b) loss vs angle on the orbit

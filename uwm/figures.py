@@ -984,7 +984,7 @@ def fig_ratio_curves(data: dict) -> Figure:
         _panel(ax, "ABCDEFGH"[j % 8] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
         # below the panel, not over the curves
         ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="upper center",
-                  bbox_to_anchor=(0.5, -0.2), fontsize=5)
+                  bbox_to_anchor=(0.5, -0.3), fontsize=5)
     fig.legend([Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))],
                [f"seed {s}" for s in seeds], loc="outside lower center", ncols=len(seeds), fontsize=5.5)
     return fig
