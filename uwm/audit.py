@@ -76,7 +76,6 @@ import inspect
 import json
 import logging
 import math
-import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path

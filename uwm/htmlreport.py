@@ -17,7 +17,6 @@ import logging
 import os
 import re
 import shutil
-import sys
 from pathlib import Path
 from urllib.parse import quote
 
@@ -216,7 +215,7 @@ def main(argv=None) -> int:
     try:
         index = build_report(args.executed, args.report, args.figures)
     except ReportError as e:
-        print(f"error: {e}", file=sys.stderr)
+        log.error("error: %s", e)
         return 2
     log.info("report: %s", index)
     return 0

@@ -9,6 +9,7 @@ byte-identical across runs and `git status` stays clean after `make figures`.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -47,7 +48,8 @@ def main(argv=None) -> int:
     try:
         write_reading_copy(args.executed, args.out)
     except (OSError, ValueError) as e:
-        print(f"error: cannot make a reading copy of {args.executed}: {e}", file=sys.stderr)
+        logging.basicConfig(format="%(message)s")
+        logging.getLogger("uwm.reading").error("error: cannot make a reading copy of %s: %s", args.executed, e)
         return 2
     return 0
 

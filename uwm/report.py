@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from . import figures as F
-from . import numbers, style
+from . import numbers
 
 SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code runs.**"
 
