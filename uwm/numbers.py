@@ -40,7 +40,8 @@ def mean_std(values, skip_missing: bool = True) -> tuple[float, float | None]:
     v = finite(values) if skip_missing else np.asarray([_float(x) for x in values], float)
     if v.size == 0:
         return math.nan, None
-    return float(v.mean()), (float(v.std(ddof=1)) if v.size > 1 else None)
+    with np.errstate(invalid="ignore"):  # inf − inf in the std of an infinite seed: nan, said by the mean
+        return float(v.mean()), (float(v.std(ddof=1)) if v.size > 1 else None)
 
 
 def fmt(x, digits: int = 3) -> str:
