@@ -7,7 +7,7 @@ from the committed `data/paper_reported.json` (transcribed from the paper's LaTe
 module types none of them).
 
 **Rules.** One small function per claim; its docstring is the rule in words and is printed
-beside the verdict. The rules were written from the paper's claims and SPEC.md before any
+beside the verdict. The rules were written from the paper's claims and the protocol (docs/protocol.md) before any
 paper-profile data existed, and decide the *finding* (direction, ordering, rough magnitude,
 significance where the paper claims it), never closeness to the paper's digits. Conventions
 shared by all rules:
@@ -16,7 +16,7 @@ shared by all rules:
 - "significant": p < `ALPHA` (0.05); Welch's t-test between models, a one-sided binomial test
   of an accuracy against the evaluation set's majority-class rate ("above chance");
 - "same order of magnitude" (rough magnitude): |log10(ours / paper)| < `HALF_DECADE`;
-- the paper's "shuffled" is our `shuffled_batch` (sequences shuffled across the batch, SPEC §8;
+- the paper's "shuffled" is our `shuffled_batch` (sequences shuffled across the batch, protocol §8;
   `shuffled_time` is reported, not judged).
 
 **Verdicts.** `reproduced`: every part of the rule holds. `not reproduced`: the rule's main
@@ -74,8 +74,8 @@ from __future__ import annotations
 
 import inspect
 import json
+import logging
 import math
-import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,7 +84,7 @@ from typing import Callable
 import numpy as np
 from scipy import stats
 
-from . import datafile, experiments, paths, provenance
+from . import datafile, experiments, numbers, paths, provenance
 from . import stats as ustats
 
 ALPHA = 0.05
@@ -267,9 +267,8 @@ def _first_key(d: dict, keys) -> str | None:
 # =============================================================================== statistics
 
 def _ms(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1; None for one value)."""
-    a = np.asarray(list(values), float)
-    return float(a.mean()), (float(a.std(ddof=1)) if len(a) > 1 else None)
+    """Mean and sample std (ddof = 1; None for one value; a non-finite seed is kept, not skipped)."""
+    return numbers.mean_std(list(values), skip_missing=False)
 
 
 def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
@@ -301,22 +300,14 @@ def _same_order(ours: float, paper: float) -> bool:
 
 
 def _f(x) -> str:
-    """A number as text: 3 decimals, 4 below 0.01, scientific below 1e-3 or above 1e4."""
-    if x is None or not isinstance(x, (int, float)) or not math.isfinite(x):
-        return "—"
-    a = abs(x)
-    if a == 0:
-        return "0"
-    if a < 1e-3 or a >= 1e4:
-        return f"{x:.1e}"
-    if a < 0.01:
-        return f"{x:.4f}"
-    return f"{x:.3f}"
+    """A number as text, by the one rule of tables and prose (`uwm.numbers.fmt`)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return numbers.MISSING
+    return numbers.fmt(x)
 
 
 def _pm(values) -> str:
-    m, s = _ms(values)
-    return _f(m) if s is None else f"{_f(m)} ± {_f(s)}"
+    return numbers.fmt_pm(*_ms(values))
 
 
 def _seeds_text(seeds) -> str:
@@ -1583,7 +1574,7 @@ def paper_checks(reference_dir=None) -> list[dict]:
     add(f"Welch p of the context probe (UWM vs LSTM, Fig. 4), stated as {P.text('context_probe.welch_p')}",
         f"the paper gives no per-seed values; from its rounded means and stds ({u['n_seeds']} + {l['n_seeds']} seeds) "
         f"Welch's test gives p = {p:.3f}; from the authors' per-seed result files it is "
-        f"{P.text('context_probe.welch_p_from_seeds')} (SPEC §6)", abs(p - stated) <= 0.01)
+        f"{P.text('context_probe.welch_p_from_seeds')} (protocol §6)", abs(p - stated) <= 0.01)
     n0, n1 = P.num("indicator.class0"), P.num("indicator.class1")
     maj = n0 / (n0 + n1)
     lstm = P.num("indicator.lstm_cf.correct")
@@ -1618,7 +1609,7 @@ def paper_checks(reference_dir=None) -> list[dict]:
 
 
 def ledger(reference_dir=None) -> list[str]:
-    """The missing-evidence ledger: facts about the authors' published material (SPEC §6)."""
+    """The missing-evidence ledger: facts about the authors' published material (protocol §6)."""
     P = Paper.load(reference_dir)
     tables = P.provenance.get("tables", [])
     return [
@@ -1683,20 +1674,31 @@ def seed_columns(claims: list[dict]) -> tuple[int | None, int | None]:
             _common([c.get("n_seeds") for c in claims]))
 
 
-def markdown(claims: list[dict]) -> str:
+def _holds_cell(c: dict) -> str:
+    h = c.get("holds_in")
+    if not h:
+        return "—"
+    return f"{h['reproduced']} of {h['tried']}"
+
+
+def markdown(claims: list[dict], rules: bool = True) -> str:
     """The claims table (Markdown): id, claim, paper, ours, rule, the verdict on the paper's seeds and
-    on all seeds, its stability over 3-seed subsets, where it holds (multiverse), and the 95 %
-    interval of the claim's statistic against the paper's value."""
+    on all seeds, its stability over 3-seed subsets, in how many universes of the multiverse it is
+    reproduced, and the 95 % interval of the claim's statistic against the paper's value. Without
+    the rule and interval columns when `rules` is False (the README's compact table)."""
     k, n = seed_columns(claims)
-    lines = [f"| id | claim | paper | ours | rule | verdict (paper's {k or '—'} seeds) | verdict (all {n or 'N'} seeds) | "
-             f"stability | holds in | 95 % interval vs paper |", "|---|---|---|---|---|---|---|---|---|---|"]
+    cols = (["id", "claim", "paper", "ours"] + (["rule"] if rules else [])
+            + [f"verdict (paper's {k or '—'} seeds)", f"verdict (all {n or 'N'} seeds)", "stability", "holds in"]
+            + (["95 % interval vs paper"] if rules else []))
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for c in claims:
         paper_v = c.get("verdict_paper_seeds", c["verdict"])
-        lines.append(f"| `{c['id']}` | {_cell(c['claim'])} | {_cell(c['paper']['text'])} | "
-                     f"{_cell(c['ours']['text'])} | {_cell(c['rule'])} | "
-                     f"**{paper_v}**{_n_note(len(c.get('paper_seeds', [])), k)} | "
-                     f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)} | {_stability_cell(c)} | "
-                     f"{_cell(c['holds_in']) if c.get('holds_in') else '—'} | {_interval_cell(c)} |")
+        cells = [f"`{c['id']}`", _cell(c["claim"]), _cell(c["paper"]["text"]), _cell(c["ours"]["text"])]
+        cells += [_cell(c["rule"])] if rules else []
+        cells += [f"**{paper_v}**{_n_note(len(c.get('paper_seeds', [])), k)}",
+                  f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)}", _stability_cell(c), _holds_cell(c)]
+        cells += [_interval_cell(c)] if rules else []
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -1775,7 +1777,7 @@ def rung_markdown(claims: list[dict], rung: str) -> str:
 
 def ledger_markdown(reference_dir=None) -> str:
     """The missing-evidence ledger and the paper-internal checks, as Markdown."""
-    lines = ["**What the authors' published material lacks** (facts about their public repository, SPEC §6):", ""]
+    lines = ["**What the authors' published material lacks** (facts about their public repository, protocol §6):", ""]
     lines += [f"- {x}" for x in ledger(reference_dir)]
     lines += ["", "**The paper's numbers checked against each other** (recomputed from data/paper_reported.json):", ""]
     for c in paper_checks(reference_dir):
@@ -1784,11 +1786,15 @@ def ledger_markdown(reference_dir=None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def results_markdown(claims: list[dict], reference_dir=None) -> str:
-    """The README results section and `figures/claims.md`: intro line, claims table, ledger."""
+def results_markdown(claims: list[dict], reference_dir=None, rules: bool = True) -> str:
+    """`figures/claims.md` (rules: True) and the README results section (rules: False, a compact
+    table pointing to the rules): intro line, claims table, ledger."""
+    where = "" if rules else ("The rule behind each verdict is in [`figures/claims.md`](figures/claims.md) "
+                              "and [notebook 07](notebooks/executed/07_claim_audit.ipynb). ")
     return ("Generated by `notebooks/07_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
-            "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + "\n\n"
-            + markdown(claims) + "\n" + robustness_markdown(claims) + "\n" + ledger_markdown(reference_dir))
+            "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + " " + where
+            + "\n\n" + markdown(claims, rules=rules) + "\n" + robustness_markdown(claims) + "\n"
+            + ledger_markdown(reference_dir))
 
 
 def write_outputs(claims: list[dict], figures_dir) -> list[Path]:
@@ -1827,7 +1833,7 @@ def update_readme(claims: list[dict], readme_path=paths.README) -> Path:
     Refuses smoke-profile claims: the README shows the committed paper-profile data only."""
     if "smoke" in profiles(claims):
         raise ValueError("refusing to write smoke-profile claims into the README")
-    return replace_readme_block(MARKERS, results_markdown(claims), readme_path)
+    return replace_readme_block(MARKERS, results_markdown(claims, rules=False), readme_path)
 
 
 COST_MARKERS = ("<!-- cost:start -->", "<!-- cost:end -->")
@@ -1888,7 +1894,7 @@ def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:
         print(markdown(cl))
     if figures_dir is not None:
         for p in write_outputs(cl, figures_dir):
-            print(f"wrote {datafile.display_path(p)}", file=sys.stderr)
+            logging.getLogger(__name__).info("wrote %s", datafile.display_path(p))
     if strict and any(c["verdict"] == NOT_REPRODUCED for c in cl):
         return 1
     return 0
