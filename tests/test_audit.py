@@ -27,9 +27,9 @@ N = 500
 
 # ------------------------------------------------------------------ synthetic data
 
-def _file(name, profile="paper", **payload):
-    return {"experiment": name, "profile": profile,
-            "provenance": {"profile": profile, "seeds": S3, "git_commit": "unknown", "config": {}},
+def _file(name, profile="paper", seeds=S3, **payload):
+    return {"experiment": name, "profile": profile, "seeds": seeds,
+            "provenance": {"profile": profile, "seeds": seeds, "git_commit": "unknown", "config": {}},
             **payload}
 
 
@@ -50,7 +50,7 @@ def paper_like() -> dict:
     uwm_teacher = TrainConfig(model="uwm", target="teacher").to_dict()
     uwm_cf = TrainConfig(model="uwm", target="counterfactual").to_dict()
     d = {}
-    d["theorem"] = _file("theorem", config={"tolerances": {"numerical_abs": 1e-6, "aligned_abs": 1e-10,
+    d["theorem"] = _file("theorem", seeds=[0], config={"tolerances": {"numerical_abs": 1e-6, "aligned_abs": 1e-10,
                                                            "gap_neg": 1e-12, "s2": 1e-10, "at_min": 1e-9}},
                          rows=[{"d": dd, "pair": p, "seed": 0, "abs_err": 1e-12, "gap": 1e-13, "aligned_abs_err": 1e-15,
                                 "s2_closed_form": 0.0, "s2_aligned_loss": 1e-16, "s2_numerical_min": 1e-14,
@@ -76,7 +76,7 @@ def paper_like() -> dict:
                for i, s in enumerate(S3)])
     probe = {"uwm": [0.90, 0.93, 0.87, 0.92, 0.89], "lstm": [0.89, 0.91, 0.88, 0.90, 0.87],
              "ortho": [0.2, 0.3, 0.25, 0.1, 0.35], "gru": [0.1, 0.5, 0.0, 0.2, 0.3], "mlp": [0.0, 0.02, 0.05, 0.01, 0.0]}
-    d["context_probe"] = _file("context_probe", config={"window": 9},
+    d["context_probe"] = _file("context_probe", seeds=S5, config={"window": 9},
                                rows=[{"model": m, "seed": s, "probe_r2": v} for m, vs in probe.items()
                                      for s, v in zip(S5, vs)], welch={})
     ks = ["1", "3", "5", "10", "20"]
@@ -375,25 +375,51 @@ def test_malformed_file_is_a_no_data_row_with_the_one_sentence_reason(tmp_path):
     assert cl["ladder-7"]["verdict"] == "no data" and cl["delta-r2"]["verdict"] == "reproduced"
 
 
-def test_absent_keys_and_extra_protocols_never_crash(tmp_path):
+def test_absent_optional_keys_and_extra_protocols_never_crash(tmp_path):
     files = paper_like()
-    del files["action_binding"]["battery"]
-    for r in files["action_binding"]["indicator"]:
+    for r in files["action_binding"]["indicator"]:  # optional keys, absent on every seed alike
         r.pop("majority_accuracy")
         r.pop("class_counts")
-    files["action_binding"]["rows"].append({"model": "uwm", "protocol": "teacher_online_future", "seed": 42,
-                                            "h1_h0_ratio": 0.02})
-    files["action_binding"]["rows"].append({"model": "uwm", "protocol": "replay", "seed": 42, "h1_h0_ratio": 5.0})
-    del files["blind_rollout"]["rows"][0]["retrieval"]
-    files["ablations"]["full_state"] = "not a list"
+    for s in S3:
+        files["action_binding"]["rows"].append({"model": "uwm", "protocol": "teacher_online_future", "seed": s,
+                                                "h1_h0_ratio": 0.02, "commutator_ratio": 0.5})
+        files["action_binding"]["rows"].append({"model": "uwm", "protocol": "replay", "seed": s,
+                                                "h1_h0_ratio": 5.0, "commutator_ratio": 0.5})
     cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", files))}
-    assert cl["action-controls"]["verdict"] == "no data" and "battery" in cl["action-controls"]["reason"]
     assert cl["indicator-uwm-cf"]["verdict"] == "no data" and "majority" in cl["indicator-uwm-cf"]["reason"]
-    assert cl["full-state-probe"]["verdict"] == "no data"
     assert cl["teacher-forced-inert"]["verdict"] == "reproduced"
     assert "replay" in cl["teacher-forced-inert"]["reason"]
     assert "teacher_online_future" in cl["teacher-forced-inert"]["ours"]["text"]
     assert cl["retrieval"]["verdict"] == "reproduced"
+
+
+def _drop_battery(f):
+    del f["action_binding"]["battery"]
+
+
+def _drop_one_retrieval(f):
+    del f["blind_rollout"]["rows"][0]["retrieval"]
+
+
+def _protocol_on_one_seed(f):
+    f["action_binding"]["rows"].append({"model": "uwm", "protocol": "replay", "seed": 42, "h1_h0_ratio": 5.0,
+                                        "commutator_ratio": 0.5})
+
+
+def _full_state_not_a_list(f):
+    f["ablations"]["full_state"] = "not a list"
+
+
+@pytest.mark.parametrize("break_it, claim, reason", [
+    (_drop_battery, "action-controls", "action_binding.json lacks the required key `battery`"),
+    (_drop_one_retrieval, "retrieval", "blind_rollout.json lacks `rows[0].retrieval`, which the other seeds"),
+    (_protocol_on_one_seed, "teacher-forced-inert", "has no `rows` row for uwm replay with seed 123"),
+    (_full_state_not_a_list, "full-state-probe", "has the string 'not a list' at `full_state` where a list"),
+], ids=lambda x: x.__name__.strip("_") if callable(x) else "")
+def test_incomplete_files_are_no_data_never_a_silent_drop(tmp_path, break_it, claim, reason):
+    """Before schemas, the rules averaged whatever rows had the key; now the file is refused."""
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", _mutate(paper_like(), break_it)))}
+    assert cl[claim]["verdict"] == "no data" and reason in cl[claim]["reason"], cl[claim]["reason"]
 
 
 # ------------------------------------------------------------------ strict, outputs, README

@@ -6,14 +6,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uwm import datafile, paths
+from fakedata import minimal
+from uwm import datafile, paths, schemas
 from uwm.datafile import DataFileError, check_all, check_main, load
 
 
 def good(name="collapse", **extra):
-    obj = {"experiment": name, "profile": "smoke", "config": {"steps": 3},
-           "rows": [{"seed": 42, "r2": 0.5}, {"seed": 123, "r2": 0.6}],
-           "provenance": {"git_commit": "unknown"}}
+    """A valid file (uwm.schemas); collapse rows also carry an `r2` and config a `steps`."""
+    obj = minimal(name)
+    if name == "collapse":
+        obj["config"] = {"steps": 3}
+        for r, v in zip(obj["rows"], (0.5, 0.6)):
+            r["r2"] = v
     obj.update(extra)
     return obj
 
@@ -128,10 +132,12 @@ def test_required_rows_key_checks_every_row(repo):
         load("collapse", repo, required=("rows[].r2",))
 
 
-def test_registered_required_keys(repo, monkeypatch):
-    write(repo, "collapse", good())
-    monkeypatch.setitem(datafile.REQUIRED, "collapse", ("effective_rank",))
-    with pytest.raises(DataFileError, match="`effective_rank`"):
+def test_registered_schema_is_enforced(repo):
+    obj = good()
+    for r in obj["rows"]:
+        r.pop("effective_rank")
+    write(repo, "collapse", obj)
+    with pytest.raises(DataFileError, match=re.escape("lacks the required key `rows[0].effective_rank`")):
         load("collapse", repo)
 
 
@@ -148,7 +154,7 @@ def test_regen_covers_every_experiment():
     assert datafile.REGEN == {n: f"make data-{n}" for n in (
         "theorem", "invariants", "collapse", "context_probe",
         "blind_rollout", "action_binding", "ablations")}
-    assert set(datafile.REQUIRED) == set(datafile.REGEN)
+    assert set(datafile.REGEN) <= set(schemas.SCHEMAS) and set(datafile.REGEN) <= set(schemas.GROUPS)
 
 
 def test_render_traceback_is_the_sentence(repo):

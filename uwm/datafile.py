@@ -7,13 +7,16 @@ notebooks run in `notebooks/` and pass "../data", the CLI runs at the repo root 
 
 from __future__ import annotations
 
+import errno
 import json
+import math
 import os
+import stat
 import sys
 from pathlib import Path
 from typing import NoReturn
 
-from . import paths
+from . import paths, schemas
 
 EXPERIMENTS = (
     "theorem", "invariants", "collapse", "context_probe",
@@ -21,12 +24,13 @@ EXPERIMENTS = (
 )
 # Committed reference numbers read by the audit notebook; not produced by `uwm run`.
 REFERENCE_FILES = ("paper_reported",)
+# The cost section's inputs: checked when present, never required.
+OPTIONAL_FILES = ("runs", "bench")
 
 REGEN = {name: f"make data-{name}" for name in EXPERIMENTS}
 
-# Keys each experiment's data file must hold, registered next to the experiment code.
-# A key is a top-level name, a dotted path ("config.steps") or "rows[].key" (every row).
-REQUIRED: dict[str, tuple[str, ...]] = {name: () for name in EXPERIMENTS}
+# A data file larger than this is refused before it is read (a runaway writer, a wrong file).
+MAX_BYTES = 100 * 2**20
 
 
 class DataFileError(Exception):
@@ -55,6 +59,8 @@ def display_path(path: Path) -> str:
 
 
 def _fix(name: str) -> str:
+    if name in OPTIONAL_FILES:
+        return f"regenerate it with `make {'bench' if name == 'bench' else 'data'}`"
     if name in REGEN:
         return f"regenerate it with `{REGEN[name]}`"
     return "restore it from the repository (it is committed, not generated)"
@@ -75,12 +81,100 @@ def _lookup(obj: dict, key: str) -> bool:
     return True
 
 
-def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = ()) -> dict:
-    """Read and check `data_dir/name.json`; raise `DataFileError` with the fix otherwise.
+class _Duplicate(ValueError):
+    pass
 
-    Experiment files must carry `experiment == name`, a `provenance` block and a non-empty
-    list `rows`; reference files (not in `REGEN`) are only checked to be a JSON object.
-    `required` adds to the keys registered in `REQUIRED[name]`.
+
+class _NonFinite:
+    """Stands in for NaN, Infinity or an overflowing number while parsing, so the file's
+    first such value can be reported by its JSON path."""
+
+    def __init__(self, text: str):
+        self.text = text
+
+
+def _parse_float(text: str):
+    x = float(text)
+    return x if math.isfinite(x) else _NonFinite(text)
+
+
+def _no_duplicates(pairs):
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise _Duplicate(k)
+        out[k] = v
+    return out
+
+
+def _find_nonfinite(x, path=()):
+    if isinstance(x, _NonFinite):
+        return path, x.text
+    items = x.items() if isinstance(x, dict) else enumerate(x) if isinstance(x, list) else ()
+    for k, v in items:
+        hit = _find_nonfinite(v, (*path, k))
+        if hit:
+            return hit
+    return None
+
+
+def parse(text: str):
+    """`json.loads` that refuses NaN, ±Infinity, numbers that overflow to infinity and repeated
+    keys (ValueError with a clause naming the JSON path); JSONDecodeError as usual."""
+    try:
+        obj = json.loads(text, parse_constant=_NonFinite, parse_float=_parse_float,
+                         object_pairs_hook=_no_duplicates)
+    except _Duplicate as e:
+        raise ValueError(f"repeats the key `{e.args[0]}` in one object") from None
+    hit = _find_nonfinite(obj)
+    if hit:
+        raise ValueError(f"has the non-finite number {hit[1]} at `{schemas.json_path(hit[0])}`")
+    return obj
+
+
+def expected_profile(data_dir) -> str | None:
+    """The profile every file of `data_dir` must have: $UWM_PROFILE or $PROFILE when set, else
+    "paper" for the committed `data/` folder (a smoke file copied there is refused), else any."""
+    env = os.environ.get("UWM_PROFILE") or os.environ.get("PROFILE")
+    if env:
+        return env
+    try:
+        return "paper" if Path(data_dir).resolve() == paths.DATA.resolve() else None
+    except OSError:
+        return None
+
+
+def _file_problem(path: Path) -> str | None:
+    """Why `path` cannot be read as a data file (missing, a directory, a loop, too big), or None."""
+    try:
+        st = path.stat()
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            return "is a symlink loop"
+        if path.is_symlink():
+            return "is a symlink to a missing file"
+        if isinstance(e, FileNotFoundError):
+            return "is missing"
+        return f"cannot be read ({e.strerror or type(e).__name__})"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a directory, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        return "is not a regular file"
+    if st.st_size > MAX_BYTES:
+        return f"is {st.st_size / 2**20:.0f} MB, more than the {MAX_BYTES / 2**20:.0f} MB a data file may hold"
+    return None
+
+
+def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
+         profile: str | None = None) -> dict:
+    """Read and validate `data_dir/name.json`; raise `DataFileError` with the fix otherwise.
+
+    Every number must be finite and no key repeated. Experiment files must carry
+    `experiment == name`, a `provenance` block and a non-empty list `rows`, conform to
+    `schemas.SCHEMAS[name]`, have consistent seeds (`schemas.consistency_problem`) and the
+    profile the folder is used as (`profile`, default `expected_profile(data_dir)`).
+    Reference files are checked against their schema when they have one. `required` adds keys
+    ("config.steps", "rows[].x") the caller needs beyond the schema.
     """
     path = Path(data_dir) / f"{name}.json"
     shown = display_path(path)
@@ -89,8 +183,9 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = ())
     def fail(problem: str) -> NoReturn:
         raise DataFileError(f"{shown} {problem}; {fix}.", path=path, name=name)
 
-    if not path.is_file():
-        fail("is missing")
+    problem = _file_problem(path)
+    if problem:
+        fail(problem)
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
@@ -100,9 +195,13 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = ())
     if not text.strip():
         fail("is empty")
     try:
-        obj = json.loads(text)
+        obj = parse(text)
     except json.JSONDecodeError as e:
         fail(f"is not valid JSON (truncated or corrupted near line {e.lineno}, column {e.colno})")
+    except ValueError as e:
+        fail(str(e))
+    except RecursionError:
+        fail("is nested too deeply to be a data file")
     if not isinstance(obj, dict):
         fail(f"holds a JSON {type(obj).__name__}, not an object")
 
@@ -120,16 +219,21 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = ())
             fail(f"has `rows` of type {type(rows).__name__}, not a list")
         if not rows:
             fail("has an empty `rows` list")
-
-    for key in (*REQUIRED.get(name, ()), *required):
+    for key in required:
         if not _lookup(obj, key):
             fail(f"lacks the required key `{key}`")
+    problem = (schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
+               or schemas.profile_problem(obj, expected_profile(data_dir) if profile is None else profile))
+    if problem:
+        fail(problem)
     return obj
 
 
 def check_all(data_dir: str | os.PathLike, names=None) -> list[str]:
     """One sentence per problem among the data files (default: every one); [] when fine."""
-    names = (*EXPERIMENTS, *REFERENCE_FILES) if names is None else tuple(names)
+    if names is None:
+        names = (*EXPERIMENTS, *REFERENCE_FILES,
+                 *(n for n in OPTIONAL_FILES if os.path.lexists(Path(data_dir) / f"{n}.json")))
     problems = []
     for name in names:
         try:
