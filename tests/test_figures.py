@@ -132,7 +132,7 @@ def action_binding(seeds=SEEDS, profile="paper",
         f"uwm_{p}" for p in protocols if p not in ("counterfactual", "teacher")]
     indicator = [{"model": m, "seed": s, "parameters": 6000, "target_effective_rank": 10.0,
                   **_indicator(rng, CONDS, one_class=m == "lstm_cf")}
-                 for m in models for s in (seeds[:1] if "_cf_" in m else seeds)]
+                 for m in models for s in (seeds[:1] if m.startswith("uwm_cf_") else seeds)]
     battery = [{"model": m, "seed": s, "commutator_ratio": 0.6,
                 "hs_distance": {c: float(rng.uniform(0.008, 0.013)) for c in BATTERY}}
                for m in ("uwm_cf", "uwm_teacher") for s in seeds]

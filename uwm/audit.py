@@ -84,7 +84,7 @@ from typing import Callable
 import numpy as np
 from scipy import stats
 
-from . import datafile, paths, provenance
+from . import datafile, paths, provenance, schemas
 
 ALPHA = 0.05
 """Significance level of every test in the rules (a convention, not a number of the paper)."""
@@ -218,6 +218,10 @@ class Data:
     """The loaded evidence files of one claim; lookups raise `Missing` (→ `no data`)."""
 
     def __init__(self, files: dict):
+        for name, obj in files.items():  # never judge around a NaN, a string or a seed's missing key
+            problem = schemas.value_problem(obj)
+            if problem:
+                raise schemas.BadValue(f"{name}.json {problem}")
         self.files = files
 
     def get(self, name: str, path: str | None = None):
@@ -247,16 +251,33 @@ def _dig(obj, path: str):
     return obj
 
 
+def _value(v, what: str) -> float:
+    """`v` as a float; ValueError for a missing, non-numeric or non-finite value, which a rule
+    must never skip (the verdict and its seed list would silently cover fewer seeds)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{what} is {'missing' if v is None else repr(v)}, not a finite number")
+    return float(v)
+
+
+def _opt(v, what: str) -> float | None:
+    """None for an absent value, else `_value`."""
+    return None if v is None else _value(v, what)
+
+
+def _all_or_none(values: list, what: str) -> list:
+    """`values` unchanged when all or none are None; ValueError when only some are."""
+    if any(v is None for v in values) and not all(v is None for v in values):
+        raise ValueError(f"{what} is missing on some seeds only")
+    return values
+
+
 def _per_seed(rows: list[dict], path: str, what: str) -> dict:
-    """{seed: float} of `path` in each row; Missing when no row has it."""
-    out = {}
-    for r in rows:
-        v = _dig(r, path)
-        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
-            out[r.get("seed")] = float(v)
-    if not out:
+    """{seed: float} of `path` in each row; Missing when no row has it, ValueError when a row
+    lacks it or holds something other than a finite number."""
+    vals = [(r.get("seed"), _dig(r, path)) for r in rows]
+    if all(v is None for _, v in vals):
         raise Missing(f"no {what} with `{path}` in the data")
-    return out
+    return {seed: _value(v, f"`{path}` of {what} (seed {seed})") for seed, v in vals}
 
 
 def _first_key(d: dict, keys) -> str | None:
@@ -422,7 +443,8 @@ def _invariants(D: Data, P: Paper) -> Finding:
     within, parts, numbers = True, [], {}
     for dtype, rs in sorted(by.items()):
         drift = max(max(r["max_spectrum_drift"], r["max_purity_drift"]) for r in rs)
-        ent = max((r.get("max_entropy_drift", float("nan")) for r in rs), default=float("nan"))
+        ents = _all_or_none([_opt(r.get("max_entropy_drift"), "max_entropy_drift") for r in rs], "max_entropy_drift")
+        ent = max(ents) if ents and ents[0] is not None else float("nan")
         bound = _rounding_bound(D, dtype)
         within &= drift <= bound
         numbers[dtype] = {"max_drift": drift, "rounding_bound": bound, "max_entropy_drift": ent}
@@ -592,8 +614,7 @@ def _blind(D: Data, key: str) -> dict:
         if "model" not in r or not isinstance(d, dict):
             continue
         for k, v in d.items():
-            if isinstance(v, (int, float)) and math.isfinite(v):
-                out.setdefault(r["model"], {}).setdefault(str(k), {})[r.get("seed")] = float(v)
+            out.setdefault(r["model"], {}).setdefault(str(k), {})[r.get("seed")] = _value(v, f"`{key}.{k}`")
     return out
 
 
@@ -709,8 +730,8 @@ def _ratios(D: Data) -> dict:
     out = {}
     for r in D.rows("action_binding"):
         v = r.get("h1_h0_ratio")
-        if r.get("model", "uwm") == "uwm" and "protocol" in r and isinstance(v, (int, float)) and math.isfinite(v):
-            out.setdefault(str(r["protocol"]), {})[r.get("seed")] = float(v)
+        if r.get("model", "uwm") == "uwm" and "protocol" in r:
+            out.setdefault(str(r["protocol"]), {})[r.get("seed")] = _value(v, f"h1_h0_ratio of {r['protocol']}")
     return out
 
 
@@ -843,7 +864,7 @@ def _acc(r: dict, paper_key: str):
     keys = {"shuffled": SHUFFLED, "none": ("none", "no_action")}.get(paper_key, (paper_key,))
     k = _first_key(r["conditions"], keys)
     v = _dig(r["conditions"].get(k, {}), "accuracy") if k else None
-    return float(v) if isinstance(v, (int, float)) else None
+    return _opt(v, f"accuracy of condition {k}")
 
 
 def _n_eval(r: dict, D: Data, name: str) -> int:
@@ -990,7 +1011,7 @@ def _lstm_tuning(D: Data, P: Paper) -> Finding:
         rate = [_majority(r, "ablations") for r in rs]
         blind_ok = [_above_rate(_acc(r, "correct"), ni, ri) for r, ni, ri in zip(rs, n, rate)]
         sens = [_acc(r, "wrong") is not None and _acc(r, "correct") > _acc(r, "wrong") for r in rs]
-        tgt = [_dig(r, "target.accuracy") for r in rs]
+        tgt = _all_or_none([_opt(_dig(r, "target.accuracy"), "target.accuracy") for r in rs], "target.accuracy")
         tgt_ok = [isinstance(t, (int, float)) and _above_rate(t, ni, ri) for t, ni, ri in zip(tgt, n, rate)]
         if all(b and s for b, s in zip(blind_ok, sens)):
             solves.append(f"h={h}")
@@ -1017,8 +1038,8 @@ def _lstm_tuning(D: Data, P: Paper) -> Finding:
     for (h, lr), rs in by.items():
         for col in ("target", "correct", "wrong", "none", "shuffled"):
             pid = f"lstm_cf_tuning.h{h}.{col}"
-            v = [_dig(r, "target.accuracy") if col == "target" else _acc(r, col) for r in rs]
-            v = [x for x in v if isinstance(x, (int, float))]
+            v = [_opt(_dig(r, "target.accuracy"), "target.accuracy") if col == "target" else _acc(r, col) for r in rs]
+            v = [x for x in _all_or_none(v, f"{col} accuracy") if x is not None]
             if pid in P.rows and v:
                 comparison.append(_cmp(P, pid, v))
     return Finding(verdict, "; ".join(parts) + f" ({_seeds_text(seeds)})", reason,
@@ -1042,8 +1063,8 @@ def _supervised(D: Data, P: Paper) -> Finding:
     n = _dig(D.get("ablations"), "config.n_eval")
     if not isinstance(n, int):
         raise Missing("ablations.json has no config.n_eval")
-    tuning = {r.get("seed"): r.get("majority_accuracy") for r in D.rows("ablations", "rows")
-              if isinstance(r.get("majority_accuracy"), (int, float))}
+    tuning = {r.get("seed"): _opt(r.get("majority_accuracy"), "majority_accuracy") for r in D.rows("ablations", "rows")
+              if r.get("majority_accuracy") is not None}
     by = {}
     for r in rows:
         by.setdefault(r["hidden"], []).append(r)
@@ -1057,7 +1078,7 @@ def _supervised(D: Data, P: Paper) -> Finding:
             sens = isinstance(r.get("wrong"), (int, float)) and r["correct"] > r["wrong"]
             good &= _above_rate(r["correct"], n, rate) and sens
         ok.append(good)
-        wrong = [r["wrong"] for r in rs if isinstance(r.get("wrong"), (int, float))]
+        wrong = [x for x in _all_or_none([_opt(r.get("wrong"), "wrong") for r in rs], "wrong") if x is not None]
         parts.append(f"h={h}: correct {_pm(r['correct'] for r in rs)}, wrong {_pm(wrong) if wrong else '—'}")
     wanted = sorted({P.row(pid).get("hidden") for pid in P.rows if pid.startswith("supervised.h")})
     absent = [h for h in wanted if h not in by]

@@ -7,8 +7,8 @@ function returns ``(header, rows)`` of strings for ``uwm.style.write_table``.
 
 Rows in the data files are per seed (and per model / variant / condition); every mean ± std
 here is computed from them (sample std, ddof = 1), never read from a pre-averaged field.
-Optional keys are looked up defensively: a missing metric shows as "—" in a table and is
-skipped in a plot. Call ``style.apply()`` first so that the shared rcParams are in force.
+A metric absent from every row shows as "—" in a table and is skipped in a plot; one
+missing from some rows only, a non-number or a non-finite value raises (never dropped). Call ``style.apply()`` first so that the shared rcParams are in force.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from . import style
+from . import schemas, style
 
 PAPER_DRIFT_BOUND = 2.4e-7
 """The paper's largest invariant drift over 30 steps in float32 (Fig. S1 caption)."""
@@ -51,10 +51,13 @@ _LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
 # --------------------------------------------------------------------------- data helpers
 
 def _num(x) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
+    """A number as float; None (an absent metric) as nan. Anything else raises: a numeric string
+    or a boolean in the data is a defect, not a value (uwm.schemas refuses such files)."""
+    if x is None:
         return math.nan
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise TypeError(f"expected a number, got {type(x).__name__} {x!r:.40}")
+    return float(x)
 
 
 def _get(d, *path, default=None):
@@ -72,12 +75,22 @@ def _get(d, *path, default=None):
 
 
 def _finite(values) -> np.ndarray:
+    """The values as a float array, all of them: [] when the metric is absent from every row.
+    A value missing from some rows only, a non-number or a non-finite number raises instead of
+    being dropped, so a mean and its "n seeds" are always over every row asked for."""
+    values = list(values)
+    if all(x is None for x in values):
+        return np.zeros(0)
     v = np.asarray([_num(x) for x in values], float)
-    return v[np.isfinite(v)]
+    if not np.isfinite(v).all():
+        i = int(np.flatnonzero(~np.isfinite(v))[0])
+        what = "missing" if values[i] is None else f"not finite ({values[i]})"
+        raise ValueError(f"value {i + 1} of {len(values)} is {what}: refusing to drop it")
+    return v
 
 
 def mean_std(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1) of the finite values; std None below two values."""
+    """Mean and sample std (ddof = 1) of every value (see `_finite`); std None below two values."""
     v = _finite(values)
     if v.size == 0:
         return math.nan, None
@@ -132,7 +145,9 @@ def _count_cell(values) -> str:
 
 
 def _seeds(data) -> list:
-    return data.get("seeds") or sorted({r.get("seed") for r in data.get("rows", [])})
+    """The seeds of the rows (in the file's `seeds` order): what every "n seeds" label counts."""
+    have = {r.get("seed") for r in data.get("rows", []) if isinstance(r, dict)}
+    return [s for s in data.get("seeds") or [] if s in have] or sorted(have - {None})
 
 
 VARIANTS = {"small_h1": "small H1", "online_future": "online sees future", "large_init": "large init",
@@ -384,7 +399,7 @@ def table_s1_invariants(data: dict):
               for k in ("max_spectrum_drift", "max_purity_drift", "max_entropy_drift")}
         trace = max((max(_finite(_get(r, "per_step", "trace_error", default=[])), default=math.nan)
                      for r in rs), default=math.nan)
-        mins = _finite([min(_get(r, "per_step", "min_eigenvalue", default=[math.nan])) for r in rs])
+        mins = _finite([min(v) if (v := _get(r, "per_step", "min_eigenvalue")) else None for r in rs])
         below = MISSING if math.isnan(mx["max_spectrum_drift"]) else (
             "yes" if mx["max_spectrum_drift"] < PAPER_DRIFT_BOUND else "no")
         rows.append([dtype, str(len({r.get("seed") for r in rs})), _sci(mx["max_spectrum_drift"]),
@@ -1097,3 +1112,8 @@ def fig_s3_ablations(data: dict) -> Figure:
              ["target latents", "blind rollout"], loc="best", fontsize=5.5)
     _panel(c, "C", "full-state probe")
     return fig
+
+
+# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
+# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
+schemas.guard_module(globals())

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from . import figures as F
-from . import style
+from . import schemas, style
 
 SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code runs.**"
 
@@ -460,3 +460,7 @@ def ablations_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**LSTM-CF tuning.**", ablations_tuning(data),
                         "**Supervised control.**", ablations_supervised(data),
                         "**Full-state probe.**", ablations_full_state(data)])
+
+
+# As in uwm.figures: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

@@ -13,6 +13,9 @@ a metric deleted from one seed is found rather than averaged over the others.
 """
 from __future__ import annotations
 
+import functools
+import inspect
+import math
 from collections.abc import Callable
 
 from jsonschema import Draft202012Validator
@@ -100,7 +103,8 @@ SCHEMAS: dict[str, dict] = {
         "rows": rows(obj({"model": STR, "seed": INT, "parameters": PARAMS, "probe_r2": NUM,
                           "untrained_probe_r2": NUM, "probe_r2_x_now": NUM, "probe_r2_v_now": NUM},
                          ["model", "seed", "probe_r2"])),
-        "welch": obj(values=obj({"t": NUM, "p": NUM})),
+        # t and p are null with a single seed (no test possible), as compute writes them
+        "welch": obj(values=obj({"t": {"type": ["number", "null"]}, "p": {"type": ["number", "null"]}})),
         "token_baselines": obj(values=NUM),
         "config": obj({"window": INT}),
     }, ["config", "welch"]),
@@ -327,3 +331,62 @@ def profile_problem(data: dict, expected: str | None) -> str | None:
     return (f"is a {prof}-profile file in a {expected}-profile data folder"
             + (" (set PROFILE=smoke to use smoke data)" if prof == "smoke" else ""))
 
+
+
+def _nonfinite(x, path=()):
+    if isinstance(x, float) and not math.isfinite(x):
+        return path, x
+    items = x.items() if isinstance(x, dict) else enumerate(x) if isinstance(x, (list, tuple)) else ()
+    for k, v in items:
+        hit = _nonfinite(v, (*path, k))
+        if hit:
+            return hit
+    return None
+
+
+def value_problem(data) -> str | None:
+    """What a figure, table or audit rule must refuse in an already-loaded data dict: a
+    non-finite number, a value of the wrong type (a numeric string, a string for a subtree) or
+    a key one seed of a group lacks. Required keys are not asked for (callers may get partial
+    dicts); `uwm.datafile.load` checks everything."""
+    if not isinstance(data, dict):
+        return None
+    hit = _nonfinite(data)
+    if hit:
+        return f"has the non-finite number {hit[1]} at `{json_path(hit[0])}`"
+    name = data.get("experiment")
+    validator = VALIDATORS.get(name)
+    if validator is None:
+        return None
+    errors = [e for e in validator.iter_errors(data) if e.validator in ("type", "oneOf")]
+    if errors:
+        return describe(min(errors, key=lambda e: len(e.absolute_path)))
+    try:
+        return consistency_problem(name, data)
+    except (KeyError, TypeError):  # a partial dict without seeds: nothing to compare
+        return None
+
+
+class BadValue(ValueError):
+    """A figure, table or audit function was given a value it must not silently drop."""
+
+
+def refuse_bad_values(fn):
+    """Wrap `fn(data, ...)` so that it raises `BadValue` (one sentence) instead of drawing,
+    tabulating or judging around a bad value."""
+    @functools.wraps(fn)
+    def guarded(data, *args, **kwargs):
+        problem = value_problem(data)
+        if problem:
+            raise BadValue(f"{fn.__name__}: the {data.get('experiment', '?')} data {problem}")
+        return fn(data, *args, **kwargs)
+    return guarded
+
+
+def guard_module(namespace: dict) -> None:
+    """Apply `refuse_bad_values` to every public function of a module whose first parameter
+    is `data` (call at the end of the module: `guard_module(globals())`)."""
+    for name, fn in list(namespace.items()):
+        if (inspect.isfunction(fn) and not name.startswith("_") and fn.__module__ == namespace["__name__"]
+                and next(iter(inspect.signature(fn).parameters), None) == "data"):
+            namespace[name] = refuse_bad_values(fn)
