@@ -35,8 +35,10 @@ data_07 := $(EXPERIMENTS) paper_reported
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 
-# One kernel per notebook; -k python3 is the spec the ipykernel wheel puts in the venv.
-PAPERMILL := $(PY) -m papermill -k python3 --cwd notebooks --log-output --no-progress-bar --log-level WARNING
+# One kernel per notebook (papermill, kernelspec python3 from the ipykernel wheel in the venv),
+# all-or-nothing: uwm.staging stages FIGURES_DIR and the README and moves them into place only when
+# every cell has run; a failed notebook leaves figures/ and README.md as they were.
+RUN_NOTEBOOK := $(PY) -m uwm.staging --cwd notebooks
 # Smoke and tests: same thread count everywhere (results depend on it), no progress bars in logs.
 QUIET_ENV := TQDM_DISABLE=1 OMP_NUM_THREADS=1
 
@@ -74,8 +76,7 @@ executed: $(EXECUTED)
 
 $(BUILD)/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D)
-	$(PAPERMILL) $< $@.tmp.ipynb -p PROFILE paper -p RETRAIN False
-	mv $@.tmp.ipynb $@
+	$(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md -p PROFILE paper -p RETRAIN False
 
 $(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb))))
 
@@ -104,15 +105,13 @@ bench: $(STAMP)  ## timing benchmark, written to data/
 # ---------------------------------------------------------------- smoke run
 
 # Paths are relative to notebooks/, the kernels' working directory.
-SMOKE_PARAMS := -p RETRAIN True -p PROFILE smoke \
-	-p DATA_DIR ../$(BUILD)/smoke/data -p FIGURES_DIR ../$(BUILD)/smoke/figures
+SMOKE_PARAMS := -p RETRAIN True -p PROFILE smoke -p DATA_DIR ../$(BUILD)/smoke/data
 
 smoke: $(SMOKE)  ## every notebook end to end on tiny budgets, into build/smoke/ only
 
 $(BUILD)/smoke/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D) $(BUILD)/smoke/data $(BUILD)/smoke/figures
-	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(PAPERMILL) $< $@.tmp.ipynb $(SMOKE_PARAMS)
-	mv $@.tmp.ipynb $@
+	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(RUN_NOTEBOOK) $< $@ --figures $(BUILD)/smoke/figures $(SMOKE_PARAMS)
 
 # The audit reads the smoke data of 00-06, plus the committed paper numbers.
 SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_%,$(SMOKE))

@@ -90,7 +90,7 @@ def test_make_dry_run_lists_every_notebook(target):
     assert out.returncode == 0, out.stderr
     for nb in NOTEBOOKS:
         assert f"notebooks/{nb.name}" in out.stdout, f"`make -n {target}` skips {nb.name}"
-    runs = [ln for ln in out.stdout.splitlines() if "papermill" in ln]
+    runs = [ln for ln in out.stdout.splitlines() if "uwm.staging" in ln]  # papermill, staged
     assert len(runs) == len(NOTEBOOKS)
     assert "uwm run" not in out.stdout, f"`make {target}` must never chain to training"
     if target == "smoke":

@@ -10,7 +10,8 @@ DATA = ROOT / "data"
 FIGURES = ROOT / "figures"
 NOTEBOOKS = ROOT / "notebooks"
 BUILD = ROOT / "build"
-README = ROOT / "README.md"
+# uwm.staging points this at a staged copy, so that a failed notebook leaves the README as it was.
+README = Path(os.environ["UWM_README"]) if os.environ.get("UWM_README") else ROOT / "README.md"
 
 
 def resolve(p: str | os.PathLike, base: Path = NOTEBOOKS) -> Path:
