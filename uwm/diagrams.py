@@ -241,6 +241,20 @@ def architecture_figure() -> Figure:
 # notebook 00: orbit picture and Theorem S1 check
 
 
+def bloch_view(points, elev: float = 22.0, azim: float = 150.0, decimals: int = 9) -> np.ndarray:
+    """Screen coordinates (right, up) of 3-D points seen orthographically from elevation `elev`
+    and azimuth `azim` (degrees, mplot3d's convention). Elementwise float64 only (no BLAS, whose
+    kernels differ between CPUs in the last bit) and rounded to `decimals`, so that a last-bit
+    difference of sin/cos or of the inputs cannot move a drawn pixel."""
+    e, a = np.deg2rad(elev), np.deg2rad(azim)
+    right = (-np.sin(a), np.cos(a), 0.0)
+    up = (-np.sin(e) * np.cos(a), -np.sin(e) * np.sin(a), np.cos(e))
+    p = np.asarray(points, float)
+    x = p[..., 0] * right[0] + p[..., 1] * right[1] + p[..., 2] * right[2]
+    y = p[..., 0] * up[0] + p[..., 1] * up[1] + p[..., 2] * up[2]
+    return np.round(np.stack([x, y], axis=-1), decimals) + 0.0  # + 0.0: no -0.0
+
+
 def orbit_figure(orbit: dict) -> Figure:
     """Qubit picture of Theorem S1 from ``data["orbit"]``: (a) the unitary orbit of rho (sphere of
     radius |r_rho|) in the Bloch ball, sigma off it, the nearest orbit point U* rho U*^dagger =
@@ -250,7 +264,7 @@ def orbit_figure(orbit: dict) -> Figure:
     fig = _figure(figsize=(7.0, 2.45))
     gs = fig.add_gridspec(1, 3, width_ratios=(1.15, 1.0, 1.0), left=0.0, right=0.985, bottom=0.17, top=0.89,
                           wspace=0.38)
-    ax3 = fig.add_subplot(gs[0], projection="3d")
+    ax3 = fig.add_subplot(gs[0])
     ax_a = fig.add_subplot(gs[1])
     ax_p = fig.add_subplot(gs[2])
 
@@ -259,40 +273,38 @@ def orbit_figure(orbit: dict) -> Figure:
     samples, s_loss = np.array(orbit["samples"]), np.array(orbit["sample_loss"])
     cf = orbit["closed_form"]
 
-    # (a) Bloch ball: unit sphere (pure states), orbit sphere of radius |r_rho|
+    # (a) Bloch ball, projected by `bloch_view` (orthographic, float64, rounded) and drawn in 2-D:
+    # mplot3d's projection goes through BLAS, and a different BLAS kernel moved pixels.
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 37), np.linspace(0, np.pi, 19))
-    sph = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
-    ax3.plot_wireframe(*sph, color="#CCCCCC", lw=0.25, rstride=3, cstride=3)
-    ax3.plot_surface(*(orbit["radius_rho"] * sph), color=ACCENT, alpha=0.12, lw=0, shade=False)
-    ax3.scatter(*samples[::3].T, s=0.8, color=ACCENT, alpha=0.5, depthshade=False)
-    geo = np.array(orbit["geodesic"]["bloch"])
-    ax3.plot(*geo.T, color="black", lw=1.0)
-    ax3.plot(*np.stack([np.zeros(3), r_sig]).T, color=VECTOR, lw=0.5, ls=(0, (1, 1.5)))
-    ax3.scatter(*r_rho, color=ACCENT, s=18, depthshade=False, label=r"$\rho$")
-    ax3.scatter(*r_sig, color=VECTOR, s=18, marker="s", depthshade=False, label=r"$\sigma$ (off the orbit)")
-    ax3.scatter(*opt, color="black", s=40, marker="*", depthshade=False,
+    sph = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], axis=-1)
+    for line in [*sph[::3], *sph[:, ::3].transpose(1, 0, 2)]:  # parallels, then meridians
+        ax3.plot(*bloch_view(line).T, color="#CCCCCC", lw=0.25)
+    ax3.add_patch(Circle((0, 0), orbit["radius_rho"], color=ACCENT, alpha=0.12, lw=0))
+    ax3.scatter(*bloch_view(samples[::3]).T, s=0.8, color=ACCENT, alpha=0.5, lw=0)
+    ax3.plot(*bloch_view(orbit["geodesic"]["bloch"]).T, color="black", lw=1.0)
+    ax3.plot(*bloch_view([np.zeros(3), r_sig]).T, color=VECTOR, lw=0.5, ls=(0, (1, 1.5)))
+    ax3.scatter(*bloch_view([r_rho]).T, color=ACCENT, s=18, label=r"$\rho$", zorder=4)
+    ax3.scatter(*bloch_view([r_sig]).T, color=VECTOR, s=18, marker="s", label=r"$\sigma$ (off the orbit)", zorder=4)
+    ax3.scatter(*bloch_view([opt]).T, color="black", s=40, marker="*", zorder=5,
                 label=r"$U^\star\rho U^{\star\dagger}$ = orbit projection")
-    ax3.set_xlim(-1, 1)
-    ax3.set_ylim(-1, 1)
-    ax3.set_zlim(-1, 1)
-    ax3.set_box_aspect((1, 1, 1), zoom=1.35)
-    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
-        axis.set_ticks([])
-        axis.pane.set_alpha(0.0)
-        axis.line.set_alpha(0.0)
-    ax3.grid(False)
     for k, lab in enumerate("xyz"):  # Bloch axes through the centre
         e = np.zeros(3)
         e[k] = 1.15
-        ax3.plot(*np.stack([-e, e]).T, color="#999999", lw=0.4)
-        ax3.text(*(1.25 * e), f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
-    ax3.view_init(elev=22, azim=150)
+        ax3.plot(*bloch_view([-e, e]).T, color="#999999", lw=0.4)
+        ax3.text(*bloch_view([1.25 * e])[0], f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
+    ax3.set_xlim(-1.3, 1.3)
+    ax3.set_ylim(-1.3, 1.3)
+    ax3.set_aspect("equal")
+    ax3.set_axis_off()
     ax3.set_title(r"(a) unitary orbit of $\rho$ (qubit, Bloch ball)", fontsize=7, pad=-2)
     ax3.legend(loc="lower left", bbox_to_anchor=(0.02, -0.16), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
 
     # (b) loss vs angle on the orbit
-    unit = r_sig / np.linalg.norm(r_sig)
-    ang = np.arccos(np.clip(samples @ unit / np.linalg.norm(samples, axis=1), -1, 1))
+    unit = r_sig / np.sqrt(r_sig[0] ** 2 + r_sig[1] ** 2 + r_sig[2] ** 2)
+    # elementwise, not `samples @ unit` (BLAS), and rounded: the same pixels on every CPU
+    cos = (samples[:, 0] * unit[0] + samples[:, 1] * unit[1] + samples[:, 2] * unit[2]) / np.sqrt(
+        samples[:, 0] ** 2 + samples[:, 1] ** 2 + samples[:, 2] ** 2)
+    ang = np.round(np.arccos(np.clip(cos, -1, 1)), 9)
     ax_a.plot(orbit["angle_curve"]["angle"], orbit["angle_curve"]["loss"], color="black", lw=0.9,
               label=r"$(|r|^2+|r_\sigma|^2-2|r||r_\sigma|\cos\theta)/2$")
     ax_a.scatter(ang, s_loss, s=2, color=ACCENT, alpha=0.6, lw=0, label=r"$U\rho U^\dagger$, Haar-random $U$",
