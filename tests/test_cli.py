@@ -68,3 +68,89 @@ def test_unknown_experiment(tmp_path):
 def test_check_data_names_missing_file(tmp_path):
     r = run("check-data", "--data", str(tmp_path))
     assert r.returncode == 2 and "make data-" in r.stderr and "Traceback" not in r.stderr
+
+
+# ------------------------------------------------------------------ bad input found by a new user (issue 15)
+
+def _one_line(r, needle):
+    assert r.returncode == 2, r.stderr
+    assert needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["train", "--threads", "0"], "--threads must be at least 1, got 0"),
+    (["run", "collapse", "--profile", "smoke", "--seeds", "-1"], "--seeds must be integers from 0 to 2**32 - 1, got -1"),
+    (["run", "collapse", "--profile", "smoke", "--seeds", "42", "42"], "--seeds lists 42 more than once"),
+    (["run", "collapse", "--jobs", "0"], "--jobs must be at least 1, got 0"),
+    (["bench", "--repeats", "0"], "--repeats must be at least 1, got 0"),
+    (["run", "collapse", "--profile", "smoke", "--scheduler", "localhost:8786"],
+     "--scheduler must look like tcp://HOST:PORT, got 'localhost:8786'"),
+])
+def test_bad_option_names_the_option(tmp_path, args, needle):
+    out = tmp_path / "out"
+    r = run(*args, "--out", str(out))
+    _one_line(r, needle)
+    assert not out.exists()
+
+
+def test_dead_scheduler_is_refused_fast_before_anything_is_created(tmp_path):
+    import socket
+    import time
+
+    with socket.socket() as s:  # a port nothing listens on: bind, never listen
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+        t0 = time.perf_counter()
+        r = run("run", "collapse", "--profile", "smoke", "--scheduler", f"tcp://127.0.0.1:{port}",
+                "--out", str(tmp_path / "out"))
+        took = time.perf_counter() - t0
+    _one_line(r, f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers (connection refused)")
+    assert took < 25 and not (tmp_path / "out").exists()
+
+
+def test_unwritable_run_cache_is_refused_before_training(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    monkeypatch.setenv("UWM_RUNS", str(blocker / "runs"))
+    r = run("run", "collapse", "--profile", "smoke", "--out", str(tmp_path / "out"))
+    _one_line(r, f"run cache {blocker / 'runs'} (set by UWM_RUNS) is not writable: not a directory")
+    assert "trained" not in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_directory_in_place_of_a_data_file(tmp_path):
+    (tmp_path / "collapse.json").mkdir()
+    r = run("check-data", "--data", str(tmp_path))
+    assert r.returncode == 2
+    assert "collapse.json is a directory, not a file" in r.stderr and "is missing" not in r.stderr.split("collapse")[1][:30]
+
+
+def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path):
+    """A killed atomic write leaves .NAME.XXXX.tmp; the next `run` removes old ones, not fresh ones."""
+    out, cache = tmp_path / "out", tmp_path / "runs"
+    (cache / "some-run").mkdir(parents=True)
+    out.mkdir()
+    old = [out / ".invariants.json.abc123.tmp", cache / "some-run" / ".model.pt.xyz.tmp"]
+    fresh = out / ".invariants.json.fresh.tmp"  # may be another process's write in progress
+    for p in (*old, fresh):
+        p.write_text("partial")
+    for p in old:
+        os.utime(p, (0, 0))
+    env = {**os.environ, "TQDM_DISABLE": "1", "UWM_RUNS": str(cache), "OMP_NUM_THREADS": "1"}
+    r = subprocess.run([sys.executable, "-m", "uwm", "run", "invariants", "--profile", "smoke", "--out", str(out)],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert not any(p.exists() for p in old) and fresh.exists()
+    assert all(f"removed {p}, left by a killed write" in r.stderr for p in old)
+
+
+def test_check_data_profile_option(tmp_path):
+    import shutil
+
+    from uwm import paths
+
+    for f in paths.DATA.glob("*.json"):
+        shutil.copy(f, tmp_path / f.name)
+    assert run("check-data", "--data", str(tmp_path)).returncode == 0
+    r = run("check-data", "--data", str(tmp_path), "--profile", "smoke")
+    assert r.returncode == 2 and "is a paper-profile file in a smoke-profile data folder" in r.stderr

@@ -6,9 +6,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
+import socket
 import sys
+import tempfile
 from pathlib import Path
+from urllib.parse import urlsplit
+
+log = logging.getLogger("uwm")
+
+SCHEDULER_TIMEOUT_S = 3.0
+"""How long `--scheduler` may take to accept a TCP connection before the run is refused."""
 
 
 class UsageError(Exception):
@@ -20,15 +29,65 @@ def _writable_dir(path: str) -> Path:
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise UsageError(f"cannot create output folder {path}: {e.strerror.lower()}")
+        raise UsageError(f"--out {path}: cannot create the output folder: {(e.strerror or type(e).__name__).lower()}")
     if not os.access(p, os.W_OK):
-        raise UsageError(f"output folder {path} is not writable")
+        raise UsageError(f"--out {path}: the output folder is not writable")
     return p
+
+
+def _at_least_one(option: str, value: int) -> None:
+    if value < 1:
+        raise UsageError(f"{option} must be at least 1, got {value}")
+
+
+def _check_seeds(seeds) -> None:
+    for s in seeds or ():
+        if not 0 <= s < 2**32:
+            raise UsageError(f"--seeds must be integers from 0 to 2**32 - 1, got {s}")
+    if seeds and len(set(seeds)) < len(seeds):
+        repeated = next(s for s in seeds if seeds.count(s) > 1)
+        raise UsageError(f"--seeds lists {repeated} more than once")
+
+
+def _probe_scheduler(address: str) -> None:
+    """Refuse an address nothing answers on, before anything is created or trained."""
+    parts = urlsplit(address)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme != "tcp" or not parts.hostname or port is None:
+        raise UsageError(f"--scheduler must look like tcp://HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((parts.hostname, port), timeout=SCHEDULER_TIMEOUT_S).close()
+    except OSError as e:
+        why = (f"no answer within {SCHEDULER_TIMEOUT_S:.0f} s" if isinstance(e, TimeoutError)
+               else (e.strerror or type(e).__name__).lower())
+        raise UsageError(f"--scheduler {address}: no Dask scheduler answers ({why}); "
+                         "start one with `dask scheduler` or leave the option out")
+
+
+def _writable_cache() -> Path:
+    """The run cache ($UWM_RUNS or runs/), created and write-tested before any run trains."""
+    from . import provenance, train
+
+    cache = train.cache_dir()
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=cache):
+            pass
+    except OSError as e:
+        raise UsageError(f"run cache {cache} (set by UWM_RUNS) is not writable: "
+                         f"{(e.strerror or type(e).__name__).lower()}")
+    for p in provenance.remove_stale_tmp(cache, depth=1):
+        log.warning("removed %s, left by a killed write", p)
+    return cache
 
 
 def _cmd_train(args) -> int:
     from . import train
 
+    _at_least_one("--threads", args.threads)
     try:
         cfg = train.TrainConfig(model=args.model, target=args.target, regulariser=args.regulariser,
                                 steps=args.steps, batch=args.batch,
@@ -59,14 +118,20 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from . import experiments
+    from . import experiments, provenance
 
     if args.experiment != "all" and args.experiment not in experiments.REGISTRY:
         raise UsageError(f"unknown experiment {args.experiment!r}; known: "
                          f"{', '.join(experiments.REGISTRY)} (or all)")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
+    _at_least_one("--jobs", args.jobs)
+    _check_seeds(args.seeds)
+    if args.scheduler:
+        _probe_scheduler(args.scheduler)
+    if args.experiment == "all" or experiments.REGISTRY[args.experiment].trains:
+        _writable_cache()
     out = _writable_dir(args.out)
+    for p in provenance.remove_stale_tmp(out):
+        log.warning("removed %s, left by a killed write", p)
     if args.experiment == "all":
         path = experiments.run_all(args.profile, args.seeds, out, jobs=args.jobs,
                                    scheduler=args.scheduler)
@@ -84,13 +149,16 @@ def _cmd_run(args) -> int:
 def _cmd_check_data(args) -> int:
     from . import datafile, experiments
 
+    if not Path(args.data).is_dir():
+        raise UsageError(f"--data {args.data} is not a folder")
     problems = []
     for name in experiments.REGISTRY:
         try:
-            experiments.load(name, args.data)
+            experiments.load(name, args.data, profile=args.profile)
         except datafile.DataFileError as e:
             problems.append(str(e))
-    problems += datafile.check_all(args.data, datafile.REFERENCE_FILES)
+    optional = [n for n in datafile.OPTIONAL_FILES if os.path.lexists(Path(args.data) / f"{n}.json")]
+    problems += datafile.check_all(args.data, (*datafile.REFERENCE_FILES, *optional))
     for p in problems:
         print(p, file=sys.stderr)
     return 2 if problems else 0
@@ -106,6 +174,7 @@ def _cmd_audit(args) -> int:
 def _cmd_bench(args) -> int:
     from . import bench
 
+    _at_least_one("--repeats", args.repeats)
     return bench.main(out_dir=args.out, repeats=args.repeats)
 
 
@@ -145,6 +214,9 @@ def parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("check-data", help="validate every data file; one sentence per problem")
     c.add_argument("--data", default="data", help="data folder (default data)")
+    c.add_argument("--profile", choices=["paper", "smoke"], default=None,
+                   help="the profile every file must have (default: paper for the committed data/, "
+                   "or $PROFILE; any elsewhere)")
     c.set_defaults(func=_cmd_check_data)
 
     a = sub.add_parser("audit", help="the claim audit: paper vs our data, claim by claim")
@@ -162,6 +234,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
     p = parser()
     args = p.parse_args(argv)
     try:

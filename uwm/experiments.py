@@ -188,6 +188,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     return path
 
 
-def load(name: str, data_dir=paths.DATA) -> dict:
-    """The data file of experiment `name`, validated (one-sentence DataFileError otherwise)."""
-    return datafile.load(name, data_dir, required=required(name))
+def load(name: str, data_dir=paths.DATA, profile: str | None = None) -> dict:
+    """The data file of experiment `name`, validated against its schema (`uwm.schemas`) and,
+    when given, `profile` (one-sentence DataFileError otherwise)."""
+    return datafile.load(name, data_dir, required=required(name), profile=profile)

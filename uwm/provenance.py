@@ -162,6 +162,29 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return path
 
 
+STALE_TMP_AGE_S = 300
+"""A temp file of `atomic_write_bytes` older than this was left by a killed write (a live one
+exists for milliseconds), so `remove_stale_tmp` may delete it."""
+
+
+def remove_stale_tmp(folder: str | os.PathLike, depth: int = 0, min_age_s: float = STALE_TMP_AGE_S) -> list[Path]:
+    """Delete the hidden `.NAME.*.tmp` files that killed atomic writes left in `folder` (and
+    `depth` levels of subfolders); returns what was removed. Younger files may belong to a
+    write in progress in another process and are kept."""
+    import time
+
+    folder = Path(folder)
+    pattern = "/".join(["*"] * depth + [".*.tmp"])
+    removed = []
+    now = time.time()
+    for p in folder.glob(pattern):
+        with contextlib.suppress(OSError):
+            if p.is_file() and not p.is_symlink() and now - p.stat().st_mtime > min_age_s:
+                p.unlink()
+                removed.append(p)
+    return removed
+
+
 def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
     """Atomic text write (no newline translation: the bytes are exactly `text`)."""
     return atomic_write_bytes(path, text.encode(encoding))
