@@ -52,9 +52,16 @@ class DataFileError(Exception):
 
 def display_path(path: Path) -> str:
     """`path` relative to the repo root when it lies inside it, else as given."""
+    # The file's own name is never resolved: a symlink (or a symlink loop) is shown as itself.
+    p = Path(os.path.abspath(path))
+    for root in (paths.ROOT, paths.ROOT.resolve()):
+        try:
+            return p.relative_to(os.path.abspath(root)).as_posix()
+        except ValueError:
+            pass
     try:
-        return Path(path).resolve().relative_to(paths.ROOT.resolve()).as_posix()
-    except (ValueError, OSError):
+        return (p.parent.resolve() / p.name).relative_to(paths.ROOT.resolve()).as_posix()
+    except (ValueError, OSError, RuntimeError):
         return str(path)
 
 
