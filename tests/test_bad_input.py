@@ -165,6 +165,8 @@ CASES = [
      "data/blind_rollout.json lacks `rows[4].retrieval.5`, which the other seeds of lstm_mlp carry"),
     ("a parameter count as a string", edit("context_probe", _set(["rows", 2, "parameters"], "2048")),
      "data/context_probe.json has the string '2048' at `rows[2].parameters`, which is neither"),
+    ("a horizon listed that no row has", edit("blind_rollout", lambda o: o["horizons"].append(99)),
+     "data/blind_rollout.json has no horizon 99 in `rows[0].teacher_r2`, though `horizons` lists it"),
     ("nested 100 000 deep", _nested, "data/invariants.json is nested too deeply to be a data file"),
     ("NaN in the cost file runs.json", _runs_nan, "data/runs.json has the non-finite number NaN at `summary.wall_time_s`"),
     ("the reference numbers with a string mean", edit("paper_reported", _set(["rows", 3, "mean"], "0.9")),

@@ -265,6 +265,25 @@ GROUPS: dict[str, tuple] = {
 }
 
 
+AXES: dict[str, tuple] = {
+    # name: ((list, per-horizon dict keys, the top-level list of horizons they must cover), ...)
+    "blind_rollout": (("rows", ("teacher_r2", "blind_r2", "delta_r2"), "horizons"),
+                      ("rows", ("retrieval", "retrieval_no_predictor"), "retrieval_horizons")),
+}
+
+
+def _axis_problem(name: str, data: dict) -> str | None:
+    for field, keys, axis in AXES.get(name, ()):
+        want = [str(k) for k in data.get(axis) or []]
+        for i, r in enumerate(data.get(field) or []):
+            for key in keys:
+                have = r.get(key)
+                missing = [k for k in want if isinstance(have, dict) and k not in have]
+                if missing:
+                    return f"has no horizon {missing[0]} in `{field}[{i}].{key}`, though `{axis}` lists it"
+    return None
+
+
 def _keys(x, prefix="") -> set:
     """Every key path of a row's nested objects ("conditions.correct.accuracy", ...)."""
     if not isinstance(x, dict):
@@ -320,7 +339,7 @@ def consistency_problem(name: str, data: dict) -> str | None:
                 if lack:
                     return (f"lacks `{field}[{i}].{lack[0]}`, which the other seeds of "
                             f"{_show(key)} carry")
-    return None
+    return _axis_problem(name, data)
 
 
 def profile_problem(data: dict, expected: str | None) -> str | None:
