@@ -71,11 +71,19 @@ def test_check_data_names_missing_file(tmp_path):
 
 
 # ------------------------------------------------------------------ bad input found by a new user (issue 15)
+# In-process (cli.main), as fast as the subprocess tests above are slow; same code path.
 
-def _one_line(r, needle):
-    assert r.returncode == 2, r.stderr
-    assert needle in r.stderr and "Traceback" not in r.stderr, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+def _main(capsys, *args):
+    from uwm import cli
+
+    code = cli.main(list(args))
+    return code, capsys.readouterr().err
+
+
+def _one_line(code, err, needle):
+    assert code == 2, err
+    assert needle in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1, err
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -87,42 +95,42 @@ def _one_line(r, needle):
     (["run", "collapse", "--profile", "smoke", "--scheduler", "localhost:8786"],
      "--scheduler must look like tcp://HOST:PORT, got 'localhost:8786'"),
 ])
-def test_bad_option_names_the_option(tmp_path, args, needle):
+def test_bad_option_names_the_option(tmp_path, capsys, args, needle):
     out = tmp_path / "out"
-    r = run(*args, "--out", str(out))
-    _one_line(r, needle)
+    _one_line(*_main(capsys, *args, "--out", str(out)), needle)
     assert not out.exists()
 
 
-def test_dead_scheduler_is_refused_fast_before_anything_is_created(tmp_path):
+def test_dead_scheduler_is_refused_fast_before_anything_is_created(tmp_path, capsys):
     import socket
     import time
 
-    with socket.socket() as s:  # a port nothing listens on: bind, never listen
+    with socket.socket() as s:  # a port nothing listens on: bound, never listening
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
         t0 = time.perf_counter()
-        r = run("run", "collapse", "--profile", "smoke", "--scheduler", f"tcp://127.0.0.1:{port}",
-                "--out", str(tmp_path / "out"))
+        code, err = _main(capsys, "run", "collapse", "--profile", "smoke", "--scheduler", f"tcp://127.0.0.1:{port}",
+                          "--out", str(tmp_path / "out"))
         took = time.perf_counter() - t0
-    _one_line(r, f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers (connection refused)")
-    assert took < 25 and not (tmp_path / "out").exists()
+    _one_line(code, err, f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers (connection refused)")
+    assert took < 10 and not (tmp_path / "out").exists()
 
 
-def test_unwritable_run_cache_is_refused_before_training(tmp_path, monkeypatch):
+def test_unwritable_run_cache_is_refused_before_training(tmp_path, capsys, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     monkeypatch.setenv("UWM_RUNS", str(blocker / "runs"))
-    r = run("run", "collapse", "--profile", "smoke", "--out", str(tmp_path / "out"))
-    _one_line(r, f"run cache {blocker / 'runs'} (set by UWM_RUNS) is not writable: not a directory")
-    assert "trained" not in r.stderr and not (tmp_path / "out").exists()
+    code, err = _main(capsys, "run", "collapse", "--profile", "smoke", "--out", str(tmp_path / "out"))
+    _one_line(code, err, f"run cache {blocker / 'runs'} (set by UWM_RUNS) is not writable: not a directory")
+    assert "trained" not in err and not (tmp_path / "out").exists()
 
 
-def test_directory_in_place_of_a_data_file(tmp_path):
+def test_directory_in_place_of_a_data_file(tmp_path, capsys):
     (tmp_path / "collapse.json").mkdir()
-    r = run("check-data", "--data", str(tmp_path))
-    assert r.returncode == 2
-    assert "collapse.json is a directory, not a file" in r.stderr and "is missing" not in r.stderr.split("collapse")[1][:30]
+    code, err = _main(capsys, "check-data", "--data", str(tmp_path))
+    assert code == 2
+    line = next(ln for ln in err.splitlines() if "collapse.json" in ln)
+    assert "collapse.json is a directory, not a file" in line and "missing" not in line
 
 
 def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path):
@@ -144,13 +152,13 @@ def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path):
     assert all(f"removed {p}, left by a killed write" in r.stderr for p in old)
 
 
-def test_check_data_profile_option(tmp_path):
+def test_check_data_profile_option(tmp_path, capsys):
     import shutil
 
     from uwm import paths
 
     for f in paths.DATA.glob("*.json"):
         shutil.copy(f, tmp_path / f.name)
-    assert run("check-data", "--data", str(tmp_path)).returncode == 0
-    r = run("check-data", "--data", str(tmp_path), "--profile", "smoke")
-    assert r.returncode == 2 and "is a paper-profile file in a smoke-profile data folder" in r.stderr
+    assert _main(capsys, "check-data", "--data", str(tmp_path)) == (0, "")
+    code, err = _main(capsys, "check-data", "--data", str(tmp_path), "--profile", "smoke")
+    assert code == 2 and "is a paper-profile file in a smoke-profile data folder" in err

@@ -161,5 +161,9 @@ def test_theorem_panels(smoke):
     FigureCanvasAgg(fig).draw()
     fig = diagrams.orbit_figure(smoke["orbit"])
     assert isinstance(fig, Figure) and len(fig.axes) == 3
-    assert fig.axes[0].name == "3d"
+    # the Bloch ball is drawn in 2-D from diagrams.bloch_view (mplot3d's BLAS projection moved
+    # pixels between CPUs): its geodesic is the projected one
+    assert fig.axes[0].name == "rectilinear"
+    geo = diagrams.bloch_view(smoke["orbit"]["geodesic"]["bloch"])
+    assert any(np.array_equal(line.get_xydata(), geo) for line in fig.axes[0].lines)
     FigureCanvasAgg(fig).draw()
