@@ -600,11 +600,20 @@ def _ten_seed_commutator(files):
     from uwm import experiments
 
     f = copy.deepcopy(files)
-    rows = [r for r in f["action_binding"]["rows"] if r["protocol"] != "counterfactual"]
+    ab = f["action_binding"]
+    new = [s for s in experiments.REPORTING_SEEDS if s not in ab["seeds"]]
+    ab["seeds"] = list(experiments.REPORTING_SEEDS)
+    for key in ("rows", "indicator", "battery"):  # a valid 10-seed file: every 3-seed group on all ten
+        rows = ab.get(key, [])
+        for r in [r for r in rows if r["seed"] == 42]:
+            group = [q for q in rows if q.get("model") == r.get("model") and q.get("protocol") == r.get("protocol")]
+            if len(group) > 1:
+                rows += [{**copy.deepcopy(r), "seed": s} for s in new]
+    rows = [r for r in ab["rows"] if r["protocol"] != "counterfactual"]
     for s in experiments.REPORTING_SEEDS:
         rows.append({"model": "uwm", "protocol": "counterfactual", "seed": s, "h1_h0_ratio": 1.0,
                      "commutator_ratio": 0.0 if s in experiments.PAPER_SEEDS_3 else 0.6})
-    f["action_binding"]["rows"] = rows
+    ab["rows"] = rows
     return f
 
 

@@ -292,11 +292,9 @@ def test_protocol_labels_say_what_a_variant_changes():
 def test_table2_keeps_the_paper_comparison_all_models_elsewhere():
     data = action_binding()
     header, _ = figures.table2_indicator(data)
-    # a model on one seed has the same single-seed cells on both seed sets: one column
-    assert header == ["condition"] + [f"{m} ({which})" for m in ("UWM-CF", "LSTM-CF")
-                                      for which in ("paper's 3 seeds", "all 3 seeds")] + [
-        "LSTM-CF (matched)", "UWM-TF (paper's 3 seeds)", "UWM-TF (all 3 seeds)"]
-    assert {r["seed"] for r in data["indicator"] if r["model"] == "lstm_cf_matched"} == {42}
+    # every model of the table on every seed (as compute writes it): each mean column twice
+    assert header == ["condition"] + [f"{m} ({which})" for m in ("UWM-CF", "LSTM-CF", "LSTM-CF (matched)", "UWM-TF")
+                                      for which in ("paper's 3 seeds", "all 3 seeds")]
     _, rows = figures.table_indicator_all(data)
     assert len(rows) == len({r["model"] for r in data["indicator"]})
     assert rows[-1][1] == "3" and "±" in rows[-1][2]  # uwm_teacher_small_h1: every seed

@@ -144,6 +144,7 @@ def paper_vs_all(paper_seeds=experiments.PAPER_SEEDS_3, keep: int = 1):
                 for o, r, p in zip(out, rows, both):
                     o += [p[j], r[j]] if double[j] else [r[j]]
             return head, out
+        table.paper_vs_all = True  # kept by functools.wraps through the value guard
         return table
     return wrap
 

@@ -8,6 +8,8 @@ the audit (``uwm.audit``), not here.
 """
 from __future__ import annotations
 
+import inspect
+
 import math
 
 import numpy as np
@@ -138,7 +140,7 @@ def caption(name: str, data: dict) -> str:
                                           steps=(data.get("config") or {}).get("n_steps", "the"))
     if "mean ± std" in text:
         text += " In brackets: the 95 % bootstrap interval of the mean over seeds."
-    if getattr(getattr(F, name, None), "__wrapped__", None) is not None:  # a `figures.paper_vs_all` table
+    if getattr(getattr(F, name, None), "paper_vs_all", False):  # a `figures.paper_vs_all` table
         text += " Each value column on the paper's seeds, then on all seeds of the data."
     return text
 
@@ -446,7 +448,7 @@ def ablations_tuning(data: dict) -> str:
 
 
 def ablations_supervised(data: dict) -> str:
-    _, rows = F.table_s3_supervised_control.__wrapped__(data)  # all seeds only: the prose is not paper-matched
+    _, rows = inspect.unwrap(F.table_s3_supervised_control)(data)  # all seeds only: not paper-matched
     return _bullets(f"{cfg}: correct {c}, wrong {w}, correct − wrong {d}." for cfg, _, c, w, d in rows) \
         or "The data hold no supervised control."
 
