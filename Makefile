@@ -16,7 +16,8 @@ DATA := data
 FIGURES := figures
 BUILD := build
 
-EXPERIMENTS := theorem invariants collapse context_probe blind_rollout action_binding ablations
+EXPERIMENTS := theorem invariants collapse context_probe blind_rollout action_binding ablations \
+	lstm_tuning protocol_validation multiverse
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 EXECUTED := $(NOTEBOOKS:notebooks/%=$(BUILD)/executed/%)
 SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
@@ -24,15 +25,17 @@ SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
 LIB := $(wildcard uwm/*.py)
 
 # Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
-# values from paper_reported; 07 audits them all and writes the cost block from bench and runs.
+# values from paper_reported; 02 also draws the vector-protocol search; 07 maps the multiverse
+# (and audits every claim in it); 08 audits them all and writes the cost block from bench and runs.
 data_00 := theorem
 data_01 := invariants
-data_02 := collapse
-data_03 := context_probe paper_reported
+data_02 := collapse lstm_tuning
+data_03 := context_probe paper_reported multiverse
 data_04 := blind_rollout
 data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(EXPERIMENTS) paper_reported bench runs
+data_07 := $(EXPERIMENTS) paper_reported
+data_08 := $(EXPERIMENTS) paper_reported bench runs
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 
@@ -131,9 +134,11 @@ $(BUILD)/smoke/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D) $(BUILD)/smoke/data $(BUILD)/smoke/figures
 	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(RUN_NOTEBOOK) $< $@ --figures $(BUILD)/smoke/figures $(SMOKE_PARAMS)
 
-# The audit reads the smoke data of 00-06, plus the committed paper numbers.
-SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_%,$(SMOKE))
+# The multiverse (07) and the audit (08) read the smoke data of 00-06, plus the committed paper
+# numbers; the audit also reads the multiverse.
+SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_% $(BUILD)/smoke/executed/08_%,$(SMOKE))
 $(SMOKE_AUDIT): $(filter-out $(SMOKE_AUDIT),$(SMOKE)) $(BUILD)/smoke/data/paper_reported.json
+$(filter %/08_claim_audit.ipynb,$(SMOKE)): $(filter %/07_multiverse.ipynb,$(SMOKE))
 
 $(BUILD)/smoke/data/paper_reported.json: $(DATA)/paper_reported.json
 	@mkdir -p $(@D)

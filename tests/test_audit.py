@@ -476,7 +476,7 @@ def test_update_readme_rewrites_only_between_the_markers(tmp_path, paper_claims)
     assert new.split(end)[1] == README.split(end)[1]
     inside = new.split(start)[1].split(end)[0]
     assert "old generated text" not in inside and audit.results_markdown(paper_claims, rules=False) in inside
-    # compact: the rules live in figures/claims.md and notebook 07, not in the README
+    # compact: the rules live in figures/claims.md and notebook 08, not in the README
     assert "| rule |" not in inside and "figures/claims.md" in inside
     assert all(c["rule"] not in inside for c in paper_claims if len(c["rule"]) > 40)
     assert "| rule |" in audit.results_markdown(paper_claims)
@@ -684,3 +684,26 @@ def test_the_audit_with_stability_is_fast():
     t0 = time.perf_counter()
     audit.claims(paths.DATA)
     assert time.perf_counter() - t0 < 20
+
+
+def test_holds_in_applies_each_rule_in_every_universe(tmp_path):
+    """A universe that replaces action_binding by commuting generators: the commutator claim
+    holds in the default universe only; a claim whose evidence the multiverse never recomputes
+    (the theorem) is not mapped."""
+    files = paper_like()
+    sub = {k: v for k, v in copy.deepcopy(files["action_binding"]).items()
+           if k not in ("experiment", "profile", "provenance")}
+    for r in sub["rows"]:
+        r["commutator_ratio"] = 0.0
+    for r in sub["battery"]:
+        r["commutator_ratio"] = 0.0
+    files["multiverse"] = _file("multiverse", seeds=S3, config={}, default={"filter_tying": "none"},
+                                universes=[{"label": "filter_tying=h0", "choices": {"filter_tying": "h0"},
+                                            "differs": {"filter_tying": "h0"}, "data": {"action_binding": sub}}])
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "d", files))}
+    h = cl["commutator"]["holds_in"]
+    assert (h["reproduced"], h["tried"]) == (1, 2)
+    assert [u["verdict"] for u in h["universes"]] == ["reproduced", "not reproduced"]
+    assert h["universes"][1]["values"] == [0.0, 0.0, 0.0]
+    assert cl["theorem"]["holds_in"] is None and cl["ladder-7"]["holds_in"]["tried"] == 2
+    assert "1 of 2" in audit.markdown([cl["commutator"]])

@@ -155,7 +155,7 @@ def _claim(id, claim, notebook, evidence=(), paper=(), supports=(), note=""):
 
 
 def _rung(id, claim, supports, paper=(), evidence=(), check=None, note=""):
-    REGISTRY[id] = Claim(id, claim, "07_claim_audit", tuple(evidence), tuple(paper), check,
+    REGISTRY[id] = Claim(id, claim, "08_claim_audit", tuple(evidence), tuple(paper), check,
                          tuple(supports), note)
 
 
@@ -1450,7 +1450,88 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     seeds = SeedSubsets(data_dir, P, cache, done)
     for cid in done:
         done[cid].update(seeds.fields(cid))
+    worlds = Universes(data_dir, P, cache, seeds)
+    for cid in done:
+        done[cid]["holds_in"] = worlds.holds_in(cid)
     return [done[i] for i in wanted if i in done]
+
+
+# =============================================================================== verdicts across universes
+
+class Universes:
+    """Each claim's rule applied, unchanged, in every universe of `data/multiverse.json`.
+
+    A universe replaces the evidence files of the experiments it recomputed (03–06) by its own
+    payloads and keeps the others, all restricted to the multiverse's seeds (the paper's); the
+    default universe is the committed data on those seeds. A claim none of whose evidence the
+    multiverse recomputes is not mapped (`holds_in` None): the same data in every universe would
+    only repeat one verdict. A rung is derived in each universe from its supporting claims."""
+
+    def __init__(self, data_dir, P: Paper, cache: dict, seeds: "SeedSubsets"):
+        self.data_dir, self.P, self.cache, self.seeds = data_dir, P, cache, seeds
+        try:
+            self.mv = datafile.load("multiverse", data_dir)
+        except datafile.DataFileError:
+            self.mv = None
+        self._memo: dict = {}
+
+    def worlds(self) -> list[tuple[str, dict, dict | None]]:
+        mv = self.mv
+        return [("default", mv["default"], None)] + [(u["label"], u["choices"], u["data"]) for u in mv["universes"]]
+
+    def mapped(self, cid: str) -> bool:
+        c = REGISTRY[cid]
+        if c.is_rung:
+            return any(self.mapped(s) for s in c.supports)
+        redone = set(self.mv["universes"][0]["data"]) if self.mv["universes"] else set()
+        return bool(set(c.evidence) & redone)
+
+    def _files(self, c: Claim, data: dict | None) -> dict | None:
+        files, problems, _ = _load_evidence(c, self.data_dir, self.cache)
+        if problems:
+            return None
+        keep = frozenset(self.mv["seeds"])
+        out = {}
+        for n, f in files.items():
+            if data is not None and n in data:
+                out[n] = {"experiment": n, "profile": self.mv["profile"], "provenance": self.mv["provenance"], **data[n]}
+            else:
+                out[n] = ustats.restrict(f, ustats.file_seeds(f), keep)
+        return out
+
+    def finding(self, cid: str, i: int) -> Finding:
+        key = (cid, i)
+        if key not in self._memo:
+            c = REGISTRY[cid]
+            _, _, data = self.worlds()[i]
+            if c.is_rung:
+                parts = [self.finding(s, i).verdict for s in c.supports]
+                if c.rule is not None:
+                    parts.insert(0, self.seeds._own_check(c))
+                v = NO_DATA if NO_DATA in parts else _combine(parts)
+                self._memo[key] = Finding(v, "", "derived from " + ", ".join(c.supports))
+            else:
+                files = self._files(c, data)
+                self._memo[key] = Finding(NO_DATA, "—", "no data") if files is None else _apply_rule(c, files, self.P)
+        return self._memo[key]
+
+    def holds_in(self, cid: str) -> dict | None:
+        """{"reproduced": n, "tried": m, "universes": [...]}: each universe's verdict and, where
+        the claim has a headline statistic, its per-seed values and mean there."""
+        if self.mv is None or not self.mapped(cid):
+            return None
+        head = (self.seeds.done[cid].get("interval") or {}).get("paper_id")
+        rows = []
+        for i, (label, choices, _) in enumerate(self.worlds()):
+            f = self.finding(cid, i)
+            row = {"label": label, "choices": choices, "verdict": f.verdict}
+            x = next((x for x in f.comparison if x.get("paper_id") == head), None) if head else None
+            if x is not None and x.get("values"):
+                vals = [float(v) for v in x["values"]]
+                row.update(statistic=x["quantity"], values=vals, mean=sum(vals) / len(vals))
+            rows.append(row)
+        return {"reproduced": sum(r["verdict"] == REPRODUCED for r in rows), "tried": len(rows),
+                "seeds": list(self.mv["seeds"]), "universes": rows}
 
 
 # =============================================================================== verdicts on seed subsets
@@ -1769,7 +1850,7 @@ def section(notebook: str, data_dir="data") -> str:
     if notebook not in NOTEBOOK_CLAIMS:
         raise ValueError(f"unknown notebook {notebook!r}; known: {', '.join(NOTEBOOK_CLAIMS)}")
     cl = claims(data_dir, ids=NOTEBOOK_CLAIMS[notebook])
-    return (f"**Claim audit** (rules and every claim: notebook 07). {summary_line(cl)}\n\n" + markdown(cl))
+    return (f"**Claim audit** (rules and every claim: notebook 08). {summary_line(cl)}\n\n" + markdown(cl))
 
 
 def rung_markdown(claims: list[dict], rung: str) -> str:
@@ -1811,8 +1892,8 @@ def results_markdown(claims: list[dict], reference_dir=None, rules: bool = True)
     """`figures/claims.md` (rules: True) and the README results section (rules: False, a compact
     table pointing to the rules): intro line, claims table, ledger."""
     where = "" if rules else ("The rule behind each verdict is in [`figures/claims.md`](figures/claims.md) "
-                              "and [notebook 07](notebooks/executed/07_claim_audit.ipynb). ")
-    return ("Generated by `notebooks/07_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
+                              "and [notebook 08](notebooks/executed/08_claim_audit.ipynb). ")
+    return ("Generated by `notebooks/08_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
             "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + " " + where
             + "\n\n" + markdown(claims, rules=rules) + "\n" + robustness_markdown(claims) + "\n"
             + ledger_markdown(reference_dir))

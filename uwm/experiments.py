@@ -249,6 +249,12 @@ def validation_configs(name: str, profile: str, data_dir) -> list:
     return module.all_configs(prof, data)
 
 
+def load_optional(name: str, data_dir=paths.DATA) -> dict | None:
+    """`load`, or None when the file does not exist yet (a later notebook computes it); a file
+    that exists but is bad still raises."""
+    return load(name, data_dir) if (Path(data_dir) / f"{name}.json").exists() else None
+
+
 def load(name: str, data_dir=paths.DATA, profile: str | None = None) -> dict:
     """The data file of experiment `name`, validated against its schema (`uwm.schemas`) and,
     when given, `profile` (one-sentence DataFileError otherwise)."""

@@ -1288,6 +1288,161 @@ def fig_s3_ablations(data: dict) -> Figure:
     return fig
 
 
+
+# ============================================================================ 02 LSTM tuning (Optuna)
+
+def _trial_label(t: dict) -> str:
+    r = t["recipe"]
+    reg = {"ema_only": "none", "ema_vicreg": "VICReg", "ema_barlow": "Barlow"}.get(r["regulariser"], r["regulariser"])
+    if r["regulariser"] != "ema_only":
+        reg += f" on {r['reg_on']} ×{numbers.fmt(r['reg_weight'], 2)}"
+    return reg
+
+
+def fig_lstm_tuning(data: dict) -> Figure:
+    """The vector-protocol search: A, every trial's objective in trial order with the running
+    best (trial 0 is the authors' recipe); B, the fANOVA importance of each searched parameter."""
+    fig, (a, b) = _figure(6.6, 2.4, 1, 2, width_ratios=[1.5, 1])
+    trials = sorted(data["trials"], key=lambda t: t["number"])
+    n = [t["number"] for t in trials]
+    v = np.array([t["value"] for t in trials], float)
+    a.scatter(n, v, s=10, color=color("lstm"), zorder=3, label="trial")
+    a.step(n, np.maximum.accumulate(v), where="post", color="black", lw=0.8, label="best so far")
+    a.scatter([n[0]], [v[0]], s=30, facecolors="none", edgecolors="#B2182B", lw=0.9, zorder=4,
+              label="authors' recipe (trial 0)")
+    best = data["chosen"]["trial"]
+    a.annotate(f"chosen: trial {best}", (best, data["chosen"]["objective"]), xytext=(4, -10),
+               textcoords="offset points", fontsize=6)
+    a.set_xlabel("trial")
+    a.set_ylabel("objective: probe R² (collapsed = 0)")
+    a.set_ylim(min(-0.05, float(v.min()) - 0.05), 1.02)
+    a.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5)
+    _panel(a, "A", f"optimisation history, validation seeds {', '.join(map(str, data['validation_seeds']))}")
+    imp = data.get("importances") or {}
+    if "unavailable" in imp or not imp:
+        b.text(0.5, 0.5, "importances unavailable\n(too few trials)", ha="center", va="center",
+               transform=b.transAxes, fontsize=6)
+        b.set_axis_off()
+    else:
+        names = sorted(imp, key=imp.get)
+        b.barh(range(len(names)), [imp[k] for k in names], color=color("lstm"), alpha=0.6)
+        b.set_yticks(range(len(names)))
+        b.set_yticklabels(names, fontsize=5.5)
+        b.set_xlabel("fANOVA importance")
+    _panel(b, "B", "what the objective depends on")
+    return fig
+
+
+def table_lstm_tuning(data: dict):
+    """Every trial of the search: its recipe, objective and collapsed validation seeds."""
+    header = ["trial", "lr", "warm-up", "τ", "τ schedule", "loss", "anti-collapse", "LayerNorm",
+              "act.", "weight decay", "clip", "objective", "collapsed seeds"]
+    rows = []
+    for t in sorted(data["trials"], key=lambda t: -t["value"]):
+        r = t["recipe"]
+        chosen = " (chosen)" if t["number"] == data["chosen"]["trial"] else ""
+        authors = " (authors')" if t["number"] == 0 else ""
+        rows.append([f"{t['number']}{chosen}{authors}", _sci(r["lr"], 2), str(r["warmup"]), str(r["tau"]),
+                     r["tau_schedule"], "L2-normalised" if r["loss_norm"] == "l2" else "raw", _trial_label(t),
+                     "yes" if r["head_norm"] == "layernorm" else "no", r["head_act"].upper(),
+                     _sci(r["weight_decay"], 0) if r["weight_decay"] else "0",
+                     str(r["grad_clip"]) if r["grad_clip"] else "none", numbers.fmt(t["value"]),
+                     f"{sum(bool(q['collapsed']) for q in t['per_seed'])} of {len(t['per_seed'])}"])
+    return header, rows
+
+
+# ============================================================================ 07 multiverse
+
+def table_protocol_validation(data: dict):
+    """The filter-tying validation: per reading, the probe R² and rank on each validation seed."""
+    seeds = data["validation_seeds"]
+    header = ["filter tying"] + [f"R² (seed {s})" for s in seeds] + ["mean (collapsed = 0)", "effective rank", "default"]
+    rows = []
+    for tying, score in data["scores"].items():
+        rs = {r["seed"]: r for r in data["rows"] if r["filter_tying"] == tying}
+        rows.append([tying] + [numbers.fmt(rs[s]["probe_r2"]) for s in seeds] + [
+            numbers.fmt(score), _pm([rs[s]["effective_rank"] for s in seeds], 2),
+            "yes" if tying == data["chosen"]["filter_tying"] else ""])
+    return header, rows
+
+
+AXIS_LABELS = {"obs_phase": "phase", "filter_tying": "tying", "probe": "probe", "readout": "readout",
+               "vector_protocol": "vector", "teacher_fed": "TF fed"}
+
+
+def multiverse_claims(claims: list[dict]) -> list[dict]:
+    """The claims the multiverse maps and that have a statistic in every universe."""
+    return [c for c in claims if c.get("holds_in") and all("mean" in u for u in c["holds_in"]["universes"])]
+
+
+VERDICT_COLORS = {"reproduced": "#1B7837", "partly": "#E08214", "not reproduced": "#B2182B"}
+
+
+def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
+    """Specification curves: for each mapped claim, its statistic in every universe (mean and
+    the per-seed points), universes sorted by the mean, the default universe ringed, the paper's
+    value as a dashed line, the point's colour the universe's verdict; below each curve an
+    indicator panel marks the choices in which the universe departs from the default."""
+    cs = multiverse_claims(claims)
+    ncol = 2
+    nrow = max(1, math.ceil(len(cs) / ncol))
+    fig = Figure(figsize=(6.8, 2.0 * nrow), layout="constrained")
+    outer = fig.add_gridspec(nrow, ncol)
+    axes_names = list(AXIS_LABELS)
+    for i, c in enumerate(cs):
+        inner = outer[i // ncol, i % ncol].subgridspec(2, 1, height_ratios=[2.2, 1], hspace=0.05)
+        top, bottom = fig.add_subplot(inner[0]), fig.add_subplot(inner[1])
+        us = sorted(c["holds_in"]["universes"], key=lambda u: u["mean"])
+        default = next(u["choices"] for u in us if u["label"] == "default")
+        for x, u in enumerate(us):
+            col = VERDICT_COLORS.get(u["verdict"], "#777777")
+            top.scatter(np.full(len(u["values"]), x), u["values"], s=4, color=col, alpha=0.45, linewidths=0)
+            top.scatter([x], [u["mean"]], s=16, color=col, zorder=3)
+            if u["label"] == "default":
+                top.scatter([x], [u["mean"]], s=60, facecolors="none", edgecolors="black", lw=0.8, zorder=4)
+            for j, ax_name in enumerate(axes_names):
+                if u["choices"].get(ax_name) != default.get(ax_name):
+                    bottom.scatter([x], [j], s=9, marker="s", color="#333333")
+        ref = (c.get("interval") or {}).get("paper")
+        if ref is not None:
+            top.axhline(ref, color="#555555", ls="--", lw=0.7)
+        top.set_xticks([])
+        top.set_xlim(-0.6, len(us) - 0.4)
+        top.set_ylabel(_short(c["holds_in"]["universes"][0].get("statistic", "")), fontsize=5.5)
+        _panel(top, chr(ord("A") + i), f"{c['id']}: reproduced in {c['holds_in']['reproduced']} of {c['holds_in']['tried']}")
+        bottom.set_yticks(range(len(axes_names)))
+        bottom.set_yticklabels([AXIS_LABELS[a] for a in axes_names], fontsize=5)
+        bottom.set_ylim(-0.6, len(axes_names) - 0.4)
+        bottom.set_xlim(-0.6, len(us) - 0.4)
+        bottom.set_xticks(range(len(us)))
+        bottom.set_xticklabels([])
+        bottom.grid(axis="y", lw=0.3, color="#DDDDDD")
+    handles = [Line2D([], [], ls="", marker="o", color=v, ms=4) for v in VERDICT_COLORS.values()]
+    handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="black", ms=6), Line2D([], [], ls="--", color="#555555")]
+    fig.legend(handles, list(VERDICT_COLORS) + ["default universe", "paper's value"], loc="outside lower center",
+               ncol=5, fontsize=6)
+    return fig
+
+
+def _short(text: str, n: int = 28) -> str:
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
+def table_multiverse(claims: list[dict]):
+    """Every mapped claim in every universe: the verdict, the statistic's mean and its per-seed values."""
+    header = ["claim", "universe", "verdict", "statistic", "mean", "per seed"]
+    rows = []
+    for c in claims:
+        h = c.get("holds_in")
+        if not h:
+            continue
+        for u in h["universes"]:
+            rows.append([c["id"], u["label"], u["verdict"], u.get("statistic", "—"),
+                         numbers.fmt(u["mean"]) if "mean" in u else MISSING,
+                         ", ".join(numbers.fmt(v) for v in u.get("values", [])) or MISSING])
+    return header, rows
+
+
 # Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
 # one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
 schemas.guard_module(globals())

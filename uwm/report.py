@@ -468,5 +468,97 @@ def ablations_summary(data: dict) -> str:
                         "**Full-state probe.**", ablations_full_state(data)])
 
 
+
+# ----------------------------------------------------------------------------- 02: the LSTM search
+
+def lstm_tuning_summary(data: dict) -> str:
+    """What the search tried, what it chose, and against what."""
+    cfg, ch = data["config"], data["chosen"]
+    trials = data["trials"]
+    authors = next(t for t in trials if t["number"] == 0)
+    best = next(t for t in trials if t["number"] == ch["trial"])
+    collapsed = sum(all(q["collapsed"] for q in t["per_seed"]) for t in trials)
+    r = best["recipe"]
+    return _bullets([
+        f"Budget: {len(trials)} trials (TPE, {cfg['sampler']}); UWM-JEPA's settings were chosen from "
+        f"{cfg['uwm_settings_count']} that this package records trying.",
+        f"Objective, fixed before the search: {cfg['objective']}.",
+        f"The authors' recipe (trial 0) scores {numbers.fmt(authors['value'])}: collapsed on "
+        f"{sum(bool(q['collapsed']) for q in authors['per_seed'])} of {len(authors['per_seed'])} validation seeds. "
+        f"{collapsed} of {len(trials)} trials collapse on every validation seed.",
+        f"Best: trial {best['number']}, objective {numbers.fmt(best['value'])}: lr {F._sci(r['lr'], 2)}, "
+        f"warm-up {r['warmup']}, τ {r['tau']} ({r['tau_schedule']}), anti-collapse {F._trial_label(best)}, "
+        f"LayerNorm {'yes' if r['head_norm'] == 'layernorm' else 'no'}, {r['head_act'].upper()}, weight decay "
+        f"{r['weight_decay']}, clipping {r['grad_clip'] or 'none'}.",
+        f"Default vector protocol: **{ch['protocol']}** (the objective decides: tuned only if its best trial "
+        f"beats the authors' recipe). The other protocol is mapped in notebook 07."])
+
+
+
+def context_probe_protocols(data: dict, multiverse: dict | None) -> str:
+    """The context probe under both vector protocols, on the multiverse's seeds: the default
+    universe (this notebook's data) against the universe with the other vector protocol."""
+    if not multiverse:
+        return "The multiverse (`data/multiverse.json`) is not there yet: notebook 07 computes it."
+    other = next((u for u in multiverse["universes"] if set(u["differs"]) == {"vector_protocol"}), None)
+    if other is None or "context_probe" not in other["data"]:
+        return "The multiverse maps no other vector protocol."
+    seeds = multiverse["seeds"]
+    here = multiverse["default"]["vector_protocol"]
+    there = other["choices"]["vector_protocol"]
+    lines = []
+    for m in F._order(F._groups(data["rows"], "model")):
+        a = [r["probe_r2"] for r in data["rows"] if r["model"] == m and r["seed"] in seeds]
+        b = [r["probe_r2"] for r in other["data"]["context_probe"]["rows"] if r["model"] == m]
+        lines.append(f"{F.label(m)}: {here} {_pm(a)}, {there} {_pm(b)}")
+    return (f"Held-out probe R² on the seeds {', '.join(map(str, seeds))} under the **{here}** vector protocol "
+            f"(the default) and the **{there}** one (UWM-JEPA's runs are the same in both):\n\n" + _bullets(lines))
+
+
+# ----------------------------------------------------------------------------- 07: the multiverse
+
+def protocol_validation_summary(data: dict) -> str:
+    sc, ch = data["scores"], data["chosen"]
+    return _bullets([f"Rule, fixed before the runs: {data['config']['rule']}.",
+                     "Scores: " + ", ".join(f"{k} {numbers.fmt(v)}" for k, v in sc.items()) + ".",
+                     f"Default filter tying: **{ch['filter_tying']}**."])
+
+
+def multiverse_summary(claims: list[dict]) -> str:
+    """Per mapped claim: where it holds, the universe nearest the paper's value and whether that
+    universe is the default reading."""
+    out = []
+    for c in claims:
+        h = c.get("holds_in")
+        if not h:
+            continue
+        where = [u["label"] for u in h["universes"] if u["verdict"] == "reproduced"]
+        line = f"`{c['id']}`: reproduced in {h['reproduced']} of {h['tried']} universes"
+        line += f" ({_join(where)})" if where else ""
+        ref = (c.get("interval") or {}).get("paper")
+        stats = [u for u in h["universes"] if "mean" in u]
+        if ref is not None and stats:
+            near = min(stats, key=lambda u: abs(u["mean"] - ref))
+            line += (f"; nearest the paper's {numbers.fmt(ref)}: {near['label']} ({numbers.fmt(near['mean'])}"
+                     f"{', the default reading' if near['label'] == 'default' else ''})")
+        out.append(line + ".")
+    return _bullets(out) or "No claim is mapped: `data/multiverse.json` is absent."
+
+
+def default_changes(claims: list[dict]) -> str:
+    """The verdicts the validated defaults changed: each mapped claim in the default universe
+    against the universes that keep the previous default of one validated axis."""
+    out = []
+    for c in claims:
+        h = c.get("holds_in")
+        if not h:
+            continue
+        d = next(u for u in h["universes"] if u["label"] == "default")
+        for u in h["universes"]:
+            if u["label"] in ("vector_protocol=authors", "vector_protocol=tuned") and u["verdict"] != d["verdict"]:
+                out.append(f"`{c['id']}`: {u['verdict']} with {u['label']} → {d['verdict']} in the default universe")
+    return _bullets(out) or "No mapped verdict differs between the two vector protocols."
+
+
 # As in uwm.figures: text built from data refuses bad values instead of writing around them.
 schemas.guard_module(globals())

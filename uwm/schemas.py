@@ -144,6 +144,32 @@ SCHEMAS: dict[str, dict] = {
                                ["model", "seed", "blind_mean_r2", "blind_velocity_sign_accuracy"])),
         "config": obj({"n_eval": INT, "n_train": INT}),
     }, ["config", "supervised", "full_state"]),
+    "lstm_tuning": experiment({
+        "validation_seeds": SEEDS, "reporting_seeds": SEEDS,
+        "trials": rows(obj({"number": INT, "state": STR, "params": obj(), "value": NUM, "recipe": obj(),
+                            "per_seed": rows(obj({"seed": INT, **PROBE}, ["seed", "probe_r2"]))},
+                           ["number", "params", "value", "recipe", "per_seed"])),
+        "rows": rows(obj({"trial": INT, "seed": INT, **PROBE}, ["trial", "seed", "probe_r2"])),
+        "importances": obj(),
+        "chosen": obj({"protocol": {"enum": ["authors", "tuned"]}, "trial": INT, "overrides": obj(),
+                       "objective": NUM, "authors_objective": NUM},
+                      ["protocol", "trial", "overrides", "objective", "authors_objective"]),
+    }, ["config", "trials", "chosen", "validation_seeds", "reporting_seeds"]),
+    "protocol_validation": experiment({
+        "validation_seeds": SEEDS,
+        "rows": rows(obj({"filter_tying": STR, "seed": INT, **PROBE}, ["filter_tying", "seed", "probe_r2"])),
+        "scores": obj(values=NUM, min_props=1),
+        "chosen": obj({"filter_tying": {"enum": ["none", "h0", "unitary"]}, "score": NUM},
+                      ["filter_tying", "score"]),
+    }, ["config", "scores", "chosen", "validation_seeds"]),
+    "multiverse": {
+        "$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object",
+        "required": ["experiment", "profile", "provenance", "seeds", "default", "universes"],
+        "properties": {"experiment": STR, "profile": STR, "seeds": SEEDS, "config": obj(),
+                       "default": obj(), "universes": {"type": "array", "items": obj(
+                           {"label": STR, "choices": obj(), "differs": obj(min_props=1),
+                            "data": obj(values=obj())}, ["label", "choices", "differs", "data"])}},
+    },
     "paper_reported": {
         "type": "object",
         "properties": {"rows": rows(obj({"id": STR, "quantity": STR, "text": STR, "kind": STR,
@@ -259,6 +285,8 @@ GROUPS: dict[str, tuple] = {
     "action_binding": (("rows", ("model", "protocol"), _cf_first_seed(""), ("model", "protocol", "seed")),
                        ("indicator", ("model",), _cf_first_seed("uwm_"), ("model", "seed")),
                        ("battery", ("model",), _never, ("model", "seed"))),
+    "lstm_tuning": (("rows", ("trial",), _never, ("trial", "seed")),),
+    "protocol_validation": (("rows", ("filter_tying",), _never, ("filter_tying", "seed")),),
     "ablations": (("rows", ("hidden", "lr"), _never, ("hidden", "lr", "seed")),
                   ("supervised", ("hidden",), _never, ("hidden", "seed")),
                   ("full_state", ("model",), _never, ("model", "seed"))),
@@ -299,8 +327,22 @@ def _show(key: tuple) -> str:
     return " ".join(map(str, key)) if key else "the rows"
 
 
+def _universe_problem(data: dict) -> str | None:
+    """Each universe's payload of each experiment, checked as that experiment's own file."""
+    envelope = {k: data.get(k) for k in ("profile", "provenance")}
+    for i, u in enumerate(data.get("universes", [])):
+        for name, sub in u["data"].items():
+            full = {"experiment": name, **envelope, **sub}
+            problem = schema_problem(name, full) or consistency_problem(name, full)
+            if problem:
+                return f"in `universes[{i}].data.{name}` ({u['label']}): {problem}"
+    return None
+
+
 def consistency_problem(name: str, data: dict) -> str | None:
     """The first seed, duplicate or missing-key inconsistency of a schema-valid file, or None."""
+    if name == "multiverse":
+        return _universe_problem(data)
     if name not in GROUPS:
         return None
     seeds = data.get("seeds")

@@ -1,0 +1,94 @@
+"""The protocol axes: universes, how they reach a config, the validated defaults, the search."""
+from dataclasses import replace
+
+import pytest
+
+from uwm import experiments as ex
+from uwm import lstm_tuning, multiverse, protocols
+
+
+def test_a_universe_refuses_unknown_values():
+    with pytest.raises(ValueError, match="filter_tying"):
+        protocols.Universe(filter_tying="both")
+    with pytest.raises(ValueError, match="obs_phase"):
+        protocols.Universe(obs_phase=1)  # would observe the indicator's target step
+
+
+def test_universe_reaches_the_config():
+    prof = ex.get_profile("smoke")
+    u = protocols.Universe(obs_phase=2, filter_tying="unitary", teacher_fed="random")
+    with protocols.use(u):
+        teacher = ex.base_config(prof, model="uwm", target="teacher", seed=1)
+        cf = ex.base_config(prof, model="uwm", target="counterfactual", seed=1)
+        lstm = ex.base_config(prof, model="lstm", target="teacher", seed=1)
+    assert teacher.env.obs_phase == 2 and teacher.uwm.filter_tying == "unitary"
+    assert teacher.fed_actions == "random" and cf.fed_actions == "true"  # only the teacher target
+    assert lstm.env.obs_phase == 2 and lstm.vector == ex.train.TrainConfig().vector  # authors' recipe
+
+
+def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings(monkeypatch):
+    recipe = {"lr": 1e-3, "weight_decay": 1e-4, "regulariser": "ema_barlow", "head_norm": "layernorm"}
+    monkeypatch.setattr(protocols, "vector_recipe", lambda profile: recipe)
+    prof = ex.get_profile("smoke")
+    with protocols.use(protocols.Universe(vector_protocol="tuned")):
+        plain = ex.base_config(prof, model="lstm", target="teacher", seed=1)
+        table_s2 = ex.base_config(prof, model="lstm", target="counterfactual", seed=1, lr=3e-4)
+        passive = ex.base_config(prof, model="gru", target="passive", seed=1, weight_decay=0.0)
+        uwm = ex.base_config(prof, model="uwm", target="teacher", seed=1)
+    assert (plain.lr, plain.weight_decay, plain.regulariser, plain.vector.head_norm) == (1e-3, 1e-4, "ema_barlow", "layernorm")
+    assert table_s2.lr == 3e-4 and table_s2.regulariser == "ema_barlow"
+    assert passive.weight_decay == 0.0 and passive.vector.head_norm == "layernorm"
+    assert uwm.lr == ex.train.default_lr("uwm") and uwm.regulariser == "ema_only"  # no recipe for UWM
+
+
+def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():
+    default = protocols.Universe(vector_protocol="tuned")
+    worlds = multiverse.universes(default)
+    assert len(worlds) == len(set(worlds)) and default not in worlds
+    assert not any(w.protocol_rows for w in worlds)
+    for axis, values in protocols.AXES.items():
+        for v in values:
+            if v != getattr(default, axis):
+                assert replace(default, protocol_rows=False, **{axis: v}) in worlds
+    pairs = {(w.obs_phase, w.filter_tying) for w in worlds if set(w.differs(default)) <= {"obs_phase", "filter_tying"}}
+    assert pairs == {(p, t) for p in (0, 2) for t in ("none", "h0", "unitary")} - {(0, "none")}
+    assert all(set(w.differs(default)) <= {"obs_phase", "filter_tying"} or len(w.differs(default)) == 1 for w in worlds)
+
+
+def test_validation_never_runs_on_a_reporting_seed():
+    with pytest.raises(ValueError, match="validation seeds"):
+        lstm_tuning.compute("smoke", seeds=[42, 9001])
+    assert not set(ex.VALIDATION_SEEDS) & set(ex.REPORTING_SEEDS)
+    assert ex.REPORTING_SEEDS[:5] == ex.PAPER_SEEDS_5 and len(ex.REPORTING_SEEDS) >= 10
+
+
+def test_a_validation_experiment_cannot_ask_for_the_universe_it_decides(tmp_path, monkeypatch):
+    monkeypatch.setattr(protocols, "_validated", lambda name, profile: protocols.default(profile))
+    protocols.forget_defaults()
+    with protocols.data_dir(tmp_path):
+        with pytest.raises(RuntimeError, match="explicit universe"):
+            protocols.default("smoke")
+    protocols.forget_defaults()
+
+
+@pytest.mark.slow
+def test_the_search_is_a_function_of_its_history(tmp_path, monkeypatch):
+    """One job or two, and a search stopped after two trials and started again, ask the same
+    trials (the sampler is re-seeded from the trial number; the study lives in SQLite)."""
+    monkeypatch.setitem(lstm_tuning.N_TRIALS, "smoke", 3)
+
+    def search(cache, jobs):
+        monkeypatch.setenv("UWM_RUNS", str(cache))
+        return lstm_tuning.compute("smoke", jobs=jobs)
+
+    one = search(tmp_path / "a", 1)
+    two = search(tmp_path / "b", 2)
+    monkeypatch.setitem(lstm_tuning.N_TRIALS, "smoke", 2)
+    search(tmp_path / "c", 1)
+    monkeypatch.setitem(lstm_tuning.N_TRIALS, "smoke", 3)
+    resumed = search(tmp_path / "c", 1)
+    params = lambda d: [t["params"] for t in d["trials"]]  # noqa: E731
+    assert params(one) == params(two) == params(resumed)
+    assert [t["value"] for t in one["trials"]] == [t["value"] for t in resumed["trials"]]
+    assert one["trials"][0]["recipe"] == lstm_tuning.AUTHORS  # trial 0: the authors' recipe
+    assert one["chosen"]["protocol"] in ("authors", "tuned")
