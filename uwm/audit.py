@@ -1530,8 +1530,9 @@ class Universes:
                 vals = [float(v) for v in x["values"]]
                 row.update(statistic=x["quantity"], values=vals, mean=sum(vals) / len(vals))
             rows.append(row)
+        rows = [r for r in rows if r["verdict"] != NO_DATA]  # a universe without the claim's data did not try it
         return {"reproduced": sum(r["verdict"] == REPRODUCED for r in rows), "tried": len(rows),
-                "seeds": list(self.mv["seeds"]), "universes": rows}
+                "seeds": list(self.mv["seeds"]), "universes": rows} if rows else None
 
 
 # =============================================================================== verdicts on seed subsets

@@ -42,13 +42,22 @@ MODELS = ("uwm", "lstm", "gru", "mlp", "supervised")
 with a learned head g_φ train alone through `train.train`."""
 
 
+VECTOR_MAX_WORK = 8 * 32
+"""Largest batch × hidden for which a stacked recurrent cell beats `nn.LSTM` run alone (measured
+on this machine, one thread, fwd + bwd over 20 steps: at hidden 12, batch 8, ten stacked runs
+cost 3.2 ms against 4.4 ms alone; at hidden 63, batch 64, three cost 21.6 against 8.0 ms). Larger
+runs (the supervised control's batch 64, Table S2's hidden 63 and 255) train alone."""
+
+
 def compatible(cfg: T.TrainConfig) -> bool:
-    """Whether `cfg` can be trained as an ensemble member."""
+    """Whether `cfg` can be trained as an ensemble member (and is cheaper that way)."""
     if cfg.model not in MODELS:
         return False
     if cfg.model == "uwm":
         u = cfg.uwm
         return u.head == "none" and u.encoder_actions and u.dtype == "complex64"
+    if cfg.batch * cfg.vector.hidden > VECTOR_MAX_WORK:
+        return False
     return cfg.model == "supervised" or cfg.vector.predictor in ("mlp", "residual")
 
 

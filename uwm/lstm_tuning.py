@@ -49,8 +49,8 @@ UWM_SETTINGS_TRIED = {
 """The UWM-JEPA settings this package records trying (model.py's docstrings, notebook 05's
 protocol rows, notebook 02's sweep, docs/protocol.md §8): 21 in all."""
 
-N_TRIALS = {"paper": 32, "smoke": 3}
-"""Trials per profile: the paper profile's 32 exceed the 21 UWM-JEPA settings."""
+N_TRIALS = {"paper": 24, "smoke": 3}
+"""Trials per profile: the paper profile's 24 exceed the 21 UWM-JEPA settings."""
 
 OBJECTIVE = ("mean over the validation seeds of the collapse dashboard's held-out probe R² "
              "(hidden velocity v_t, 1000 held-out contexts) of the LSTM-JEPA, teacher target; "

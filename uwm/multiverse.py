@@ -3,8 +3,8 @@
 A *universe* (`uwm.protocols.Universe`) is one value on each axis the paper leaves open. The
 default universe is the package's reading; `universes` adds each other value of every axis,
 one at a time, and the full product of the two training axes that interact (observation phase
-× filter tying). In each, experiments 03–06 (the context probe, the blind rollout, action
-binding, the ablations) are computed again on the paper's three seeds, with their single-seed
+× filter tying). In each, experiments 03–05 (the context probe, the blind rollout, action
+binding) are computed again on the paper's three seeds, with their single-seed
 protocol rows left out; the audit then applies every claim's unchanged rule to each universe
 (`holds_in` in figures/claims.json) and notebook 08 draws the specification curves.
 
@@ -23,8 +23,10 @@ from . import protocols, train
 log = logging.getLogger(__name__)
 
 REQUIRED = ("universes", "default", "seeds")
-EXPERIMENTS = ("context_probe", "blind_rollout", "action_binding", "ablations")
-"""What each universe recomputes: the experiments behind the mapped claims."""
+EXPERIMENTS = ("context_probe", "blind_rollout", "action_binding")
+"""What each universe recomputes: the experiments behind the mapped claims. The ablations (06:
+Table S2's hidden 255, the supervised control at batch 64) are not: they cost more than the
+rest of the multiverse together on two cores, so their claims stay unmapped."""
 
 
 def universes(default: protocols.Universe) -> list[protocols.Universe]:
