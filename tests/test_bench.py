@@ -25,3 +25,13 @@ def test_phase_replica_equals_the_training_step(model):
 def test_phases_cover_the_step():
     prof = bench.phases(T.TrainConfig(model="lstm"), steps=2, warmup=1)
     assert list(prof) == list(bench.PHASES) and all(v >= 0 for v in prof.values())
+
+
+def test_ensemble_bench_rows_feed_the_planner(monkeypatch):
+    rows = bench.measure_ensembles(repeats=1, steps=2, sizes=(1, 2))
+    assert {(r["model"], r["size"]) for r in rows} == {(m, n) for m in ("uwm", "lstm") for n in (1, 2)}
+    assert all(r["ms_per_run_step"] > 0 and len(r["samples"]) == 1 for r in rows)
+    monkeypatch.setattr(T, "_bench_rows", lambda: rows)
+    best = {m: min((r for r in rows if r["model"] == m), key=lambda r: r["ms_per_run_step"])["size"]
+            for m in ("uwm", "lstm")}
+    assert T.ensemble_size("uwm") == best["uwm"] and T.ensemble_size("gru") == best["lstm"]

@@ -1951,7 +1951,10 @@ def cost_markdown(data_dir) -> str:
     if runs:
         sm, pv = runs["summary"], runs["provenance"]
         per = ", ".join(f"{k} {v:.0f} s" for k, v in sm.get("experiment_wall_time_s", {}).items())
-        out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs, "
+        sizes = [r.get("ensemble_size", 1) for r in runs["rows"]]
+        ens = sum(1 for n in sizes if n > 1)
+        out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs"
+                   + (f" ({ens} of them in ensembles)" if ens else "") + ", "
                    f"{sm['trained']} trained and {sm['cached']} found in the run cache"
                    + (f", on a machine with {sm['cpu_count']} CPUs" if sm.get("cpu_count") else "")
                    + f": **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
@@ -1973,6 +1976,15 @@ def cost_markdown(data_dir) -> str:
             top = sorted(ph["uwm"], key=lambda k: -ph["uwm"][k])[:3]
             out.append("- Where UWM-JEPA's step goes (ms, UWM / LSTM): "
                        + ", ".join(f"{k} {ph['uwm'][k]:.2f} / {ph['lstm'][k]:.2f}" for k in top) + ".")
+        ens = bench.get("ensemble") or []
+        if ens:
+            per = {}
+            for r in ens:
+                per.setdefault(r["model"], {})[r["size"]] = r["ms_per_run_step"]
+            out.append("- Per run in an ensemble (ms per run-step, and the share of a lone run's): " + "; ".join(
+                f"{'UWM-JEPA' if m == 'uwm' else 'LSTM-JEPA'} " + ", ".join(
+                    f"S = {n}: {v:.2f} ({v / sizes[1]:.2f}×)" if 1 in sizes else f"S = {n}: {v:.2f}"
+                    for n, v in sorted(sizes.items())) for m, sizes in per.items()) + ".")
     else:
         out.append("- No `bench.json` here: `make bench` writes it.")
     return "\n".join(out) + "\n"
