@@ -162,3 +162,23 @@ def test_check_data_profile_option(tmp_path, capsys):
     assert _main(capsys, "check-data", "--data", str(tmp_path)) == (0, "")
     code, err = _main(capsys, "check-data", "--data", str(tmp_path), "--profile", "smoke")
     assert code == 2 and "is a paper-profile file in a smoke-profile data folder" in err
+
+
+@pytest.mark.slow
+def test_two_concurrent_runs_on_one_cache_train_each_run_once(tmp_path):
+    """Two `python -m uwm run collapse --profile smoke` at once, sharing one run cache: the file
+    lock per run key lets each run train in one process only (the other waits, then loads it)."""
+    import os
+
+    env = {**os.environ, "UWM_RUNS": str(tmp_path / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "uwm", "run", "collapse", "--profile", "smoke", "--seeds", "42", "123"]
+    procs = [subprocess.Popen(cmd + ["--out", str(tmp_path / f"out{i}")], env=env, text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
+    logs = [p.communicate(timeout=900)[1] for p in procs]
+    assert all(p.returncode == 0 for p in procs), logs
+    # ensemble members are logged only by the process that trained them: never by both
+    ens = [{ln.split()[3] for ln in log.splitlines() if ln.startswith("run cache: trained ") and "(task of 1)" not in ln}
+           for log in logs]
+    assert ens[0] | ens[1] and not ens[0] & ens[1]
+    assert json.loads((tmp_path / "out0" / "collapse.json").read_text())["rows"] == \
+        json.loads((tmp_path / "out1" / "collapse.json").read_text())["rows"]

@@ -1951,7 +1951,7 @@ def cost_markdown(data_dir) -> str:
     if runs:
         sm, pv = runs["summary"], runs["provenance"]
         per = ", ".join(f"{k} {v:.0f} s" for k, v in sm.get("experiment_wall_time_s", {}).items())
-        sizes = [r.get("ensemble_size", 1) for r in runs["rows"]]
+        sizes = [r.get("ensemble_size", 1) for r in runs.get("rows", [])]
         ens = sum(1 for n in sizes if n > 1)
         out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs"
                    + (f" ({ens} of them in ensembles)" if ens else "") + ", "

@@ -21,6 +21,7 @@ from . import paths, schemas
 EXPERIMENTS = (
     "theorem", "invariants", "collapse", "context_probe",
     "blind_rollout", "action_binding", "ablations",
+    "lstm_tuning", "protocol_validation", "multiverse",
 )
 # Committed reference numbers read by the audit notebook; not produced by `uwm run`.
 REFERENCE_FILES = ("paper_reported",)

@@ -104,7 +104,7 @@ def fmt_pm_tex(mean, std, digits: int = 3) -> str:
 
 # --------------------------------------------------------------------------- tables
 
-_TEX_SPECIAL = {
+_TEX_ESCAPES = {
     "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
     "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
 }
@@ -120,7 +120,7 @@ _NUMERIC_CELL = re.compile(rf"^{_NUM}(?: ± {_NUM})?$")
 
 def tex_escape(text: str) -> str:
     """Escape LaTeX specials and map the few unicode symbols we use to math."""
-    return "".join(_TEX_SPECIAL.get(c) or _TEX_SYMBOLS.get(c) or c for c in str(text))
+    return "".join(_TEX_ESCAPES.get(c) or _TEX_SYMBOLS.get(c) or c for c in str(text))
 
 
 def _tex_cell(cell: str) -> str:
