@@ -25,6 +25,8 @@ EXPERIMENTS = (
 )
 # Committed reference numbers read by the audit notebook; not produced by `uwm run`.
 REFERENCE_FILES = ("paper_reported",)
+# Files whose per-seed rows sit one level down (the multiverse: each universe's experiments).
+NESTED_ROWS = ("multiverse",)
 # The cost section's inputs: checked when present, never required.
 OPTIONAL_FILES = ("runs", "bench")
 
@@ -220,7 +222,7 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
             fail(f"has {what} instead of {name!r}")
         if not isinstance(obj.get("provenance"), dict):
             fail("has no `provenance` block")
-        rows = obj.get("rows")
+        rows = obj.get("rows", [None] if name in NESTED_ROWS else None)
         if rows is None:
             fail("has no `rows`")
         if not isinstance(rows, list):
