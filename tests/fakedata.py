@@ -35,6 +35,16 @@ def minimal(name: str, seeds=SEEDS, profile: str = "smoke") -> dict:
                       "supervised": [{"hidden": 12, "seed": x, "correct": 0.9, "wrong": 0.8} for x in s],
                       "full_state": [{"model": "uwm_cf", "seed": x, "blind_mean_r2": 0.2,
                                       "blind_velocity_sign_accuracy": 0.7} for x in s]},
+        "lstm_tuning": {"config": {}, "validation_seeds": s, "reporting_seeds": s,
+                        "trials": [{"number": 0, "state": "COMPLETE", "params": {}, "value": 0.5, "recipe": {},
+                                    "per_seed": [{"seed": x, "probe_r2": 0.5} for x in s]}],
+                        "rows": [{"trial": 0, "seed": x, "probe_r2": 0.5} for x in s],
+                        "chosen": {"protocol": "authors", "trial": 0, "overrides": {}, "objective": 0.5,
+                                   "authors_objective": 0.5}},
+        "protocol_validation": {"config": {}, "validation_seeds": s, "scores": {"none": 0.5},
+                                "rows": [{"filter_tying": "none", "seed": x, "probe_r2": 0.5} for x in s],
+                                "chosen": {"filter_tying": "none", "score": 0.5}},
+        "multiverse": {"config": {}, "default": {}, "universes": []},
     }[name]
     out = {"experiment": name, "profile": profile, "seeds": s,
            "provenance": {"git_commit": "unknown", "profile": profile, "seeds": s}}

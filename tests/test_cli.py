@@ -170,7 +170,13 @@ def test_two_concurrent_runs_on_one_cache_train_each_run_once(tmp_path):
     lock per run key lets each run train in one process only (the other waits, then loads it)."""
     import os
 
+    import shutil
+
     env = {**os.environ, "UWM_RUNS": str(tmp_path / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
+    for name in ("lstm_tuning", "protocol_validation"):  # the validated defaults, once, first
+        subprocess.run([sys.executable, "-m", "uwm", "run", name, "--profile", "smoke", "--out", str(tmp_path / "out0")],
+                       env=env, check=True, capture_output=True, timeout=600)
+    shutil.copytree(tmp_path / "out0", tmp_path / "out1")
     cmd = [sys.executable, "-m", "uwm", "run", "collapse", "--profile", "smoke", "--seeds", "42", "123"]
     procs = [subprocess.Popen(cmd + ["--out", str(tmp_path / f"out{i}")], env=env, text=True,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]

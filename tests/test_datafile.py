@@ -153,8 +153,9 @@ def test_reference_file_rules(repo):
 def test_regen_covers_every_experiment():
     assert datafile.REGEN == {n: f"make data-{n}" for n in (
         "theorem", "invariants", "collapse", "context_probe",
-        "blind_rollout", "action_binding", "ablations")}
-    assert set(datafile.REGEN) <= set(schemas.SCHEMAS) and set(datafile.REGEN) <= set(schemas.GROUPS)
+        "blind_rollout", "action_binding", "ablations", "lstm_tuning", "protocol_validation", "multiverse")}
+    # the multiverse's rows sit per universe, each checked as its experiment's own file
+    assert set(datafile.REGEN) <= set(schemas.SCHEMAS) and set(datafile.REGEN) - {"multiverse"} <= set(schemas.GROUPS)
 
 
 def test_render_traceback_is_the_sentence(repo):

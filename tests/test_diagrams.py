@@ -46,7 +46,7 @@ def test_orbit_render_is_identical_across_blas_kernels_and_threads():
 
 def test_committed_orbit_figure_is_what_this_machine_draws():
     """The committed PNG equals a fresh render here (make figures leaves git clean)."""
-    committed = hashlib.sha256((paths.FIGURES / "fig_s0_orbit.png").read_bytes()).hexdigest()
+    committed = hashlib.sha256((paths.FIGURES / "ours_fig_orbit.png").read_bytes()).hexdigest()
     assert f"png {committed}" in _render()
 
 

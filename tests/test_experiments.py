@@ -7,26 +7,41 @@ from uwm import train as T
 
 
 def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path):
+    from uwm import protocols
+
     monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
     asked = []
     real = T.train_many
     monkeypatch.setattr(T, "train_many", lambda cfgs, *a, **k: asked.extend(cfgs) or real(cfgs, *a, **k))
-    plan = ex.planned_runs("invariants", "smoke")
+    protocols.forget_defaults()
+    with protocols.data_dir(tmp_path / "data"):
+        protocols.default("smoke")  # the validated defaults first (they train on the validation seeds)
+        asked.clear()
+        plan = ex.planned_runs("invariants", "smoke")
     assert asked == [] and len(plan) == 2  # planning trains nothing
     ex.run_experiment("invariants", "smoke", out_dir=tmp_path / "data")
     assert asked == plan
+    protocols.forget_defaults()
     assert ex.planned_runs("theorem", "smoke") == []  # trains nothing, and is not even run
 
 
 def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path):
     monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setattr(ex, "REGISTRY", {k: ex.REGISTRY[k] for k in ("invariants", "blind_rollout")})
+    from uwm import protocols
+
+    keep = ("invariants", "blind_rollout", *ex.VALIDATION)
+    monkeypatch.setattr(ex, "REGISTRY", {k: ex.REGISTRY[k] for k in keep})
+    protocols.forget_defaults()
     first = json.loads(ex.run_all("smoke", out_dir=tmp_path / "a").read_text())
-    assert first["summary"]["trained"] == first["summary"]["runs"] == 2 + 6
-    assert {tuple(r["used_by"]) for r in first["rows"]} == {("invariants",), ("blind_rollout",)}
+    n = first["summary"]["runs"]
+    assert first["summary"]["trained"] == n and n > 2 + 6
+    used = {tuple(r["used_by"]) for r in first["rows"]}
+    assert {("invariants",), ("blind_rollout",)} <= used and used <= {(k,) for k in keep}
     assert all(not r["cached"] and r["wall_time_s"] > 0 for r in first["rows"])
+    protocols.forget_defaults()
     second = json.loads(ex.run_all("smoke", out_dir=tmp_path / "b").read_text())
-    assert second["summary"]["trained"] == 0 and second["summary"]["cached"] == 8
+    assert second["summary"]["trained"] == 0 and second["summary"]["cached"] == n
+    protocols.forget_defaults()
     for name in ("invariants", "blind_rollout"):
         a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
         a.pop("provenance"), b.pop("provenance")

@@ -65,7 +65,7 @@ def poison(name, data, how):
 def _calls(name):
     nb = next(paths.NOTEBOOKS.glob(f"{NOTEBOOK[name]}_*.ipynb"))
     text = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"] if c["cell_type"] == "code")
-    return sorted(set(re.findall(r"\b(figures|report)\.([a-z0-9_]+)\(data\)", text)))
+    return sorted(set(re.findall(r"\b(figures|report)\.([a-z0-9_]+)\(data[,)]", text)))
 
 
 CASES = [pytest.param(n, m, f, id=f"{n}-{m}.{f}") for n in EXPERIMENTS for m, f in _calls(n)]

@@ -43,7 +43,9 @@ def test_mean_std_over_seeds_ddof_1_and_drops_missing():
 
 def test_tables_prose_and_audit_agree():
     vals = [-6.9e36, -1.2e37, -1.5e36]
-    assert figures._pm(vals) == report._pm(vals) == audit._pm(vals) == "-6.8e+36 ± 5.3e+36"
+    assert report._pm(vals) == audit._pm(vals) == "-6.8e+36 ± 5.3e+36"
+    # a table cell is the same text, then the 95 % bootstrap interval of the mean (#14)
+    assert figures._pm(vals).startswith("-6.8e+36 ± 5.3e+36 [")
 
 
 def test_audit_keeps_a_diverged_seed():

@@ -215,11 +215,19 @@ class Paper:
 
 # =============================================================================== data access
 
+class Validated(dict):
+    """A data file that `datafile.load` validated (schema, finite values, seed consistency), or
+    a seed subset / universe cut from one: restricting rows never adds a bad value, so the rules
+    re-applied on 120 subsets and 10 universes need not check the same values again."""
+
+
 class Data:
     """The loaded evidence files of one claim; lookups raise `Missing` (→ `no data`)."""
 
     def __init__(self, files: dict):
         for name, obj in files.items():  # never judge around a NaN, a string or a seed's missing key
+            if isinstance(obj, Validated):  # loaded through datafile.load, or cut from such a file
+                continue
             problem = schemas.value_problem(obj)
             if problem:
                 raise schemas.BadValue(f"{name}.json {problem}")
@@ -1328,7 +1336,7 @@ def _load_evidence(c: Claim, data_dir, cache: dict) -> tuple[dict, list[str], li
     for name in c.evidence:
         if name not in cache:
             try:
-                cache[name] = datafile.load(name, data_dir)
+                cache[name] = Validated(datafile.load(name, data_dir))
             except datafile.DataFileError as e:
                 cache[name] = e
         if isinstance(cache[name], Exception):
@@ -1493,10 +1501,12 @@ class Universes:
         keep = frozenset(self.mv["seeds"])
         out = {}
         for n, f in files.items():
-            if data is not None and n in data:
-                out[n] = {"experiment": n, "profile": self.mv["profile"], "provenance": self.mv["provenance"], **data[n]}
+            if data is not None and n in data:  # validated with the multiverse file, as its own experiment
+                out[n] = Validated({"experiment": n, "profile": self.mv["profile"],
+                                    "provenance": self.mv["provenance"], **data[n]})
             else:
-                out[n] = ustats.restrict(f, ustats.file_seeds(f), keep)
+                cut = ustats.restrict(f, ustats.file_seeds(f), keep)
+                out[n] = Validated(cut) if isinstance(f, Validated) else cut
         return out
 
     def finding(self, cid: str, i: int) -> Finding:
@@ -1574,7 +1584,8 @@ class SeedSubsets:
     def _file(self, name: str, obj: dict, keep: frozenset) -> dict:
         key = (name, keep)
         if key not in self._files:
-            self._files[key] = ustats.restrict(obj, ustats.file_seeds(obj), keep)
+            cut = ustats.restrict(obj, ustats.file_seeds(obj), keep)
+            self._files[key] = Validated(cut) if isinstance(obj, Validated) else cut
         return self._files[key]
 
     def verdict(self, cid: str, keep: frozenset | None = None) -> str:

@@ -167,6 +167,8 @@ def planned_runs(name: str, profile: str = "paper", seeds=None) -> list:
     if not REGISTRY[name].trains:
         return []
     module = REGISTRY[name].load_module()
+    if name not in VALIDATION and all(v in REGISTRY for v in VALIDATION):
+        protocols.default(get_profile(profile).name)  # runs the validation first if its files are absent
 
     def record(cfgs, *args, **kwargs):
         raise _Planned(list(cfgs))
@@ -193,7 +195,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     walls, plans, cached = {}, {}, set()
     # 1. the validation experiments fix the default universe (on the validation seeds); the
     # Optuna search asks for its runs batch by batch, so its runs are listed from its data
-    for name in VALIDATION:
+    for name in [n for n in VALIDATION if n in REGISTRY]:
         before = {p.parent.name for p in train.cache_dir().glob("*/record.json")} if train.cache_dir().exists() else set()
         t1 = time.perf_counter()
         run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler)

@@ -123,10 +123,14 @@ def data_dir(path):
         _DATA.pop()
 
 
-def current_data_dir() -> Path:
+def current_data_dir(profile: str = "paper") -> Path:
+    """The folder of the validation files: the one set by `data_dir`, else the committed data/
+    for the paper profile and build/smoke/data for any other (a smoke run never writes data/)."""
     from . import paths
 
-    return _DATA[-1] if _DATA else paths.DATA
+    if _DATA:
+        return _DATA[-1]
+    return paths.DATA if profile == "paper" else paths.ROOT / "build" / "smoke" / "data"
 
 
 def _validated(name: str, profile: str) -> dict:
@@ -134,7 +138,7 @@ def _validated(name: str, profile: str) -> dict:
     if absent (so any experiment can start from an empty folder)."""
     from . import datafile, experiments
 
-    folder = current_data_dir()
+    folder = current_data_dir(profile)
     path = folder / f"{name}.json"
     if path.exists():
         data = datafile.load(name, folder)
@@ -158,7 +162,7 @@ def default(profile: str | None = None) -> Universe:
 
     if profile is None:
         profile = experiments.CURRENT_PROFILE[-1] if experiments.CURRENT_PROFILE else "paper"
-    key = (str(current_data_dir()), profile)
+    key = (str(current_data_dir(profile)), profile)
     if key not in _DEFAULTS:
         if key in _RESOLVING:  # a validation experiment asked for the universe it decides
             raise RuntimeError("a validation experiment must run inside an explicit universe "

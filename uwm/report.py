@@ -495,7 +495,7 @@ def lstm_tuning_summary(data: dict) -> str:
 
 
 
-def context_probe_protocols(data: dict, multiverse: dict | None) -> str:
+def context_probe_protocols(data: dict, multiverse: dict | None = None) -> str:
     """The context probe under both vector protocols, on the multiverse's seeds: the default
     universe (this notebook's data) against the universe with the other vector protocol."""
     if not multiverse:

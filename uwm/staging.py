@@ -77,7 +77,9 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
         _remove(stale)
     staged_figures = stage / "figures"
     staged_figures.mkdir(parents=True)
-    params = {**(parameters or {}), "FIGURES_DIR": str(staged_figures.resolve())}
+    # relative to the kernel's working directory: no machine path in the executed copy
+    params = {**(parameters or {}), "FIGURES_DIR": os.path.relpath(staged_figures.resolve(),
+                                                                    Path(cwd or notebook.parent).resolve())}
     env_before = {k: os.environ.get(k) for k in ("UWM_README", "UWM_PROFILE")}
     staged_readme = None
     if readme is not None:
