@@ -1392,7 +1392,7 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
     for i, c in enumerate(cs):
         inner = outer[i // ncol, i % ncol].subgridspec(2, 1, height_ratios=[2.2, 1], hspace=0.05)
         top, bottom = fig.add_subplot(inner[0]), fig.add_subplot(inner[1])
-        us = sorted(c["holds_in"]["universes"], key=lambda u: u["mean"])
+        us = sorted(c["holds_in"]["universes"], key=lambda u: (u["mean"], u["label"]))
         default = next(u["choices"] for u in us if u["label"] == "default")
         for x, u in enumerate(us):
             col = VERDICT_COLORS.get(u["verdict"], "#777777")

@@ -80,7 +80,10 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
     # relative to the kernel's working directory: no machine path in the executed copy
     params = {**(parameters or {}), "FIGURES_DIR": os.path.relpath(staged_figures.resolve(),
                                                                     Path(cwd or notebook.parent).resolve())}
-    env_before = {k: os.environ.get(k) for k in ("UWM_README", "UWM_PROFILE")}
+    env_before = {k: os.environ.get(k) for k in ("UWM_README", "UWM_PROFILE", "PYTHONHASHSEED")}
+    # a fixed hash seed for the kernel: matplotlib's PDF writer orders some objects by hash, so
+    # without it a figure's PDF bytes change from one process to the next
+    os.environ["PYTHONHASHSEED"] = "0"
     staged_readme = None
     if readme is not None:
         staged_readme = stage / "README.md"
