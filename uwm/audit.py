@@ -1961,7 +1961,12 @@ def cost_markdown(data_dir) -> str:
     runs = _read_optional(data_dir / "runs.json")
     if runs:
         sm, pv = runs["summary"], runs["provenance"]
-        per = ", ".join(f"{k} {v:.0f} s" for k, v in sm.get("experiment_wall_time_s", {}).items())
+        walls = sm.get("experiment_wall_time_s", {})
+        first = [k for k in experiments.VALIDATION if k in walls]  # they train, on the validation seeds
+        per = ", ".join(f"{k} {v:.0f} s" for k, v in walls.items() if k not in first)
+        if first:
+            per += ("; before all that, the validation experiments, which train on the validation seeds: "
+                    + ", ".join(f"{k} {walls[k]:.0f} s" for k in first))
         sizes = [r.get("ensemble_size", 1) for r in runs.get("rows", [])]
         ens = sum(1 for n in sizes if n > 1)
         out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs"
