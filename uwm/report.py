@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from . import figures as F
-from . import numbers, schemas, style
+from . import numbers, schemas
 
 SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code runs.**"
 
