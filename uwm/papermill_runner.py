@@ -10,7 +10,9 @@ papermill still writes the executed copy, with the error in it.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import os
 import sys
 import tempfile
 import time
@@ -38,12 +40,34 @@ def run(input_path, output_path, parameters: dict, kernel: str = "python3", cwd=
     from traitlets.config import Config
 
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="uwm-kernel-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="uwm-kernel-") as tmp, _without_kernel_chatter():
         # IPC wants an absolute socket path prefix.
         config = Config({"KernelManager": {"transport": "ipc", "ip": str(Path(tmp).resolve() / "kernel")}})
         pm.execute_notebook(str(input_path), str(output_path), parameters=parameters, kernel_name=kernel,
                             cwd=cwd, log_output=False, progress_bar=False, config=config)
     return time.perf_counter() - t0
+
+
+@contextlib.contextmanager
+def _without_kernel_chatter():
+    """The kernel inherits this process's stderr (fd 2) and logs its own shutdown there
+    ("[IPKernelApp] ERROR | KeyboardInterrupt caught in kernel", at random under load). Catch
+    fd 2 while the notebook runs and pass on every line but the kernel's own log lines."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as caught:
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            caught.seek(0)
+            for line in caught:
+                if not line.startswith(b"[IPKernelApp]"):
+                    sys.stderr.buffer.write(line)
+            sys.stderr.flush()
 
 
 def main(argv=None) -> int:
