@@ -22,7 +22,10 @@ NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 EXECUTED := $(NOTEBOOKS:notebooks/%=$(BUILD)/executed/%)
 SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
 # Library code the notebooks call: editing a plot function re-runs the notebooks (not training).
-LIB := $(wildcard uwm/*.py)
+# LIB is what every notebook shares (the flat modules, the audit, the registry); each notebook
+# also depends on the folders of the experiments it reads (nb_lib), so editing one experiment's
+# plots re-runs its own notebook (and 07, 08, which read every experiment), not the others.
+LIB := $(wildcard uwm/*.py uwm/audit/*.py) uwm/experiments/__init__.py
 
 # Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
 # values from paper_reported; 02 also draws the vector-protocol search; 07 maps the multiverse
@@ -38,6 +41,7 @@ data_07 := $(EXPERIMENTS) paper_reported
 data_08 := $(EXPERIMENTS) paper_reported bench runs
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
+nb_lib = $(wildcard $(patsubst %,uwm/experiments/%/*.py,$(data_$(call nb_num,$(1)))))
 
 # One kernel per notebook (papermill over IPC, uwm/papermill_runner.py: one log line per notebook
 # with its wall time; kernelspec python3 from the ipykernel wheel in the venv), all-or-nothing:
@@ -91,7 +95,8 @@ $(BUILD)/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D)
 	$(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md -p PROFILE paper -p RETRAIN False
 
-$(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb))))
+$(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb)) $(call nb_lib,$(nb))))
+$(foreach nb,$(SMOKE),$(eval $(nb): $(call nb_lib,$(nb))))
 
 # The runner prints one line per notebook; the commands themselves stay out of the log
 # (`make -n` still shows them).

@@ -556,19 +556,25 @@ def _paper_results():
     return out
 
 
-def test_audit_module_types_none_of_the_papers_numbers():
-    """Every literal number in uwm/audit.py (code, docstrings, strings) is a convention, never a
-    result of the paper: those are read from data/paper_reported.json."""
+AUDIT_FILES = sorted([paths.ROOT / "uwm" / "rules.py", *(paths.ROOT / "uwm" / "audit").glob("*.py"),
+                      *(paths.ROOT / "uwm" / "experiments").glob("*/claims.py")])
+
+
+@pytest.mark.parametrize("path", AUDIT_FILES, ids=lambda p: str(p.relative_to(paths.ROOT)))
+def test_audit_module_types_none_of_the_papers_numbers(path):
+    """Every literal number of the audit and of the claims' rules (code, docstrings, strings) is a
+    convention, never a result of the paper: those are read from data/paper_reported.json."""
+    assert len(AUDIT_FILES) >= 10  # the rules, the audit package and every experiment's claims
     results = _paper_results()
-    src = (paths.ROOT / "uwm" / "audit.py").read_text(encoding="utf-8")
+    src = path.read_text(encoding="utf-8")
     literals = set()
-    with open(paths.ROOT / "uwm" / "audit.py", "rb") as f:
+    with open(path, "rb") as f:
         for tok in tokenize.tokenize(f.readline):
             if tok.type == tokenize.NUMBER:
                 literals.add(abs(float(tok.string)))
     literals |= {float(x) for x in re.findall(r"(?<![\w.])\d+\.\d+(?:e-?\d+)?", src)}
     hits = {x for x in literals if any(abs(x - p) <= 1e-12 * max(1.0, p) for p in results)}
-    assert not hits, f"paper numbers typed into uwm/audit.py: {sorted(hits)}"
+    assert not hits, f"paper numbers typed into {path.relative_to(paths.ROOT)}: {sorted(hits)}"
 
 
 def test_paper_internal_checks():

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 from matplotlib.collections import PathCollection
 
-from uwm import diagrams, figures, model, style
+from uwm import diagrams, model, style
+from uwm import plots
+from uwm.experiments.ablations import plots as ablations_plots
+from uwm.experiments.action_binding import plots as action_binding_plots
+from uwm.experiments.blind_rollout import plots as blind_rollout_plots
+from uwm.experiments.collapse import plots as collapse_plots
+from uwm.experiments.context_probe import plots as context_probe_plots
 from test_figures import ablations, action_binding, blind_rollout, collapse, context_probe
 
 
@@ -32,23 +38,23 @@ def test_paper_numbers_come_from_the_committed_file(tmp_path):
     rows = [{"id": "context_probe.uwm", "mean": 0.123, "std": 0.01}, {"id": "h1h0.teacher", "value": 0.456},
             {"id": "text.only", "text": "no number"}]
     (tmp_path / "paper_reported.json").write_text(json.dumps({"provenance": {}, "rows": rows}))
-    p = figures.paper_numbers(tmp_path)
+    p = plots.paper_numbers(tmp_path)
     assert p == {"context_probe.uwm": (0.123, 0.01), "h1h0.teacher": (0.456, None)}
-    real = figures.paper_numbers()  # the committed file has both figures' references
+    real = plots.paper_numbers()  # the committed file has both figures' references
     assert "h1h0.counterfactual" in real and "context_probe.lstm" in real
 
 
 def test_fig4_marks_the_paper_values():
     paper = {"context_probe.uwm": (0.123, 0.02), "context_probe.lstm": (0.789, None)}
-    fig = figures.fig4_context_probe(context_probe(), paper=paper)
+    fig = context_probe_plots.fig4_context_probe(context_probe(), paper=paper)
     ax = fig.axes[0]
     assert _diamonds_at(ax, 0.123) and _diamonds_at(ax, 0.789)
-    assert figures.fig4_context_probe(context_probe()).axes[0].get_legend() is None  # no paper, no key
+    assert context_probe_plots.fig4_context_probe(context_probe()).axes[0].get_legend() is None  # no paper, no key
 
 
 def test_fig2_marks_the_paper_values_and_keeps_legends_off_the_data():
     paper = {"h1h0.teacher": (0.0321, None), "h1h0.counterfactual": (1.234, 0.15)}
-    fig = figures.fig2_action_binding(action_binding(), paper=paper)
+    fig = action_binding_plots.fig2_action_binding(action_binding(), paper=paper)
     a, b, c = fig.axes[:3]
     assert _diamonds_at(a, 0.0321) and _diamonds_at(a, 1.234)
     assert b.get_legend() is None and c.get_legend() is None
@@ -65,7 +71,7 @@ def _legend_overlaps_axes(fig, ax):
 
 
 def test_ratio_curves_legends_outside_the_axes():
-    fig = figures.fig_ratio_curves(action_binding())
+    fig = action_binding_plots.fig_ratio_curves(action_binding())
     assert all(not _legend_overlaps_axes(fig, ax) for ax in fig.axes)
 
 
@@ -74,7 +80,7 @@ def test_wide_delta_r2_stays_linear_with_clipped_points_marked():
     for r in data["rows"]:
         if r["model"] != "uwm":
             r["delta_r2"] = {k: v * 1e30 for k, v in r["delta_r2"].items()}
-    fig = figures.fig3_blind_rollout(data)
+    fig = blind_rollout_plots.fig3_blind_rollout(data)
     b = fig.axes[1]
     assert b.get_yscale() == "linear"
     lo, hi = b.get_ylim()
@@ -89,7 +95,7 @@ def test_full_state_probe_linear_too():
     for r in data.get("full_state", []):
         if r["model"] != "uwm_cf":
             r["blind_mean_r2"] = -6.9e36
-    fig = figures.fig_s3_ablations(data)
+    fig = ablations_plots.fig_s3_ablations(data)
     c = fig.axes[2]
     assert c.get_yscale() == "linear" and c.get_ylim()[0] > -10
 
@@ -99,7 +105,7 @@ def test_rank_zero_gives_no_log_axis_warning():
     data["rows"][0]["effective_rank"] = 0.0
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fig = figures.fig_s2_collapse(data)
+        fig = collapse_plots.fig_s2_collapse(data)
         fig.canvas.draw()
     assert "rank 0" in fig.axes[0].get_xlabel()
 
@@ -109,8 +115,8 @@ def _titles(fig):
 
 
 def test_one_panel_label_style_everywhere():
-    figs = [figures.fig2_action_binding(action_binding()), figures.fig3_blind_rollout(blind_rollout()),
-            figures.fig_s3_ablations(ablations())]
+    figs = [action_binding_plots.fig2_action_binding(action_binding()), blind_rollout_plots.fig3_blind_rollout(blind_rollout()),
+            ablations_plots.fig_s3_ablations(ablations())]
     for fig in figs:
         for ax in fig.axes:
             t = ax.title if ax.get_title(loc="left") == "" else ax._left_title
@@ -131,7 +137,7 @@ def test_architecture_draws_what_runs():
 def test_tex_table_has_caption_label_and_bold_best(tmp_path):
     rows = [["correct", "0.0082 ± 0.0012"], ["wrong", "0.0114 ± 0.0021"], ["commutator ratio", "0.001 ± 0.0"]]
     header = ["condition", "HS distance"]
-    bold = figures.best_cells("table1_action_controls", header, rows)
+    bold = plots.best_cells("table1_action_controls", header, rows)
     assert bold == {(0, 1)}  # the commutator row does not compete
     md, tex = style.write_table("table1_action_controls", header, rows, tmp_path, caption="HS 5% & more", bold=bold)
     body = tex.read_text()
@@ -143,5 +149,5 @@ def test_tex_table_has_caption_label_and_bold_best(tmp_path):
 
 def test_best_cells_leaves_ties_and_unknown_tables_plain():
     header, rows = ["c", "a", "b"], [["correct", "0.5 ± 0.1", "0.3"], ["wrong", "0.5 ± 0.2", "0.1"]]
-    assert figures.best_cells("table2_indicator", header, rows) == {(0, 2)}
-    assert figures.best_cells("ours_table_collapse", header, rows) == set()
+    assert plots.best_cells("table2_indicator", header, rows) == {(0, 2)}
+    assert plots.best_cells("ours_table_collapse", header, rows) == set()

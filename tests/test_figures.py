@@ -1,11 +1,12 @@
 """Figures, tables and report text on small synthetic data files with the experiments' schema.
 
 Synthetic, not trained: the whole module runs in a few seconds. Each builder below mirrors the
-payload of one experiment module (`uwm/<experiment>.py`, rows per seed), with string keys for
-horizons as JSON has them.
+payload of one experiment (`uwm/experiments/<experiment>/compute.py`, rows per seed), with string
+keys for horizons as JSON has them.
 """
 from __future__ import annotations
 
+import importlib
 import inspect
 import zlib
 
@@ -15,9 +16,20 @@ import pytest
 from matplotlib.figure import Figure
 
 from uwm import stats as ustats
-from uwm import figures, report, style
+from uwm import plots, prose, style
+from uwm.experiments.action_binding import plots as action_binding_plots
+from uwm.experiments.action_binding import prose as action_binding_prose
+from uwm.experiments.blind_rollout import plots as blind_rollout_plots
+from uwm.experiments.collapse import plots as collapse_plots
+from uwm.experiments.context_probe import plots as context_probe_plots
 
 SEEDS = [42, 123, 456]
+
+
+def _module(exp: str, part: str):
+    """The `plots` or `prose` module of experiment `exp`."""
+    return importlib.import_module(f"uwm.experiments.{exp}.{part}")
+
 UWM_CFG = {"d_sys": 8, "d_env": 2}
 
 
@@ -195,7 +207,7 @@ def _style():
 @pytest.mark.parametrize("seeds", [SEEDS, [42]], ids=["3 seeds", "1 seed"])
 @pytest.mark.parametrize("exp, name, n_axes", FIGURES, ids=[f[1] for f in FIGURES])
 def test_figure_returns_figure_with_axes(exp, name, n_axes, seeds, tmp_path):
-    fig = getattr(figures, name)(BUILDERS[exp](seeds=seeds))
+    fig = getattr(_module(exp, "plots"), name)(BUILDERS[exp](seeds=seeds))
     assert isinstance(fig, Figure)
     assert len(fig.axes) == n_axes
     (png,) = style.save_figure(fig, name, tmp_path, formats=("png",))  # draws: layout errors surface
@@ -207,16 +219,16 @@ def test_figure_returns_figure_with_axes(exp, name, n_axes, seeds, tmp_path):
 @pytest.mark.parametrize("exp, name", TABLES, ids=[t[1] for t in TABLES])
 def test_table_rows_match_header(exp, name, seeds, tmp_path):
     data = BUILDERS[exp](seeds=seeds)
-    header, rows = getattr(figures, name)(data)
+    header, rows = getattr(_module(exp, "plots"), name)(data)
     assert rows and all(len(r) == len(header) for r in rows)
     assert all(isinstance(c, str) for r in rows for c in r)
-    style.write_table(name, header, rows, tmp_path, caption=report.caption(name, data))
+    style.write_table(name, header, rows, tmp_path, caption=_module(exp, "prose").caption(name, data))
     assert (tmp_path / f"{name}.md").exists() and (tmp_path / f"{name}.tex").exists()
 
 
 def test_mean_std_is_over_seeds_with_ddof_1():
     data = context_probe()
-    header, rows = figures.table_context_probe(data)
+    header, rows = context_probe_plots.table_context_probe(data)
     uwm = [r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"]
     cell = rows[[r[0] for r in rows].index("UWM")][header.index(f"probe R² (all {len(uwm)} seeds)")]
     iv = ustats.interval(uwm)
@@ -229,7 +241,7 @@ def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
 
     seeds = list(experiments.REPORTING_SEEDS)
     data = context_probe(seeds=seeds)
-    header, rows = figures.table_context_probe(data)
+    header, rows = context_probe_plots.table_context_probe(data)
     i_paper, i_all = header.index("probe R² (paper's 5 seeds)"), header.index("probe R² (all 10 seeds)")
     assert i_all == i_paper + 1 and "seeds (paper's 5 seeds)" in header
     uwm = {r["seed"]: r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"}
@@ -238,7 +250,7 @@ def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
     assert row[i_paper].startswith(style.fmt_pm(np.mean(first5), np.std(first5, ddof=1), 3) + " [")
     assert row[i_all].startswith(style.fmt_pm(np.mean(list(uwm.values())), np.std(list(uwm.values()), ddof=1), 3))
     assert "parameters" in header  # a column equal on both seed sets, without a mean, stays single
-    h3, _ = figures.table3_delta_r2(blind_rollout(seeds=seeds))
+    h3, _ = blind_rollout_plots.table3_delta_r2(blind_rollout(seeds=seeds))
     assert "k = 1 (paper's 3 seeds)" in h3 and "k = 1 (all 10 seeds)" in h3
 
 
@@ -247,20 +259,20 @@ def test_error_bars_are_the_bootstrap_interval():
 
     ax = F().subplots()
     v = [0.1, 0.5, 0.3, 0.9]
-    figures._errorbar_points(ax, 0, v, "black")
+    plots._errorbar_points(ax, 0, v, "black")
     seg = ax.collections[-1].get_segments()[0]  # the error bar's vertical line
     iv = ustats.interval(v)
     assert sorted(seg[:, 1]) == pytest.approx([iv["low"], iv["high"]])
 
 
 def test_one_seed_has_no_std():
-    _, rows = figures.table3_delta_r2(blind_rollout(seeds=[42]))
+    _, rows = blind_rollout_plots.table3_delta_r2(blind_rollout(seeds=[42]))
     assert "±" not in rows[0][1]
 
 
 def test_delta_r2_table_reads_string_horizons():
     data = blind_rollout()
-    header, rows = figures.table3_delta_r2(data)
+    header, rows = blind_rollout_plots.table3_delta_r2(data)
     assert header == ["model"] + [f"k = {k} ({which})" for k in (1, 3, 5, 10, 20)
                                   for which in ("paper's 3 seeds", "all 3 seeds")]
     assert [r[0] for r in rows] == ["UWM", "LSTM+MLP", "LSTM+residual"]
@@ -270,32 +282,32 @@ def test_optional_protocols_come_and_go():
     for protos in [("counterfactual", "teacher"), ("teacher", "counterfactual", "teacher_frozen_h1", "odd"),
                    ("counterfactual",)]:
         data = action_binding(protocols=protos)
-        fig = figures.fig2_action_binding(data)
+        fig = action_binding_plots.fig2_action_binding(data)
         ticks = [t.get_text() for t in fig.axes[0].get_yticklabels()]
         assert ticks[0] == ("teacher-forced" if "teacher" in protos else "counterfactual")
         assert len(ticks) == len(protos)
-        figures.fig_ratio_curves(data)
-        assert "‖H1‖/‖H0‖" in report.action_ratio(data)
+        action_binding_plots.fig_ratio_curves(data)
+        assert "‖H1‖/‖H0‖" in action_binding_prose.action_ratio(data)
 
 
 def test_protocol_labels_say_what_a_variant_changes():
     data = action_binding()
-    assert figures.protocol_label(data, "teacher_small_h1", ", ") == "teacher-forced, H1 init 0.0003, wd 0.001"
-    assert figures.protocol_label(data, "teacher_online_future", ", ") == "teacher-forced, online sees future"
-    assert figures.protocol_label(data, "cf_lr1e-3", ", ") == "counterfactual, lr 0.001 (1 seed)"
-    assert figures.protocols(data) == ["teacher", "teacher_small_h1", "teacher_online_future", "counterfactual",
+    assert action_binding_plots.protocol_label(data, "teacher_small_h1", ", ") == "teacher-forced, H1 init 0.0003, wd 0.001"
+    assert action_binding_plots.protocol_label(data, "teacher_online_future", ", ") == "teacher-forced, online sees future"
+    assert action_binding_plots.protocol_label(data, "cf_lr1e-3", ", ") == "counterfactual, lr 0.001 (1 seed)"
+    assert action_binding_plots.protocols(data) == ["teacher", "teacher_small_h1", "teacher_online_future", "counterfactual",
                                        "cf_lr1e-3", "cf_mlp_head"]
-    assert figures.label("uwm_teacher_small_h1") == "UWM-TF (small H1)"
-    assert figures.label("lstm_cf_matched") == "LSTM-CF (matched)"
+    assert plots.label("uwm_teacher_small_h1") == "UWM-TF (small H1)"
+    assert plots.label("lstm_cf_matched") == "LSTM-CF (matched)"
 
 
 def test_table2_keeps_the_paper_comparison_all_models_elsewhere():
     data = action_binding()
-    header, _ = figures.table2_indicator(data)
+    header, _ = action_binding_plots.table2_indicator(data)
     # every model of the table on every seed (as compute writes it): each mean column twice
     assert header == ["condition"] + [f"{m} ({which})" for m in ("UWM-CF", "LSTM-CF", "LSTM-CF (matched)", "UWM-TF")
                                       for which in ("paper's 3 seeds", "all 3 seeds")]
-    _, rows = figures.table_indicator_all(data)
+    _, rows = action_binding_plots.table_indicator_all(data)
     assert len(rows) == len({r["model"] for r in data["indicator"]})
     assert rows[-1][1] == "3" and "±" in rows[-1][2]  # uwm_teacher_small_h1: every seed
 
@@ -305,42 +317,42 @@ def test_missing_optional_keys_show_as_dash():
     for r in data["indicator"]:
         del r["conditions"]["shuffled_time"]["latent_distance_to_target"]
         del r["target_effective_rank"]
-    _, rows = figures.table_indicator_diagnostics(data)
-    assert any(figures.MISSING in r for r in rows)
-    _, rows = figures.table_target_latents(data)
-    assert rows[0][2] == figures.MISSING
-    figures.fig2_action_binding(data)
+    _, rows = action_binding_plots.table_indicator_diagnostics(data)
+    assert any(plots.MISSING in r for r in rows)
+    _, rows = action_binding_plots.table_target_latents(data)
+    assert rows[0][2] == plots.MISSING
+    action_binding_plots.fig2_action_binding(data)
 
 
 def test_collapsed_count_and_threshold_from_rule():
     data = collapse()
-    assert figures.collapse_thresholds(data) == (0.05, 2.0)
-    header, rows = figures.table_collapse(data)
+    assert collapse_plots.collapse_thresholds(data) == (0.05, 2.0)
+    header, rows = collapse_plots.table_collapse(data)
     gru = rows[[r[0] for r in rows].index("GRU")]
     assert gru[header.index("collapsed seeds")] == "3/3"  # rank 1.5 < 2 on every seed
 
 
 def test_lstm_one_class_collapse_is_reported():
-    text = report.action_indicator(action_binding())
+    text = action_binding_prose.action_indicator(action_binding())
     assert "One-class predictions in 15 of 15" in text  # lstm_cf: 3 seeds × 5 conditions
 
 
 @pytest.mark.parametrize("exp", list(SUMMARIES))
 def test_summaries_state_the_profile(exp):
-    fn = getattr(report, SUMMARIES[exp])
+    fn = getattr(_module(exp, "prose"), SUMMARIES[exp])
     paper, smoke = fn(BUILDERS[exp]()), fn(BUILDERS[exp](profile="smoke"))
-    assert isinstance(paper, str) and report.SMOKE_WARNING not in paper and "profile `paper`" in paper
-    assert smoke.startswith(report.SMOKE_WARNING)
+    assert isinstance(paper, str) and prose.SMOKE_WARNING not in paper and "profile `paper`" in paper
+    assert smoke.startswith(prose.SMOKE_WARNING)
     assert "smoke-profile numbers prove only that the code runs" in smoke
 
 
 def test_report_table_is_markdown():
-    header, rows = figures.table2_indicator(action_binding())
-    md = report.table(header, rows, "cap")
+    header, rows = action_binding_plots.table2_indicator(action_binding())
+    md = prose.table(header, rows, "cap")
     assert md.splitlines()[0] == "**cap**" and md.count("\n") == len(rows) + 3
 
 
 def test_plotting_code_never_shows_saves_or_picks_a_backend():
-    src = inspect.getsource(figures)
+    src = "".join(inspect.getsource(m) for m in [plots, *(_module(e, "plots") for e in BUILDERS)])
     for bad in ("plt.", "savefig", "matplotlib.use(", "import matplotlib.pyplot", "from matplotlib import pyplot"):
         assert bad not in src, bad

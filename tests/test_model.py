@@ -116,7 +116,7 @@ def test_thirty_step_rollout_preserves_spectrum(model, dtype, tol):
 def test_parameter_counts():
     """The authors' LSTM-JEPA-CF to the parameter; UWM-JEPA (no learned head, see UWMConfig.head)
     has 2048, and the width-12 LSTM of notebook 05 is within 15 % of it (protocol §3)."""
-    from uwm.action_binding import MATCHED_MLP_HIDDEN
+    from uwm.experiments.action_binding.compute import MATCHED_MLP_HIDDEN
     from uwm.baselines import VectorConfig, VectorJEPA, parameter_counts
 
     uwm, lstm = parameter_counts(UWMJEPA()), parameter_counts(VectorJEPA())

@@ -2,12 +2,13 @@
 
 Each function is fed the committed data with the first row of every per-seed list poisoned
 (NaN, infinity, a numeric string, or the value deleted). It must raise, or (when it never reads
-those values) return exactly what it returns on the clean data. Before, `figures._finite` and
+those values) return exactly what it returns on the clean data. Before, `plots._finite` and
 the audit's `isinstance(..., (int, float))` filters dropped such values and averaged the rest.
 """
 from __future__ import annotations
 
 import copy
+import importlib
 import io
 import json
 import math
@@ -15,7 +16,9 @@ import re
 
 import pytest
 
-from uwm import audit, figures, paths, report, schemas, style
+from uwm import audit, paths, schemas, style
+from uwm.experiments.action_binding import claims as action_binding_claims
+from uwm.experiments.action_binding import plots as action_binding_plots
 
 EXPERIMENTS = ("invariants", "collapse", "context_probe", "blind_rollout", "action_binding", "ablations")
 NOTEBOOK = {"invariants": "01", "collapse": "02", "context_probe": "03", "blind_rollout": "04",
@@ -65,7 +68,7 @@ def poison(name, data, how):
 def _calls(name):
     nb = next(paths.NOTEBOOKS.glob(f"{NOTEBOOK[name]}_*.ipynb"))
     text = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"] if c["cell_type"] == "code")
-    return sorted(set(re.findall(r"\b(figures|report)\.([a-z0-9_]+)\(data[,)]", text)))
+    return sorted(set(re.findall(r"\b(plots|prose)\.([a-z0-9_]+)\(data[,)]", text)))
 
 
 CASES = [pytest.param(n, m, f, id=f"{n}-{m}.{f}") for n in EXPERIMENTS for m, f in _calls(n)]
@@ -92,7 +95,7 @@ def test_every_notebook_function_is_covered():
 
 @pytest.mark.parametrize("name, module, fn", CASES)
 def test_poisoned_values_raise_or_are_unused(name, module, fn):
-    f = getattr({"figures": figures, "report": report}[module], fn)
+    f = getattr(importlib.import_module(f"uwm.experiments.{name}.{module}"), fn)
     clean = _raw(name)
     expected = _output(f, clean)
     for how in HOW:
@@ -109,7 +112,7 @@ def test_figure_functions_do_raise():
     assert len(figs) >= 6
     for name, fn in figs:
         with pytest.raises((TypeError, ValueError)):
-            getattr(figures, fn)(poison(name, _raw(name), "nan"))
+            getattr(importlib.import_module(f"uwm.experiments.{name}.plots"), fn)(poison(name, _raw(name), "nan"))
 
 
 @pytest.mark.parametrize("how", HOW)
@@ -147,10 +150,10 @@ def test_issue_cases_raise_in_figures_and_audit():
     subtree["indicator"][0]["conditions"] = "oops"
     for bad in (deleted, as_string):
         with pytest.raises((TypeError, ValueError)):
-            figures.fig2_action_binding(bad)
+            action_binding_plots.fig2_action_binding(bad)
         with pytest.raises((TypeError, ValueError)):
-            audit._ratios(audit.Data({"action_binding": bad}))
+            action_binding_claims._ratios(audit.Data({"action_binding": bad}))
     with pytest.raises(ValueError):
-        figures.table1_action_controls(infinite)
+        action_binding_plots.table1_action_controls(infinite)
     with pytest.raises((TypeError, ValueError)):
-        figures.table2_indicator(subtree)
+        action_binding_plots.table2_indicator(subtree)

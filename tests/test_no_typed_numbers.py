@@ -55,7 +55,11 @@ def paper_numbers() -> set[float]:
 
 
 def config_constants() -> set[float]:
-    from uwm import ablations, blind_rollout, collapse, experiments, invariants, probes
+    from uwm import experiments, probes
+    from uwm.experiments.ablations import compute as ablations
+    from uwm.experiments.blind_rollout import compute as blind_rollout
+    from uwm.experiments.collapse import compute as collapse
+    from uwm.experiments.invariants import compute as invariants
     from uwm.train import TrainConfig
 
     out = {float(n) for n in range(0, max(blind_rollout.HORIZONS) + 1)}

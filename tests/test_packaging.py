@@ -19,7 +19,7 @@ STDLIB = set(sys.stdlib_module_names)
 
 def _imports() -> set:
     names = set()
-    for f in (paths.ROOT / "uwm").glob("*.py"):
+    for f in (paths.ROOT / "uwm").rglob("*.py"):
         for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Import):
                 names |= {a.name.split(".")[0] for a in node.names}

@@ -4,7 +4,9 @@ from dataclasses import replace
 import pytest
 
 from uwm import experiments as ex
-from uwm import lstm_tuning, multiverse, protocols
+from uwm import protocols, train
+from uwm.experiments.lstm_tuning import compute as lstm_tuning
+from uwm.experiments.multiverse import compute as multiverse
 
 
 def test_a_universe_refuses_unknown_values():
@@ -23,7 +25,7 @@ def test_universe_reaches_the_config():
         lstm = ex.base_config(prof, model="lstm", target="teacher", seed=1)
     assert teacher.env.obs_phase == 2 and teacher.uwm.filter_tying == "unitary"
     assert teacher.fed_actions == "random" and cf.fed_actions == "true"  # only the teacher target
-    assert lstm.env.obs_phase == 2 and lstm.vector == ex.train.TrainConfig().vector  # authors' recipe
+    assert lstm.env.obs_phase == 2 and lstm.vector == train.TrainConfig().vector  # authors' recipe
 
 
 def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings(monkeypatch):
@@ -38,7 +40,7 @@ def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings(monkeypatch):
     assert (plain.lr, plain.weight_decay, plain.regulariser, plain.vector.head_norm) == (1e-3, 1e-4, "ema_barlow", "layernorm")
     assert table_s2.lr == 3e-4 and table_s2.regulariser == "ema_barlow"
     assert passive.weight_decay == 0.0 and passive.vector.head_norm == "layernorm"
-    assert uwm.lr == ex.train.default_lr("uwm") and uwm.regulariser == "ema_only"  # no recipe for UWM
+    assert uwm.lr == train.default_lr("uwm") and uwm.regulariser == "ema_only"  # no recipe for UWM
 
 
 def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():

@@ -1,4 +1,4 @@
-"""Experiment 00 (uwm.theorem) in the smoke profile, its optimiser, and the drawings of uwm.diagrams."""
+"""Experiment 00 (uwm.experiments.theorem) in the smoke profile, its optimiser, and the drawings of uwm.diagrams."""
 
 import json
 
@@ -13,7 +13,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from uwm import density as D  # noqa: E402
-from uwm import diagrams, theorem  # noqa: E402
+from uwm import diagrams  # noqa: E402
+from uwm.experiments.theorem import compute as theorem  # noqa: E402
 
 
 @pytest.fixture(scope="module")

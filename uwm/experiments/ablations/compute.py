@@ -17,11 +17,12 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from . import evaluate
-from . import experiments as ex
-from . import probes
-from .env import indicator_set
-from .train import supervised_batch
+from ... import evaluate
+from ... import experiments as ex
+from ... import train
+from ... import probes
+from ...env import indicator_set
+from ...train import supervised_batch
 
 REQUIRED = ("rows", "config", "supervised", "full_state")
 TUNING = ((12, 3e-4), (32, 1e-4), (63, 1e-3), (255, 1e-3))
@@ -82,7 +83,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     sup = [(h, _supervised(prof, h, s)) for h in SUPERVISED_HIDDEN for s in seeds]
     uwm_cf = [ex.base_config(prof, model="uwm", target="counterfactual", seed=s) for s in seeds]
     every = [c for *_, c in tuning] + [c for _, c in sup] + uwm_cf
-    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    runs = dict(zip(every, train.train_many(every, jobs)))
     n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
     rows = []
     for h, lr, cfg in tuning:

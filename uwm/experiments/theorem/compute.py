@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg
 import torch
 
-from . import density as D
+from ... import density as D
 
 REQUIRED = ("rows", "summary", "orbit", "config")
 """keys the notebook needs in data/theorem.json"""

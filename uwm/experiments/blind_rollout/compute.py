@@ -29,11 +29,12 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from . import density as dm
-from . import experiments as ex
-from . import probes
-from .env import trajectories
-from .evaluate import EVAL_SEED, encode, latent
+from ... import density as dm
+from ... import experiments as ex
+from ... import train
+from ... import probes
+from ...env import trajectories
+from ...evaluate import EVAL_SEED, encode, latent
 
 REQUIRED = ("rows", "config", "horizons", "retrieval_horizons")
 HORIZONS = (1, 3, 5, 10, 20)
@@ -110,7 +111,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
     seeds = list(seeds or prof.seeds3)
     cfgs = [(v, _config(prof, v, s)) for v in VARIANTS for s in seeds]
-    runs = ex.train.train_many([c for _, c in cfgs], jobs)
+    runs = train.train_many([c for _, c in cfgs], jobs)
     rows = []
     for (variant, cfg), (model, rec) in zip(cfgs, runs):
         rows.append({"model": variant, "seed": cfg.seed, "parameters": rec["parameters"]["total"],

@@ -1,8 +1,14 @@
-"""The experiment registry: one entry per notebook, each writing one `data/<name>.json`.
+"""The experiment registry: one entry per data file, each experiment one folder.
 
-An experiment module exposes `compute(profile, seeds, jobs) -> dict` (a JSON-able payload with
-`config` and per-seed `rows`) and `REQUIRED` (the keys its notebook reads). `run_experiment`
-adds the provenance block and writes the file atomically.
+`uwm/experiments/<name>/` holds everything of one experiment: `compute.py` (`compute(profile,
+seeds, jobs) -> dict`, a JSON-able payload with `config` and per-seed `rows`, and `REQUIRED`,
+the keys its notebook reads), `plots.py` (its figures and tables), `prose.py` (its generated
+Markdown and captions) and `claims.py` (its claims' rules, registered into `uwm.audit`).
+`run_experiment` adds the provenance block and writes the file atomically.
+
+This module imports no training code at import time (`train` is imported where it is used):
+the plots, prose and claims of every experiment import it for the seeds and profiles, and must
+not pull in torch or the model.
 """
 from __future__ import annotations
 
@@ -13,7 +19,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import datafile, paths, protocols, provenance, train
+from .. import datafile, paths, protocols, provenance
 
 PAPER_SEEDS_3 = (42, 123, 456)
 """The paper's seeds for its 3-seed experiments (the authors' records)."""
@@ -73,6 +79,8 @@ def base_config(prof: Profile, **overrides) -> train.TrainConfig:
     """The default training run of a profile, with overrides (model, target, seed, …), as the
     active universe (`uwm.protocols`) trains it. The learning rate defaults to
     `train.default_lr(model)`."""
+    from .. import train
+
     model = overrides.get("model", "uwm")
     universe = protocols.active(prof.name)
     top, vector = protocols.recipe(model, universe, prof.name)
@@ -95,12 +103,12 @@ class Experiment:
     summary: str
     """one line for `python -m uwm list`"""
     module: str
-    """the module holding `compute` and `REQUIRED`"""
+    """the experiment's folder under `uwm/experiments/` (its `compute.py` holds `compute`, `REQUIRED`)"""
     trains: bool = True
     """whether `compute` trains models (through one `train.train_many` call)"""
 
     def load_module(self):
-        return importlib.import_module(f"uwm.{self.module}")
+        return importlib.import_module(f"uwm.experiments.{self.module}.compute")
 
 
 REGISTRY = {e.name: e for e in [
@@ -127,6 +135,8 @@ def required(name: str) -> tuple:
 def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.DATA,
                    jobs: int = 1, scheduler: str | None = None) -> Path:
     """Run experiment `name` and write `out_dir/<name>.json` (atomically, with provenance)."""
+    from .. import train
+
     if name not in REGISTRY:
         raise ValueError(f"unknown experiment {name!r}; known: {', '.join(REGISTRY)}")
     prof = get_profile(profile)
@@ -164,6 +174,8 @@ def planned_runs(name: str, profile: str = "paper", seeds=None) -> list:
     Each `compute` asks `train.train_many` for all its runs at once, before any evaluation;
     intercepting that one call gives exactly the list `compute` would train, with no second
     copy of each experiment's config logic to drift out of step."""
+    from .. import train
+
     if not REGISTRY[name].trains:
         return []
     module = REGISTRY[name].load_module()
@@ -191,6 +203,8 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     cores stay busy to the end), then run each experiment from the run cache. Writes
     `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
     training time, and the total wall time of the whole reproduction."""
+    from .. import train
+
     t0 = time.perf_counter()
     walls, plans, cached = {}, {}, set()
     # 1. the validation experiments fix the default universe (on the validation seeds); the

@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import experiments as ex
-from . import probes
-from .collapse import DEFAULT, ENCODERS
-from .evaluate import context_latents, context_set
-from .provenance import set_determinism
+from ... import experiments as ex
+from ... import train
+from ... import probes
+from ..collapse.compute import DEFAULT, ENCODERS
+from ...evaluate import context_latents, context_set
+from ...provenance import set_determinism
 
 REQUIRED = ("rows", "config", "welch")
 WINDOW = 9
@@ -33,11 +34,11 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     seeds = list(seeds or prof.seeds5)
     cfgs = [ex.base_config(prof, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
     rows = []
-    for cfg, (model, rec) in zip(cfgs, ex.train.train_many(cfgs, jobs)):
+    for cfg, (model, rec) in zip(cfgs, train.train_many(cfgs, jobs)):
         Z_tr, y_tr = context_latents(model, cfg.env, prof.n_train, seed=2, window=WINDOW)
         Z_ev, y_ev = context_latents(model, cfg.env, prof.n_eval, seed=3, window=WINDOW)
         set_determinism(cfg.seed, cfg.threads)  # the initialisation `train.train` starts from
-        init = ex.train.build_model(cfg).eval()
+        init = train.build_model(cfg).eval()
         U_tr, _ = context_latents(init, cfg.env, prof.n_train, seed=2, window=WINDOW)
         U_ev, _ = context_latents(init, cfg.env, prof.n_eval, seed=3, window=WINDOW)
         rows.append({"model": cfg.model, "seed": cfg.seed,

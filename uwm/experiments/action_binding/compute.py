@@ -19,9 +19,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from . import evaluate
-from . import experiments as ex
-from . import probes
+from ... import evaluate
+from ... import experiments as ex
+from ... import train
+from ... import probes
 
 REQUIRED = ("rows", "config", "indicator", "battery", "task")
 CONDITIONS = ("correct", "none", "shuffled_batch", "shuffled_time", "wrong")
@@ -89,7 +90,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     seeds = list(seeds or prof.seeds3)
     cf, protocols, lstm, small = configs(prof, seeds)
     every = cf + [c for v in protocols.values() for c in v] + lstm + small
-    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    runs = dict(zip(every, train.train_many(every, jobs)))
     rows = []
     for name, cfgs in [("counterfactual", cf), *protocols.items()]:
         for cfg in cfgs:

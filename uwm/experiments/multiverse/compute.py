@@ -17,8 +17,8 @@ import itertools
 import logging
 from dataclasses import replace
 
-from . import experiments as ex
-from . import protocols, train
+from ... import experiments as ex
+from ... import protocols, train
 
 log = logging.getLogger(__name__)
 

@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from . import density as dm
-from . import experiments as ex
-from .env import sample_actions, trajectories
-from .evaluate import EVAL_SEED, encode
+from ... import density as dm
+from ... import experiments as ex
+from ... import train
+from ...env import sample_actions, trajectories
+from ...evaluate import EVAL_SEED, encode
 
 REQUIRED = ("rows", "config", "steps")
 N_STEPS = 30
@@ -68,7 +69,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
     seeds = list(seeds or prof.seeds3)
     cfgs = [ex.base_config(prof, model="uwm", target="counterfactual", seed=s) for s in seeds]
-    runs = ex.train.train_many(cfgs, jobs)
+    runs = train.train_many(cfgs, jobs)
     n = 64 if profile == "paper" else 16
     rows = []
     for cfg, (model, record) in zip(cfgs, runs):

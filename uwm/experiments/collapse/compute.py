@@ -10,10 +10,11 @@ Sweep: UWM-JEPA under six protocols × 3 seeds, the same held-out probe.
 """
 from __future__ import annotations
 
-from . import experiments as ex
-from . import probes
-from .evaluate import context_latents
-from .train import REGULARISERS
+from ... import experiments as ex
+from ... import train
+from ... import probes
+from ...evaluate import context_latents
+from ...train import REGULARISERS
 
 REQUIRED = ("rows", "sweep", "config", "rule")
 ENCODERS = ("uwm", "lstm", "gru", "ortho", "mlp")
@@ -61,7 +62,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     lstm = {name: ex.base_config(prof, model="lstm", seed=seeds[0], **{**DEFAULT, **o})
             for name, o in LSTM_PROTOCOLS.items() if ex.protocols.active(prof.name).protocol_rows}
     every = dash + sweep + list(lstm.values())
-    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    runs = dict(zip(every, train.train_many(every, jobs)))
     rows, sweep_rows = [], []
     for cfg in dash:
         model, rec = runs[cfg]

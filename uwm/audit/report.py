@@ -1,0 +1,299 @@
+"""The audit written out: claims.md / claims.json, the README's results and cost blocks, the
+notebooks' sections, and `python -m uwm audit`."""
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from .. import datafile, experiments, paths, provenance
+from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
+from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
+from .. import stats as ustats
+
+
+# =============================================================================== output
+
+def _cell(s) -> str:
+    return " ".join(str(s).split()).replace("|", "\\|")
+
+
+def _verdict_cell(c: dict) -> str:
+    v = f"**{c['verdict']}**"
+    return f"{v}: {_cell(c['reason'])}" if c.get("reason") and c["verdict"] != SMOKE else v
+
+
+def _common(counts) -> int | None:
+    counts = [n for n in counts if n]
+    return max(set(counts), key=counts.count) if counts else None
+
+
+def _n_note(n, common) -> str:
+    return f" ({n} seeds)" if n and n != common else ""
+
+
+def _stability_cell(c: dict) -> str:
+    st = c.get("stability")
+    if st is None:
+        return f"— ({_cell(c['stability_note'])})" if c.get("stability_note") else "—"
+    text = f"{st:.2f}" + (" **fragile**" if c.get("fragile") else "")
+    return text + (f" ({_cell(c['stability_note'])})" if c.get("stability_note") else
+                   f" ({c['stability_subsets']} subsets)")
+
+
+def _interval_cell(c: dict) -> str:
+    iv = c.get("interval")
+    if not iv:
+        return "—"
+    where = "" if iv.get("paper_inside") is None else (" (paper inside)" if iv["paper_inside"] else " (paper outside)")
+    return (f"{_cell(iv['statistic'])}: {_f(iv['mean'])} [{_f(iv['low'])}, {_f(iv['high'])}], {iv['method']}, "
+            f"{iv['n']} seeds; paper {_f(iv['paper'])}{where}")
+
+
+def seed_columns(claims: list[dict]) -> tuple[int | None, int | None]:
+    """The most common number of paper's seeds and of all seeds over the claims (the headers)."""
+    return (_common([len(c.get("paper_seeds", [])) for c in claims]),
+            _common([c.get("n_seeds") for c in claims]))
+
+
+def _holds_cell(c: dict) -> str:
+    h = c.get("holds_in")
+    if not h:
+        return "—"
+    return f"{h['reproduced']} of {h['tried']}"
+
+
+def markdown(claims: list[dict], rules: bool = True) -> str:
+    """The claims table (Markdown): id, claim, paper, ours, rule, the verdict on the paper's seeds and
+    on all seeds, its stability over 3-seed subsets, in how many universes of the multiverse it is
+    reproduced, and the 95 % interval of the claim's statistic against the paper's value. Without
+    the rule and interval columns when `rules` is False (the README's compact table)."""
+    k, n = seed_columns(claims)
+    cols = (["id", "claim", "paper", "ours"] + (["rule"] if rules else [])
+            + [f"verdict (paper's {k or '—'} seeds)", f"verdict (all {n or 'N'} seeds)", "stability", "holds in"]
+            + (["95 % interval vs paper"] if rules else []))
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for c in claims:
+        paper_v = c.get("verdict_paper_seeds", c["verdict"])
+        cells = [f"`{c['id']}`", _cell(c["claim"]), _cell(c["paper"]["text"]), _cell(c["ours"]["text"])]
+        cells += [_cell(c["rule"])] if rules else []
+        cells += [f"**{paper_v}**{_n_note(len(c.get('paper_seeds', [])), k)}",
+                  f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)}", _stability_cell(c), _holds_cell(c)]
+        cells += [_interval_cell(c)] if rules else []
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def robustness_markdown(claims: list[dict]) -> str:
+    """Which verdicts are fragile (stability below `uwm.stats.FRAGILE` over 3-seed subsets), which
+    `not reproduced` ones are robust, and where the paper's seeds and all seeds disagree."""
+    k = ustats.SUBSET_SIZE
+    judged = [c for c in claims if c.get("stability") is not None and c["verdict"] not in (NO_DATA, SMOKE)]
+    fragile = [c for c in judged if c.get("fragile")]
+    robust_not = [c for c in judged if not c.get("fragile") and c["verdict"] == NOT_REPRODUCED
+                  and c.get("stability_subsets", 0) > 1]
+    differ = [c for c in claims if c.get("verdict_paper_seeds", c["verdict"]) != c["verdict"]]
+    trivial = [c for c in judged if c.get("stability_subsets") == 1]
+    ids = lambda cs: ", ".join(f"`{c['id']}`" for c in cs) or "none"  # noqa: E731
+    lines = [f"**Verdict stability** (the share of {k}-seed subsets of the reporting seeds whose verdict is the "
+             f"all-seeds verdict; below {ustats.FRAGILE:g} is fragile): {len(judged)} claims resampled.", "",
+             f"- fragile: {ids(fragile)}" + (f" (of them reproduced: {ids([c for c in fragile if c['verdict'] == REPRODUCED])})"
+                                            if fragile else ""),
+             f"- `not reproduced` and not fragile over more than one subset: {ids(robust_not)}",
+             f"- verdict on the paper's seeds differs from the verdict on all seeds: {ids(differ)}"]
+    if trivial:
+        lines.append(f"- {len(trivial)} of them have only {k} reporting seeds, so their one subset is all the "
+                     f"data and the stability 1 says nothing yet: {ids(trivial)}")
+    return "\n".join(lines) + "\n"
+
+
+def profiles(claims: list[dict]) -> list[str]:
+    """The data profiles the claims were computed from (no-data rows excluded)."""
+    return sorted({p for c in claims for p in c["profile"].split("+") if p not in ("—", "")})
+
+
+def summary_line(claims: list[dict]) -> str:
+    """One line: the data profile and the verdict counts."""
+    counts = {v: sum(c["verdict"] == v for c in claims) for v in VERDICTS}
+    prof = profiles(claims)
+    shown = ", ".join(prof) if prof else "none (no data files)"
+    line = (f"Data profile: **{shown}**. {len(claims)} claims: " +
+            ", ".join(f"{n} {v}" for v, n in counts.items() if n) + ".")
+    if "smoke" in prof:
+        line += (" Smoke-profile data are a pipeline check with tiny budgets: their claims are marked "
+                 f"`{SMOKE}` and none is reported as a reproduction.")
+    return line
+
+
+def section(notebook: str, data_dir="data") -> str:
+    """Markdown for the closing cell of an experiment notebook: its claims' rows of the audit."""
+    if notebook not in NOTEBOOK_CLAIMS:
+        raise ValueError(f"unknown notebook {notebook!r}; known: {', '.join(NOTEBOOK_CLAIMS)}")
+    cl = claims(data_dir, ids=NOTEBOOK_CLAIMS[notebook])
+    return (f"**Claim audit** (rules and every claim: notebook 08). {summary_line(cl)}\n\n" + markdown(cl))
+
+
+def rung_markdown(claims: list[dict], rung: str) -> str:
+    """One ladder rung: the claim, verdict and reason, its supporting claims and their numbers."""
+    by = {c["id"]: c for c in claims}
+    r = by[rung]
+    lines = [f"**{rung}: {r['claim']}.** Paper: {r['paper']['text']}.",
+             "", f"Verdict: {_verdict_cell(r)}.", "", f"Rule: {r['rule']}", ""]
+    sub = [by[s] for s in r.get("supports", []) if s in by]
+    if "check" in r:
+        lines += [f"Implementation check: {r['check']}", ""]
+    if sub:
+        lines.append(markdown(sub))
+    rows = [x for s in sub for x in s.get("comparison", [])]
+    if rows:
+        lines += ["| quantity | paper | ours | 95 % interval | seeds | ours − paper |", "|---|---|---|---|---|---|"]
+        for x in rows:
+            ours = _f(x["ours_mean"]) + (f" ± {_f(x['ours_std'])}" if x.get("ours_std") is not None else "")
+            iv = x.get("interval") or {}
+            ci = f"[{_f(iv['low'])}, {_f(iv['high'])}] ({iv['method']})" if iv.get("low") is not None else "—"
+            lines.append(f"| {_cell(x['quantity'])} | {_cell(x['paper'])} | {ours} | {ci} | {x['n_seeds']} | "
+                         f"{_f(x['difference'])} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def ledger_markdown(reference_dir=None) -> str:
+    """The missing-evidence ledger and the paper-internal checks, as Markdown."""
+    lines = ["**What the authors' published material lacks** (facts about their public repository, protocol §6):", ""]
+    lines += [f"- {x}" for x in ledger(reference_dir)]
+    lines += ["", "**The paper's numbers checked against each other** (recomputed from data/paper_reported.json):", ""]
+    for c in paper_checks(reference_dir):
+        mark = {True: "consistent", False: "**inconsistent**", None: "note"}[c["consistent"]]
+        lines.append(f"- {c['check']}: {c['result']} ({mark}).")
+    return "\n".join(lines) + "\n"
+
+
+def results_markdown(claims: list[dict], reference_dir=None, rules: bool = True) -> str:
+    """`figures/claims.md` (rules: True) and the README results section (rules: False, a compact
+    table pointing to the rules): intro line, claims table, ledger."""
+    where = "" if rules else ("The rule behind each verdict is in [`figures/claims.md`](figures/claims.md) "
+                              "and [notebook 08](notebooks/executed/08_claim_audit.ipynb). ")
+    return ("Generated by `notebooks/08_claim_audit` (`python -m uwm audit`) from the data files and the paper's "
+            "numbers in `data/paper_reported.json`; do not edit by hand. " + summary_line(claims) + " " + where
+            + "\n\n" + markdown(claims, rules=rules) + "\n" + robustness_markdown(claims) + "\n"
+            + ledger_markdown(reference_dir))
+
+
+def write_outputs(claims: list[dict], figures_dir) -> list[Path]:
+    """Write `claims.md` and `claims.json` (a list of objects) into `figures_dir`, atomically."""
+    figures_dir = Path(figures_dir)
+    md = provenance.atomic_write_text(figures_dir / "claims.md", results_markdown(claims))
+    js = provenance.atomic_write_json(figures_dir / "claims.json", _clean(claims))
+    return [md, js]
+
+
+def is_committed(data_dir) -> bool:
+    """True when `data_dir` is the committed `data/` folder (the only data the README shows)."""
+    try:
+        return Path(data_dir).resolve() == paths.DATA.resolve()
+    except OSError:
+        return False
+
+
+def replace_readme_block(markers: tuple[str, str], body: str, readme_path=paths.README) -> Path:
+    """Replace the text between one pair of `markers` in the README, atomically; the rest is untouched."""
+    path = Path(readme_path)
+    text = path.read_text(encoding="utf-8")
+    start, end = markers
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < 0 or j < i or text.count(start) != 1 or text.count(end) != 1:
+        raise ValueError(f"{datafile.display_path(path)} needs exactly one {start} ... {end} pair")
+    new = text[: i + len(start)] + "\n" + body + text[j:]
+    if new != text:
+        provenance.atomic_write_text(path, new)
+    return path
+
+
+def update_readme(claims: list[dict], readme_path=paths.README) -> Path:
+    """Regenerate the README's results section (between `MARKERS`), atomically; the rest is untouched.
+
+    Refuses smoke-profile claims: the README shows the committed paper-profile data only."""
+    if "smoke" in profiles(claims):
+        raise ValueError("refusing to write smoke-profile claims into the README")
+    return replace_readme_block(MARKERS, results_markdown(claims, rules=False), readme_path)
+
+
+COST_MARKERS = ("<!-- cost:start -->", "<!-- cost:end -->")
+
+
+def cost_markdown(data_dir) -> str:
+    """What retraining cost on the machine that wrote `data_dir`: `runs.json` (`make data`) and
+    `bench.json` (`make bench`). Says so when either is missing."""
+    data_dir = Path(data_dir)
+    out = []
+    runs = _read_optional(data_dir / "runs.json")
+    if runs:
+        sm, pv = runs["summary"], runs["provenance"]
+        walls = sm.get("experiment_wall_time_s", {})
+        first = [k for k in experiments.VALIDATION if k in walls]  # they train, on the validation seeds
+        per = ", ".join(f"{k} {v:.0f} s" for k, v in walls.items() if k not in first)
+        if first:
+            per += ("; before all that, the validation experiments, which train on the validation seeds: "
+                    + ", ".join(f"{k} {walls[k]:.0f} s" for k in first))
+        sizes = [r.get("ensemble_size", 1) for r in runs.get("rows", [])]
+        ens = sum(1 for n in sizes if n > 1)
+        out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs"
+                   + (f" ({ens} of them in ensembles)" if ens else "") + ", "
+                   f"{sm['trained']} trained and {sm['cached']} found in the run cache"
+                   + (f", on a machine with {sm['cpu_count']} CPUs" if sm.get("cpu_count") else "")
+                   + f": **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
+                   f"{sm['training_wall_time_s'] / 60:.1f} min training (the runs' own times add up to "
+                   f"{sm['training_time_s_summed'] / 60:.1f} min on one core each) and then each experiment's "
+                   f"evaluation from the cache: {per}.")
+    else:
+        out.append("- No `runs.json` here: `make data` writes it (runs, cache hits, wall time).")
+    bench = _read_optional(data_dir / "bench.json")
+    if bench:
+        m, cfg = bench["median"], bench["config"]
+        out.append(f"- One training step (`make bench`, batch {cfg['batch']}, context {cfg['context']}, "
+                   f"k = {cfg['k']}, {cfg['threads']} thread, median of {cfg['repeats']}): UWM-JEPA "
+                   f"{m['uwm_ms_per_step']:.2f} ms, LSTM-JEPA {m['lstm_ms_per_step']:.2f} ms, ratio "
+                   f"**{m['ratio_uwm_over_lstm']:.2f}**; a 30-step blind rollout of "
+                   f"{cfg['rollout_states']} states {m['uwm_ms_per_rollout30']:.2f} ms.")
+        ph = bench.get("phases_ms")
+        if ph:
+            top = sorted(ph["uwm"], key=lambda k: -ph["uwm"][k])[:3]
+            out.append("- Where UWM-JEPA's step goes (ms, UWM / LSTM): "
+                       + ", ".join(f"{k} {ph['uwm'][k]:.2f} / {ph['lstm'][k]:.2f}" for k in top) + ".")
+        ens = bench.get("ensemble") or []
+        if ens:
+            per = {}
+            for r in ens:
+                per.setdefault(r["model"], {})[r["size"]] = r["ms_per_run_step"]
+            out.append("- Per run in an ensemble (ms per run-step, and the share of a lone run's): " + "; ".join(
+                f"{'UWM-JEPA' if m == 'uwm' else 'LSTM-JEPA'} " + ", ".join(
+                    f"S = {n}: {v:.2f} ({v / sizes[1]:.2f}×)" if 1 in sizes else f"S = {n}: {v:.2f}"
+                    for n, v in sorted(sizes.items())) for m, sizes in per.items()) + ".")
+    else:
+        out.append("- No `bench.json` here: `make bench` writes it.")
+    return "\n".join(out) + "\n"
+
+
+def _read_optional(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:
+    """`python -m uwm audit`: print the table (or JSON), optionally write claims.md/json.
+
+    Returns 1 under `strict` when any claim is `not reproduced`, else 0."""
+    cl = claims(data_dir)
+    if as_json:
+        print(json.dumps(_clean(cl), indent=1, ensure_ascii=False))
+    else:
+        print(f"Claim audit of {datafile.display_path(Path(data_dir))}. {summary_line(cl)}\n")
+        print(markdown(cl))
+    if figures_dir is not None:
+        for p in write_outputs(cl, figures_dir):
+            logging.getLogger(__name__).info("wrote %s", datafile.display_path(p))
+    if strict and any(c["verdict"] == NOT_REPRODUCED for c in cl):
+        return 1
+    return 0

@@ -1,0 +1,71 @@
+"""Experiment 06 · ablations: its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+import inspect
+
+from ... import prose as shared
+from ...prose import _bullets, _pm, profile_note
+from ... import plots as P
+from . import plots
+from ... import schemas
+from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+
+
+# ============================================================================ 06 ablations
+
+CAPTIONS = {
+    "table_s2_lstm_cf_tuning": "LSTM-CF tuning: indicator readout on target latents and after blind "
+                               "rollout per action condition, mean ± std over {n} seeds.",
+    "table_s3_supervised_control": "Directly supervised recurrent control: indicator accuracy with correct "
+                                   "and wrong actions, mean ± std over {n} seeds.",
+    "table_full_state": "Full-state linear probe of (x, v) at t+K: R² on target and blind latents, per "
+                        "component, and the blind velocity-sign accuracy, mean ± std over {n} seeds.",
+}
+"""The captions of this experiment's tables, by table name (`caption`)."""
+
+
+def caption(name: str, data: dict) -> str:
+    """The caption of table `name` of this experiment, with the seed count from the data."""
+    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+
+
+
+def ablations_tuning(data: dict) -> str:
+    groups = P._groups(data["rows"], ("hidden", "lr"))
+    out = []
+    for h, lr in plots._tuning_configs(data):
+        rs = groups[(h, lr)]
+        one = sum(1 for r in rs for c in (r.get("conditions") or {}).values()
+                  if 0 in (c.get("predicted_counts") or [1, 1]))
+        n = sum(len(r.get("conditions") or {}) for r in rs)
+        out.append(f"{plots.tuning_label(h, lr)}: target {_pm([P._get(r, 'target', 'accuracy') for r in rs])}, "
+                   f"blind correct {_pm([P._get(r, 'conditions', 'correct', 'accuracy') for r in rs])}, "
+                   f"wrong {_pm([P._get(r, 'conditions', 'wrong', 'accuracy') for r in rs])} "
+                   f"(majority {_pm([r.get('majority_accuracy') for r in rs])}); one-class predictions in "
+                   f"{one} of {n} (seed, condition) pairs.")
+    return _bullets(out)
+
+
+def ablations_supervised(data: dict) -> str:
+    _, rows = inspect.unwrap(plots.table_s3_supervised_control)(data)  # all seeds only: not paper-matched
+    return _bullets(f"{cfg}: correct {c}, wrong {w}, correct − wrong {d}." for cfg, _, c, w, d in rows) \
+        or "The data hold no supervised control."
+
+
+def ablations_full_state(data: dict) -> str:
+    groups = P._groups(data.get("full_state") or [], "model")
+    return _bullets(
+        f"{P.label(m)}: mean R² target {_pm([r.get('target_mean_r2') for r in rs])}, blind "
+        f"{_pm([r.get('blind_mean_r2') for r in rs])}; blind velocity-sign accuracy "
+        f"{_pm([r.get('blind_velocity_sign_accuracy') for r in rs])}." for m, rs in groups.items()) \
+        or "The data hold no full-state probe."
+
+
+def ablations_summary(data: dict) -> str:
+    return "\n\n".join([profile_note(data), "**LSTM-CF tuning.**", ablations_tuning(data),
+                        "**Supervised control.**", ablations_supervised(data),
+                        "**Full-state probe.**", ablations_full_state(data)])
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

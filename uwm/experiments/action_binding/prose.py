@@ -1,0 +1,144 @@
+"""Experiment 05 · action binding: its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+import math
+
+from ... import prose as shared
+from ...prose import _bullets, _mean, _pm, profile_note
+from ... import plots as P
+from . import plots
+from ... import schemas
+from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+
+
+# ============================================================================ 05 action binding
+
+CAPTIONS = {
+    "table1_action_controls": "Action perturbation controls: HS distance of the final predicted state to "
+                              "the correct counterfactual target, mean ± std over {n} seeds, and the "
+                              "commutator ratio.",
+    "table2_indicator": "Hidden-velocity indicator accuracy, mean ± std over {n} seeds: the readout on "
+                        "target latents, then on blind rollouts under each action condition.",
+    "table_indicator_all": "Indicator accuracy of every model and protocol variant in the data (variants "
+                           "trained on fewer seeds say so in the seeds column), mean ± std over seeds.",
+    "table_indicator_diagnostics": "Indicator diagnostics per model and condition: predicted-class counts "
+                                   "per seed, mean |logit margin|, mean latent distance predicted ↔ "
+                                   "target, true class counts and majority accuracy.",
+    "table_target_latents": "Is the encoder alive? Readout accuracy on each model's own target latents, "
+                            "their effective rank and spread, mean ± std over {n} seeds.",
+    "table_task_diagnostics": "The task with the simulator as oracle: share of indicator labels that "
+                              "change sign under each action perturbation, class balance and the "
+                              "last-observed-token baseline.",
+}
+"""The captions of this experiment's tables, by table name (`caption`)."""
+
+
+def caption(name: str, data: dict) -> str:
+    """The caption of table `name` of this experiment, with the seed count from the data."""
+    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+
+
+
+def action_ratio(data: dict) -> str:
+    groups = P._groups(data["rows"], "protocol")
+    out = [f"{plots.protocol_label(data, p, sep=', ')}: ‖H1‖/‖H0‖ = "
+           f"{_pm([r.get('h1_h0_ratio') for r in groups[p]])} over {len(groups[p])} seeds "
+           f"(H1 init scale {groups[p][0].get('h1_init_scale', '?')}, weight decay "
+           f"{groups[p][0].get('weight_decay', '?')})." for p in plots.protocols(data)]
+    if "teacher" in groups and "counterfactual" in groups:
+        tf = _mean([r.get("h1_h0_ratio") for r in groups["teacher"]])
+        cf = _mean([r.get("h1_h0_ratio") for r in groups["counterfactual"]])
+        out.append(f"Counterfactual / teacher-forced ratio of the means: {cf / tf:.2f}." if tf else "")
+    return _bullets(out)
+
+
+def action_battery(data: dict) -> str:
+    groups = P._groups(data.get("battery", []), "model")
+    conds = plots._battery_conditions(data)
+    out = []
+    for m in P._order(groups):
+        means = {c: _mean([P._get(r, "hs_distance", c) for r in groups[m]]) for c in conds}
+        order = sorted((c for c in conds if not math.isnan(means[c])), key=means.get)
+        if not order:
+            continue
+        smallest = "are" if order[0] == "correct" else "are not"
+        out.append(f"{P.label(m)}: conditions from nearest to farthest: "
+                   + " < ".join(P.cond_label(c) for c in order)
+                   + f"; correct actions {smallest} the nearest (correct {means.get('correct', math.nan):.4f}, "
+                   f"range {means[order[0]]:.4f}–{means[order[-1]]:.4f}); commutator ratio "
+                   f"{_pm([r.get('commutator_ratio') for r in groups[m]], 2)}.")
+    return _bullets(out) or "The data hold no action-control battery."
+
+
+def _ordering(means: dict, chain) -> str:
+    chain = [c for c in chain if c in means and not math.isnan(means[c])]
+    ok = all(means[a] > means[b] for a, b in zip(chain, chain[1:]))
+    return (" > ".join(P.cond_label(c) for c in chain) + (": holds" if ok else ": does not hold"))
+
+
+def action_indicator(data: dict) -> str:
+    groups = P._groups(data.get("indicator", []), "model")
+    conds = plots._indicator_columns(data)[1:]
+    out = []
+    for m in plots._main_models(data):
+        rs = groups[m]
+        means = {c: _mean([P._get(r, "conditions", c, "accuracy") for r in rs]) for c in conds}
+        line = (f"{P.label(m)}: " + ", ".join(f"{P.cond_label(c)} {_pm([P._get(r, 'conditions', c, 'accuracy') for r in rs])}"
+                                              for c in conds) + ".")
+        if "correct" in means and "wrong" in means:
+            diff = [P._num(P._get(r, "conditions", "correct", "accuracy"))
+                    - P._num(P._get(r, "conditions", "wrong", "accuracy")) for r in rs]
+            line += f" Correct − wrong: {_pm(diff)}."
+        line += (" Ordering " + _ordering(means, ("correct", "none", "shuffled_batch", "wrong")) + "; with "
+                 "time-shuffled actions " + _ordering(means, ("correct", "none", "shuffled_time", "wrong")) + ".")
+        one_class = sum(1 for r in rs for c in conds
+                        if 0 in (P._get(r, "conditions", c, "predicted_counts") or [1, 1]))
+        line += f" One-class predictions in {one_class} of {len(rs) * len(conds)} (seed, condition) pairs."
+        out.append(line)
+    maj = [r.get("majority_accuracy") for r in data.get("indicator", [])]
+    out.append(f"Majority-class accuracy of the evaluation sets: {_pm(maj)}.")
+    rest = [m for m in plots._indicator_models(data) if m not in plots._main_models(data)]
+    if rest:
+        out.append("Protocol variants (table `table_indicator_all`): " + "; ".join(
+            f"{P.label(m)} correct {_pm([P._get(r, 'conditions', 'correct', 'accuracy') for r in groups[m]])}"
+            for m in rest) + ".")
+    return _bullets(out)
+
+
+def action_diagnostics(data: dict) -> str:
+    task = data.get("task") or {}
+    out = []
+    flips = task.get("oracle_flip_share") or {}
+    if flips:
+        out.append("With the simulator as oracle, replacing the true actions changes the label of "
+                   + ", ".join(f"{100 * P._num(v):.1f}% ({P.cond_label(k)})" for k, v in flips.items())
+                   + " of the examples: the accuracy a perfect model would lose under each perturbation.")
+    cc = task.get("class_counts")
+    if cc:
+        out.append(f"Class balance {cc[0]}/{cc[1]} (majority {max(cc) / sum(cc):.3f}); a readout of the "
+                   f"last observed token alone reaches {P._num(task.get('last_token_accuracy')):.3f}.")
+    groups = P._groups(data.get("indicator", []), "model")
+    conds = plots._indicator_columns(data)[1:]
+    for m in plots._main_models(data):
+        rs = groups[m]
+        margin = [P._get(r, "conditions", c, "mean_abs_margin") for r in rs for c in conds]
+        dist = [P._get(r, "conditions", c, "latent_distance_to_target") for r in rs for c in conds]
+        spread = _mean([r.get("target_latent_spread") for r in rs])
+        rel = _mean(dist) / spread if spread else math.nan
+        out.append(f"{P.label(m)}: target-latent readout {_pm([P._get(r, 'target', 'accuracy') for r in rs])} "
+                   f"(|margin| {_pm([P._get(r, 'target', 'mean_abs_margin') for r in rs], 2)}), target "
+                   f"effective rank {_pm([r.get('target_effective_rank') for r in rs], 2)}; after blind "
+                   f"rollout |margin| {_pm(margin, 2)} and predicted↔target distance {_pm(dist)}, "
+                   f"{rel:.1f}× the target latents' own spread.")
+    return _bullets(out)
+
+
+def action_binding_summary(data: dict) -> str:
+    return "\n\n".join([profile_note(data), "**Action term.**", action_ratio(data),
+                        "**Action-control battery.**", action_battery(data),
+                        "**Indicator.**", action_indicator(data),
+                        "**Diagnostics.**", action_diagnostics(data)])
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

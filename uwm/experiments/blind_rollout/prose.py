@@ -1,0 +1,107 @@
+"""Experiment 04 · blind rollout: its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+import math
+
+from ... import prose as shared
+from ...prose import _bullets, _join, _mean, _pm, profile_note
+from ... import plots as P
+from . import plots
+from ... import schemas
+from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+
+
+# ============================================================================ 04 blind rollout
+
+CAPTIONS = {
+    "table3_delta_r2": "Blind-rollout information loss ΔR² = R²(teacher) − R²(blind), mean ± std over "
+                       "{n} seeds; lower is better.",
+    "table_blind_diagnostics": "Why the blind R² is low, mean ± std over {n} seeds: the target-fitted probe on blind "
+                               "latents; a probe fitted on the blind latents themselves; for UWM-JEPA a probe fitted on "
+                               "orbit-projected targets (σ's eigenvectors, ρ̂'s spectrum) on orbit targets and on blind "
+                               "states, and the share of ‖ρ̂ − σ‖² that no unitary can remove (Theorem S1).",
+    "table_blind_r2": "Teacher and blind R² of frozen (x, v) probes, ΔR², top-1 retrieval with its "
+                      "no-predictor baseline and the mean blind↔target latent distance, mean ± std "
+                      "over {n} seeds.",
+}
+"""The captions of this experiment's tables, by table name (`caption`)."""
+
+
+def caption(name: str, data: dict) -> str:
+    """The caption of table `name` of this experiment, with the seed count from the data."""
+    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+
+
+
+def _blind(data, key, m, k):
+    rs = [r for r in data["rows"] if r.get("model") == m]
+    return [P._get(r, key, k) for r in rs]
+
+
+def blind_retrieval(data: dict) -> str:
+    groups = P._groups(data["rows"], "model")
+    ks = plots._horizons(data, "retrieval_horizons", "retrieval")
+    n = P._get(data, "config", "n_candidates")
+    chance = P._get(data, "config", "chance", default=(1 / n if n else math.nan))
+    out = []
+    for m in P._order(groups, plots.BLIND_ORDER):
+        cells = [f"k = {k}: {_pm(_blind(data, 'retrieval', m, k))} (no predictor "
+                 f"{_pm(_blind(data, 'retrieval_no_predictor', m, k))})" for k in ks]
+        out.append(f"{P.label(m)}: " + "; ".join(cells) + ".")
+    out.append(f"Chance is 1/{n} = {chance:.3f}." if n else "")
+    return _bullets(out)
+
+
+def blind_delta(data: dict) -> str:
+    groups = P._groups(data["rows"], "model")
+    models = P._order(groups, plots.BLIND_ORDER)
+    ks = plots._horizons(data, "horizons", "delta_r2")
+    out = [f"{P.label(m)}: ΔR² " + ", ".join(f"{_pm(_blind(data, 'delta_r2', m, k))} (k = {k})" for k in ks)
+           + "." for m in models]
+    early = [k for k in ks if k in (1, 3)]
+    if "uwm" in models and early:
+        for other in (m for m in models if m != "uwm"):
+            smaller = [k for k in early if _mean(_blind(data, "delta_r2", "uwm", k))
+                       < _mean(_blind(data, "delta_r2", other, k))]
+            out.append(f"UWM loses less than {P.label(other)} at k = {_join(str(k) for k in early)}: "
+                       + ("yes at every one." if len(smaller) == len(early) else
+                          f"only at k = {_join(str(k) for k in smaller)}." if smaller else "at none."))
+    far = [k for k in ks if k >= plots.EXTRAPOLATION_K]
+    if far:
+        out.append("Teacher R² at k ≥ " + str(plots.EXTRAPOLATION_K) + ": " + "; ".join(
+            f"{P.label(m)} " + ", ".join(f"{_pm(_blind(data, 'teacher_r2', m, k))} (k = {k})" for k in far)
+            for m in models) + ".")
+    return _bullets(out)
+
+
+def blind_diagnostics(data: dict) -> str:
+    """Per model, at the first and the trained horizon: target-fitted vs blind-fitted blind R²,
+    and for UWM-JEPA the orbit-projected probe and the spectrum's share of the HS distance."""
+    groups = P._groups(data["rows"], "model")
+    ks = [k for k in plots._horizons(data, "horizons", "delta_r2") if k in (1, 5)]
+    out = []
+    for m in P._order(groups, plots.BLIND_ORDER):
+        cells = []
+        for k in ks:
+            cell = (f"k = {k}: blind R² {_pm(_blind(data, 'blind_r2', m, k))} with the target-fitted probe, "
+                    f"{_pm(_blind(data, 'blind_fit_r2', m, k))} with a probe fitted on blind latents")
+            orbit = _blind(data, "orbit_blind_r2", m, k)
+            if any(v is not None for v in orbit):
+                share = [plots.spectrum_share(r, k) for r in data["rows"] if r.get("model") == m]
+                cell += (f", {_pm(orbit)} with the orbit-projected probe (which scores "
+                         f"{_pm(_blind(data, 'orbit_teacher_r2', m, k))} on orbit targets); the spectrum is "
+                         f"{_pm(share)} of ‖ρ̂ − σ‖²")
+            cells.append(cell)
+        if any(P._get(r, "blind_fit_r2") is not None for r in groups[m]):
+            out.append(f"{P.label(m)}: " + "; ".join(cells) + ".")
+    return _bullets(out) or "The data hold no blind-rollout diagnostics (re-run `make data-blind_rollout`)."
+
+
+def blind_rollout_summary(data: dict) -> str:
+    return "\n\n".join([profile_note(data), "**Retrieval.**", blind_retrieval(data),
+                        "**Information loss.**", blind_delta(data),
+                        "**Why the blind R² is low.**", blind_diagnostics(data)])
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

@@ -1,0 +1,68 @@
+"""Experiment 02 · collapse: its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ... import prose as shared
+from ...prose import _bullets, _pm, profile_note
+from ... import plots as P
+from . import plots
+from ... import schemas
+from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+
+
+# ============================================================================ 02 collapse
+
+CAPTIONS = {
+    "table_collapse": "Collapse dashboard: held-out probe R² on v_t, covariance effective rank and mean "
+                      "pairwise latent distance, mean ± std over {n} seeds; {rule}.",
+    "table_s1_anticollapse": "Anti-collapse sweep on UWM-JEPA: held-out probe R² on v_t, mean ± std and "
+                             "minimum over {n} seeds per regulariser; {rule}.",
+}
+"""The captions of this experiment's tables, by table name (`caption`)."""
+
+
+def caption(name: str, data: dict) -> str:
+    """The caption of table `name` of this experiment, with the seed count from the data."""
+    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+
+
+
+def collapse_dashboard(data: dict) -> str:
+    r2_min, rank_min = plots.collapse_thresholds(data)
+    groups = P._groups(data["rows"], "model")
+    out = []
+    for m in P._order(groups):
+        rs = groups[m]
+        by_r2 = sum(P._num(r.get("probe_r2")) < r2_min for r in rs)
+        by_rank = sum(P._num(r.get("effective_rank")) < rank_min for r in rs)
+        k = sum(plots._collapsed(r, r2_min, rank_min) for r in rs)
+        out.append(f"{P.label(m)}: probe R² {_pm([r.get('probe_r2') for r in rs])}, effective rank "
+                   f"{_pm([r.get('effective_rank') for r in rs], 2)}; {k}/{len(rs)} seeds fail the "
+                   f"rule ({by_r2} by R² < {r2_min:g}, {by_rank} by rank < {rank_min:g}).")
+    return _bullets(out)
+
+
+def collapse_sweep(data: dict) -> str:
+    r2_min, rank_min = plots.collapse_thresholds(data)
+    sweep = data.get("sweep") or []
+    if not sweep:
+        return "The data hold no anti-collapse sweep."
+    groups = P._groups(sweep, "regulariser")
+    clean = [g for g, rs in groups.items() if not any(plots._collapsed(r, r2_min, rank_min) for r in rs)]
+    worst = sweep[int(np.nanargmin([P._num(r.get("probe_r2")) for r in sweep]))]
+    return _bullets([
+        f"{len(clean)} of {len(groups)} regularisers keep every seed non-collapsed"
+        + (f" ({', '.join(f'`{g}`' for g in clean)})." if clean else "."),
+        f"Lowest seed: `{worst.get('regulariser')}` seed {worst.get('seed')}, probe R² "
+        f"{P._num(worst.get('probe_r2')):.3f}.",
+    ])
+
+
+def collapse_summary(data: dict) -> str:
+    return "\n\n".join([profile_note(data), "**Dashboard.**", collapse_dashboard(data),
+                        "**Anti-collapse sweep.**", collapse_sweep(data)])
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

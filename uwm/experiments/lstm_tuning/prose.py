@@ -1,0 +1,36 @@
+"""Experiment 02 · the vector-protocol search (lstm_tuning): its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+from ... import numbers, schemas
+from ...prose import _bullets
+from ... import plots as P
+from . import plots
+
+
+# ----------------------------------------------------------------------------- 02: the LSTM search
+
+def lstm_tuning_summary(data: dict) -> str:
+    """What the search tried, what it chose, and against what."""
+    cfg, ch = data["config"], data["chosen"]
+    trials = data["trials"]
+    authors = next(t for t in trials if t["number"] == 0)
+    best = next(t for t in trials if t["number"] == ch["trial"])
+    collapsed = sum(all(q["collapsed"] for q in t["per_seed"]) for t in trials)
+    r = best["recipe"]
+    return _bullets([
+        f"Budget: {len(trials)} trials (TPE, {cfg['sampler']}); UWM-JEPA's settings were chosen from "
+        f"{cfg['uwm_settings_count']} that this package records trying.",
+        f"Objective, fixed before the search: {cfg['objective']}.",
+        f"The authors' recipe (trial 0) scores {numbers.fmt(authors['value'])}: collapsed on "
+        f"{sum(bool(q['collapsed']) for q in authors['per_seed'])} of {len(authors['per_seed'])} validation seeds. "
+        f"{collapsed} of {len(trials)} trials collapse on every validation seed.",
+        f"Best: trial {best['number']}, objective {numbers.fmt(best['value'])}: lr {P._sci(r['lr'], 2)}, "
+        f"warm-up {r['warmup']}, τ {r['tau']} ({r['tau_schedule']}), anti-collapse {plots._trial_label(best)}, "
+        f"LayerNorm {'yes' if r['head_norm'] == 'layernorm' else 'no'}, {r['head_act'].upper()}, weight decay "
+        f"{r['weight_decay']}, clipping {r['grad_clip'] or 'none'}.",
+        f"Default vector protocol: **{ch['protocol']}** (the objective decides: tuned only if its best trial "
+        f"beats the authors' recipe). The other protocol is mapped in notebook 07."])
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

@@ -1,0 +1,46 @@
+"""Experiment 07 · the multiverse of protocol readings: its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+from ... import numbers, schemas
+from ...prose import _bullets, _join
+from ...prose import profile_note, table  # noqa: F401  (the notebook's shared cells)
+
+
+def multiverse_summary(claims: list[dict]) -> str:
+    """Per mapped claim: where it holds, the universe nearest the paper's value and whether that
+    universe is the default reading."""
+    out = []
+    for c in claims:
+        h = c.get("holds_in")
+        if not h:
+            continue
+        where = [u["label"] for u in h["universes"] if u["verdict"] == "reproduced"]
+        line = f"`{c['id']}`: reproduced in {h['reproduced']} of {h['tried']} universes"
+        line += f" ({_join(where)})" if where else ""
+        ref = (c.get("interval") or {}).get("paper")
+        stats = [u for u in h["universes"] if "mean" in u]
+        if ref is not None and stats:
+            near = min(stats, key=lambda u: abs(u["mean"] - ref))
+            line += (f"; nearest the paper's {numbers.fmt(ref)}: {near['label']} ({numbers.fmt(near['mean'])}"
+                     f"{', the default reading' if near['label'] == 'default' else ''})")
+        out.append(line + ".")
+    return _bullets(out) or "No claim is mapped: `data/multiverse.json` is absent."
+
+
+def default_changes(claims: list[dict]) -> str:
+    """The verdicts the validated defaults changed: each mapped claim in the default universe
+    against the universes that keep the previous default of one validated axis."""
+    out = []
+    for c in claims:
+        h = c.get("holds_in")
+        if not h:
+            continue
+        d = next(u for u in h["universes"] if u["label"] == "default")
+        for u in h["universes"]:
+            if u["label"] in ("vector_protocol=authors", "vector_protocol=tuned") and u["verdict"] != d["verdict"]:
+                out.append(f"`{c['id']}`: {u['verdict']} with {u['label']} → {d['verdict']} in the default universe")
+    return _bullets(out) or "No mapped verdict differs between the two vector protocols."
+
+
+# As in uwm.figures: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())

@@ -1,0 +1,101 @@
+"""Shared helpers of every experiment's `prose` module: Markdown built from data.
+
+Each experiment's narrative cells that state numbers live in `uwm/experiments/<name>/prose.py`:
+each function takes the loaded data dict of one experiment (``experiments.load``) and returns
+a Markdown string; notebooks display it with ``IPython.display.Markdown``. Means and stds are
+computed from the per-seed rows (sample std, ddof = 1), like the figures and tables
+(``uwm.plots``). The paper's own numbers are quoted in the notebooks' prose and compared in
+the audit (``uwm.audit``), not here. This module holds what they share: the profile and probe
+notes, Markdown tables and the caption rule.
+"""
+from __future__ import annotations
+
+from . import numbers, schemas
+from . import plots as P
+
+
+SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code runs.**"
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _pm(values, digits: int = 3) -> str:
+    text = numbers.pm(values, digits)
+    return "n/a" if text == numbers.MISSING else text
+
+
+def _mean(values) -> float:
+    return P.mean_std(values)[0]
+
+
+def _bullets(lines) -> str:
+    return "\n".join(f"- {x}" for x in lines if x)
+
+
+def _join(items) -> str:
+    items = list(items)
+    return ", ".join(items[:-1]) + f" and {items[-1]}" if len(items) > 1 else "".join(items)
+
+
+def _steps(data) -> int | None:
+    cfg = data.get("config") or {}
+    for v in [cfg, *cfg.values()]:
+        if isinstance(v, dict) and isinstance(v.get("steps"), int):
+            return v["steps"]
+    return None
+
+
+def profile_note(data: dict) -> str:
+    """Which profile, seeds and budget produced the data (a bold warning for smoke)."""
+    prof = data.get("profile", "unknown")
+    seeds = P._seeds(data)
+    steps = _steps(data)
+    cmd = (data.get("provenance") or {}).get("command")
+    s = (f"Data: `{data.get('experiment', '?')}`, profile `{prof}`, seeds "
+         f"{', '.join(str(x) for x in seeds)}" + (f", {steps} training steps" if steps else "")
+         + (f" (`{cmd}`)." if cmd else "."))
+    return f"{SMOKE_WARNING} {s}" if prof == "smoke" else s
+
+
+def probe_note(data: dict) -> str:
+    """Which probe / readout (and regularisation strength), on how many examples, predicting what."""
+    cfg = data.get("config") or {}
+    parts = []
+    for key, what in (("probe", "regression probe"), ("readout", "classification readout")):
+        if cfg.get(key):
+            parts.append(f"{what} `{cfg[key]}`")
+    out = ("Probes: " + "; ".join(parts) + " (features standardised before the penalised fit)"
+           if parts else "Probe settings are not recorded in the data")
+    if cfg.get("n_train") or cfg.get("n_eval"):
+        out += f"; fitted on {cfg.get('n_train', '?')} examples, scored on {cfg.get('n_eval', '?')} held-out ones"
+    if cfg.get("window"):
+        out += f"; context window {cfg['window']} steps"
+    if cfg.get("probe_target"):
+        out += f"; target: {cfg['probe_target']}"
+    return out + "."
+
+
+def table(header, rows, caption: str = "") -> str:
+    """A table builder's (header, rows) as a Markdown pipe table, for display in a notebook."""
+    esc = [[str(c).replace("|", r"\|") for c in r] for r in [header, *rows]]
+    out = [f"**{caption}**", ""] if caption else []
+    out.append("| " + " | ".join(esc[0]) + " |")
+    out.append("|" + "|".join("---" for _ in header) + "|")
+    out += ["| " + " | ".join(r) + " |" for r in esc[1:]]
+    return "\n".join(out)
+
+
+def caption(template: str, data: dict, table=None) -> str:
+    """A table's caption from its experiment's template, with the seed count (and rule, steps)
+    from the data; `table` is the table's builder (a `plots.paper_vs_all` table says so)."""
+    text = template.format(n=len(P._seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
+                                          steps=(data.get("config") or {}).get("n_steps", "the"))
+    if "mean ± std" in text:
+        text += " In brackets: the 95 % bootstrap interval of the mean over seeds."
+    if getattr(table, "paper_vs_all", False):
+        text += " Each value column on the paper's seeds, then on all seeds of the data."
+    return text
+
+
+# As in the plots: text built from data refuses bad values instead of writing around them.
+schemas.guard_module(globals())
