@@ -114,6 +114,7 @@ REGISTRY = {e.name: e for e in [
     Experiment("ablations", "06_ablations", "LSTM-CF tuning, supervised control, full-state probe", "ablations"),
     Experiment("lstm_tuning", "02_collapse", "Optuna search of the vector JEPA protocol on the validation seeds", "lstm_tuning"),
     Experiment("protocol_validation", "08_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
+    Experiment("predictors", "08_predictors", "ours: Lie, Transformer, diagonal-SSM and neural-ODE predictors; the orbit target", "predictors"),
     Experiment("multiverse", "08_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 VALIDATION = ("lstm_tuning", "protocol_validation")

@@ -10,7 +10,10 @@ The paper fixes the architecture's shapes and the budgets but not these (docs/pr
 - `readout`: the indicator readout's feature scaling, standardised or raw;
 - `vector_protocol`: the vector JEPAs' training recipe, the authors' recorded defaults or the
   one tuned by `uwm.lstm_tuning` on the validation seeds;
-- `teacher_fed`: what the teacher-forced predictor is fed, the true actions or fresh random ones.
+- `teacher_fed`: what the teacher-forced predictor is fed, the true actions or fresh random ones;
+- `target_projection`: UWM-JEPA's training target, the EMA encoder's state as the paper
+  defines it, or Corollary S2's orbit-projected target (ours: the paper proves it removes the
+  unitary loss floor and never trains with it).
 
 An experiment reads the active universe through `experiments.base_config` (training axes) and
 `uwm.probes` (evaluation axes). The default universe is the package's reading: its values
@@ -34,6 +37,7 @@ AXES = {
     "readout": ("standardised", "raw"),
     "vector_protocol": ("authors", "tuned"),
     "teacher_fed": ("true", "random"),
+    "target_projection": ("none", "orbit"),
 }
 """Every axis and the values the multiverse tries (obs_phase 1 would observe t+K = 19, the
 indicator's target step, so it is not a reading of the paper)."""
@@ -51,6 +55,8 @@ DEFAULT_RULES = {
     "vector_protocol": "the Optuna study's objective on the validation seeds (uwm.lstm_tuning): "
                        "tuned when its best trial beats the authors' recorded recipe, else authors",
     "teacher_fed": "the paper's text: teacher forcing feeds the true actions",
+    "target_projection": "the paper's text: the target is the EMA encoder's latent h⁺; the "
+                         "orbit-projected target is ours, mapped, never chosen by a score",
 }
 """How each default is chosen, fixed before any validation run (never 'reproduces the paper')."""
 
@@ -74,6 +80,8 @@ class Universe:
     """authors: the recorded defaults | tuned: `uwm.lstm_tuning`'s chosen recipe"""
     teacher_fed: str = "true"
     """true | random: the actions fed to a teacher-forced UWM-JEPA's predictor"""
+    target_projection: str = "none"
+    """none | orbit: UWM-JEPA's training target (`TrainConfig.target_projection`)"""
     protocol_rows: bool = True
     """whether experiments add their single-seed protocol rows (off outside the default
     universe: the multiverse maps the claims, not the investigations)"""
@@ -212,6 +220,8 @@ def apply(cfg, universe: Universe):
         cfg = replace(cfg, uwm=replace(cfg.uwm, filter_tying=universe.filter_tying))
         if cfg.target == "teacher" and universe.teacher_fed == "random":
             cfg = replace(cfg, fed_actions="random")
+        if universe.target_projection != "none":  # an explicit orbit run (notebook 08) keeps it
+            cfg = replace(cfg, target_projection=universe.target_projection)
     return cfg
 
 

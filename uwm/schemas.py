@@ -162,6 +162,18 @@ SCHEMAS: dict[str, dict] = {
         "chosen": obj({"filter_tying": {"enum": ["none", "h0", "unitary"]}, "score": NUM},
                       ["filter_tying", "score"]),
     }, ["config", "scores", "chosen", "validation_seeds"]),
+    "predictors": experiment({
+        "models": {"type": "array", "items": STR, "minItems": 1},
+        "rows": rows(obj({"model": STR, "seed": INT, "parameters": PARAMS, "final_loss": NUM,
+                          "action_ratio": {"type": ["number", "null"]},
+                          **{k: PER_K for k in ("teacher_r2", "blind_r2", "delta_r2", "retrieval",
+                                                "retrieval_no_predictor", "spectrum_gap", "hs_sq")}},
+                         ["model", "seed", "parameters", "delta_r2", "retrieval"])),
+        "indicator": rows(obj({"model": STR, "seed": INT, "parameters": PARAMS,
+                               "action_ratio": {"type": ["number", "null"]}, **INDICATOR_ROW},
+                              ["model", "seed", "parameters", "conditions"])),
+        "config": obj({"models": obj(min_props=1), "n_eval": INT, "n_train": INT}),
+    }, ["config", "models", "indicator"]),
     "multiverse": {
         "$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object",
         "required": ["experiment", "profile", "provenance", "seeds", "default", "universes"],

@@ -516,13 +516,20 @@ def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True
 
     Runs the ensemble engine can stack are trained by it even alone (an ensemble of one), so a
     run's numbers never depend on which other runs happened to need training with it."""
+    model, record, _ = _get_or_train(cfg, cache, quiet)
+    return model, record
+
+
+def _get_or_train(cfg: TrainConfig, cache: Path | None, quiet: bool):
+    """`get_or_train`, and whether this call trained the run (False: it was cached, or another
+    process trained it while this one waited on the lock)."""
     from . import ensemble
 
     folder = (cache or cache_dir()) / run_key(cfg)
     with _lock(cfg, cache):
         hit = _load_cached(folder)
         if hit is not None:
-            return hit
+            return (*hit, False)
         if ensemble.compatible(cfg):
             result = ensemble.train_ensemble([cfg], quiet=quiet)[0]
             if result is None:
@@ -532,7 +539,7 @@ def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True
         else:
             model, record = train(cfg, quiet=quiet)
         save_run(model, record, folder)
-    return model.eval(), record
+    return model.eval(), record, True
 
 
 def _train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, float]]:
@@ -545,8 +552,7 @@ def _train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, 
     logging.basicConfig(level=logging.INFO, format="%(message)s")  # a worker process's status lines
     t0 = time.perf_counter()
     if len(cfgs) == 1:
-        get_or_train(cfgs[0], cache)
-        done = cfgs
+        done = cfgs if _get_or_train(cfgs[0], cache, True)[2] else []
     else:
         with ExitStack() as held:
             mine = []
@@ -574,6 +580,8 @@ def expected_ms_per_step(cfg: TrainConfig, size: int = 1) -> float:
     rough figures from this package's runs on one core, times `size` × the measured per-run
     share of an ensemble of that size (`ensemble_cost`)."""
     base = {"uwm": 9.0, "mlp": 5.0, "supervised": 5.0}.get(cfg.model, 6.0)
+    if cfg.model != "uwm":
+        base *= {"ode": 3.0, "lie": 1.2}.get(cfg.vector.predictor, 1.0)
     alone = base + (0.0 if cfg.model == "uwm" else 2e-5 * cfg.batch * cfg.vector.hidden**2)
     return alone * size * ensemble_cost(cfg.model, size)
 

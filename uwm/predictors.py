@@ -1,0 +1,102 @@
+"""Experiment `predictors` (notebook 08, ours): the predictors the paper names as natural
+baselines and never trains, against UWM-JEPA, on the blind-rollout and action-binding tests.
+
+Every vector model here is the LSTM-JEPA of notebooks 04–05 with its three MLPs at width 12
+(`action_binding.MATCHED_MLP_HIDDEN`, the matched LSTM-JEPA-CF of notebook 05) and one of five
+predictors (`baselines.PREDICTORS`):
+
+- `lstm_matched`: the authors' MLP predictor z' = f(z, a);
+- `lie`: z' = exp(A0 + a·A1) z with A0, A1 skew-symmetric: an orthogonal rollout, the vector
+  analogue of UWM-JEPA's unitary. If it matches UWM-JEPA, norm preservation and not the
+  density matrix is what helps;
+- `transformer`: causal attention over z_t and the action tokens;
+- `ssm`: a diagonal complex state space (LRU-style), |λ| < 1;
+- `ode`: dz/dτ = f(z, a) over one step (torchdiffeq, fixed-step RK4).
+
+All are within 15 % of UWM-JEPA's parameter count (each row records its count). Each is
+trained twice, as notebooks 04 and 05 train their models, on the reporting seeds:
+
+- action-free (passive spring, no weight decay): teacher and blind probe R², ΔR² and top-1
+  retrieval over horizons (`blind_rollout.evaluate_run`);
+- counterfactual targets: the hidden-velocity indicator under every action condition
+  (`evaluate.indicator`), and for the Lie predictor ‖A1‖/‖A0‖, the analogue of ‖H1‖/‖H0‖.
+
+UWM-JEPA is trained with the same two protocols, as notebooks 04–05 train it (the same runs,
+from the run cache), and again with Corollary S2's orbit-projected target (`uwm_orbit`,
+`TrainConfig.target_projection = orbit`), the objective the paper proves removes the unitary
+loss floor and never trains with. For it the split of the squared HS distance into the part no
+unitary can remove (the spectrum gap) and the rest is recorded beside the claims' numbers.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from . import action_binding, blind_rollout, evaluate
+from . import experiments as ex
+
+REQUIRED = ("rows", "indicator", "config", "models")
+VECTOR = {"lstm_matched": "mlp", "lie": "lie", "transformer": "transformer", "ssm": "ssm",
+          "ode": "ode"}
+"""Model label → `VectorConfig.predictor` of the matched LSTM-JEPA."""
+MODELS = ("uwm", "uwm_orbit", *VECTOR)
+MLP_HIDDEN = action_binding.MATCHED_MLP_HIDDEN
+
+
+def _vector(prof, predictor: str, target: str, seed: int):
+    extra = {"weight_decay": blind_rollout.PASSIVE_WEIGHT_DECAY} if target == "passive" else {}
+    cfg = ex.base_config(prof, model="lstm", target=target, seed=seed, **extra)
+    return replace(cfg, vector=replace(cfg.vector, predictor=predictor, mlp_hidden=MLP_HIDDEN))
+
+
+def _uwm(prof, target: str, seed: int, orbit: bool):
+    cfg = (blind_rollout._config(prof, "uwm", seed) if target == "passive"
+           else action_binding._uwm(prof, "counterfactual", seed))
+    return replace(cfg, target_projection="orbit") if orbit else cfg
+
+
+def configs(prof, seeds) -> dict:
+    """{(model, target): [config per seed]} for target ∈ passive, counterfactual."""
+    out = {}
+    for target in ("passive", "counterfactual"):
+        for m in MODELS:
+            out[m, target] = [_uwm(prof, target, s, m == "uwm_orbit") if m.startswith("uwm")
+                              else _vector(prof, VECTOR[m], target, s) for s in seeds]
+    return out
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    plan = configs(prof, seeds)
+    every = [c for cfgs in plan.values() for c in cfgs]
+    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    rows, indicator = [], []
+    n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
+    for (m, target), cfgs in plan.items():
+        for cfg in cfgs:
+            model, rec = runs[cfg]
+            ratio = model.action_ratio()  # NaN for predictors without an action generator
+            common = {"model": m, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
+                      "final_loss": rec["final_loss"],
+                      "action_ratio": ratio if math.isfinite(ratio) else None}
+            if target == "passive":
+                rows.append({**common, **blind_rollout.evaluate_run(model, cfg.env, prof)})
+            else:
+                res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed,
+                                         conditions=action_binding.CONDITIONS)
+                indicator.append({**common, **res})
+    first = {m: plan[m, "counterfactual"][0] for m in MODELS}
+    return {"config": {"models": {m: {"predictor": "unitary" if m.startswith("uwm") else VECTOR[m],
+                                      "target_projection": first[m].target_projection,
+                                      "mlp_hidden": None if m.startswith("uwm") else MLP_HIDDEN}
+                                  for m in MODELS},
+                       "passive": plan["lie", "passive"][0].to_dict(),
+                       "counterfactual": plan["lie", "counterfactual"][0].to_dict(),
+                       "uwm_counterfactual": plan["uwm", "counterfactual"][0].to_dict(),
+                       "horizons": list(blind_rollout.HORIZONS),
+                       "retrieval_horizons": list(blind_rollout.RETRIEVAL_HORIZONS),
+                       "conditions": list(action_binding.CONDITIONS),
+                       "n_train": n_tr, "n_eval": n_ev, "n_eval_rollout": prof.n_eval,
+                       "n_candidates": prof.n_candidates},
+            "models": list(MODELS), "seeds": seeds, "rows": rows, "indicator": indicator}
