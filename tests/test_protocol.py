@@ -23,7 +23,7 @@ def _sections() -> set[str]:
 
 
 def test_protocol_keeps_the_numbering():
-    assert _sections() == {"1", "2", "3", "4", "5", "5b", "6", "7", "8", "9"}
+    assert _sections() == {"1", "2", "3", "4", "5", "5b", "6", "7", "8", "9", "10"}
 
 
 def test_nothing_cites_the_internal_spec():
