@@ -1,0 +1,100 @@
+"""The grid filter (uwm.posterior) against references: a Kalman filter on the linear-Gaussian
+special case, rejection sampling on the binned spring, and the entropy of a Gaussian."""
+import numpy as np
+import pytest
+
+from uwm import posterior as P
+from uwm.env import EnvConfig, sample_actions, step, tokenize
+
+
+def _gaussian_grid(grid, m, C):
+    X, V = np.meshgrid(grid.x, grid.v, indexing="ij")
+    d = np.stack([X - m[0], V - m[1]], -1)
+    q = np.exp(-0.5 * np.einsum("...i,ij,...j->...", d, np.linalg.inv(C), d))
+    return q / q.sum()
+
+
+@pytest.mark.parametrize("damping, atol, rtol", [(0.0, 1e-5, 1e-4),   # the package's spring: spectral, exact
+                                                 (0.3, 5e-3, 5e-3)])  # damping resamples v linearly
+def test_grid_filter_equals_kalman_on_the_linear_gaussian_case(damping, atol, rtol):
+    env = EnvConfig(damping=damping)
+    grid = P.Grid()
+    f = P.GridFilter(env, grid)
+    rng = np.random.default_rng(0)
+    m0, C0 = np.array([0.3, -0.5]), np.diag([0.3**2, 0.5**2])
+    T, r = 15, 0.1
+    actions = sample_actions(rng, (T - 1,))
+    x = rng.multivariate_normal(m0, C0)
+    obs = np.full(T, np.nan)
+    xv = x.copy()
+    for j in range(T):
+        if j:
+            xv = np.array(step(env, xv[0], xv[1], actions[j - 1], rng))
+        if j % 3 == 0:
+            obs[j] = xv[0] + r * rng.standard_normal()
+    p = _gaussian_grid(grid, m0, C0)[None]
+    for j in range(T):
+        if j:
+            p = f.predict(p, actions[j - 1:j])
+        if np.isfinite(obs[j]):
+            p = f.update(p, np.exp(-0.5 * ((grid.x - obs[j]) / r) ** 2)[None])
+    f.check(p)
+    m, C = P.kalman(env, m0, C0, obs, r, actions)
+    mo = P.moments(p, grid)
+    np.testing.assert_allclose([mo["mean_x"][0], mo["mean_v"][0]], m, atol=atol)
+    np.testing.assert_allclose([mo["std_x"][0], mo["std_v"][0]], np.sqrt(np.diag(C)), rtol=rtol)
+    # and the entropy of that (Gaussian) posterior
+    np.testing.assert_allclose(mo["entropy"][0], 0.5 * np.log((2 * np.pi * np.e) ** 2 * np.linalg.det(C)),
+                               atol=2e-3 + 2 * rtol)
+
+
+def test_grid_filter_matches_rejection_sampling_on_the_binned_spring():
+    env, T = EnvConfig(), 7  # tokens at 0, 3, 6
+    rng = np.random.default_rng(1)
+    M = 400_000
+    x = rng.uniform(-env.init_range, env.init_range, M)
+    v = rng.uniform(-env.init_range, env.init_range, M)
+    actions = sample_actions(rng, (T - 1,))
+    xs = [x]
+    for j in range(T - 1):
+        x, v = step(env, x, v, np.full(M, actions[j]), rng)
+        xs.append(x)
+    tok = tokenize(env, np.stack(xs, 1))
+    target = tok[0]  # the first sample's own sequence
+    keep = (tok == target).all(1)
+    assert keep.sum() > 1000
+    f = P.GridFilter(env)
+    p = f.filter(target[None], actions[None])[0]
+    f.check(p)
+    mo = P.moments(p, f.grid)
+    vk = v[keep]
+    se = vk.std() / np.sqrt(len(vk))
+    assert abs(mo["mean_v"][0] - vk.mean()) < 4 * se + 5e-3
+    np.testing.assert_allclose(mo["std_v"][0], vk.std(), rtol=0.03)
+    np.testing.assert_allclose(mo["mean_x"][0], x[keep].mean(), atol=4 * x[keep].std() / np.sqrt(keep.sum()) + 5e-3)
+
+
+def test_horizon_steps_spread_the_belief_and_keep_the_mass():
+    env = EnvConfig()
+    f = P.GridFilter(env)
+    rng = np.random.default_rng(2)
+    x, v = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
+    xs = [x]
+    for _ in range(14):
+        x, v = step(env, x, v, np.full(4, 2), rng)
+        xs.append(x)
+    tok = tokenize(env, np.stack(xs, 1))
+    act = np.full((4, 19), 2)
+    ps = f.filter(tok, act, horizon=5, future_actions=act[:, 14:])
+    assert len(ps) == 6
+    for p in ps:
+        np.testing.assert_allclose(p.sum(axis=(1, 2)), 1.0)
+    h = [P.moments(p, f.grid)["entropy"] for p in ps]
+    assert (h[-1] > h[0]).all()  # no observation: uncertainty grows
+
+
+def test_a_grid_too_small_for_the_state_is_refused():
+    f = P.GridFilter(EnvConfig(), P.Grid(nx=64, nv=64, x_max=1.4, v_max=1.4))
+    p = f.prior(1)
+    with pytest.raises(ValueError, match="enlarge Grid"):
+        f.check(p)
