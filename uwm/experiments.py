@@ -115,6 +115,7 @@ REGISTRY = {e.name: e for e in [
     Experiment("lstm_tuning", "02_collapse", "Optuna search of the vector JEPA protocol on the validation seeds", "lstm_tuning"),
     Experiment("protocol_validation", "08_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
     Experiment("predictors", "08_predictors", "ours: Lie, Transformer, diagonal-SSM and neural-ODE predictors; the orbit target", "predictors"),
+    Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
     Experiment("multiverse", "08_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 VALIDATION = ("lstm_tuning", "protocol_validation")

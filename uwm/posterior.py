@@ -155,9 +155,10 @@ class GridFilter:
             out.append(p)
         return out
 
-    def check(self, p: np.ndarray, tol: float = 1e-4) -> None:
+    def check(self, p: np.ndarray, tol: float = 1e-3) -> None:
         """Refuse densities with more than `tol` of their mass in the outermost cells (they
-        would wrap round under the next shear)."""
+        would wrap round under the next shear). The spectral ringing alone puts up to ~1e-4
+        there (signed) on the package's spring, ten times below `tol`."""
         edge = p[:, [0, -1], :].sum(axis=(1, 2)) + p[:, :, [0, -1]].sum(axis=(1, 2))
         if edge.max() > tol:
             raise ValueError(f"{edge.max():.1e} of a posterior's mass lies at the grid's border; "

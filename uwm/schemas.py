@@ -174,6 +174,18 @@ SCHEMAS: dict[str, dict] = {
                               ["model", "seed", "parameters", "conditions"])),
         "config": obj({"models": obj(min_props=1), "n_eval": INT, "n_train": INT}),
     }, ["config", "models", "indicator"]),
+    "belief": experiment({
+        "posterior": obj(values=obj({"coverage_90": obj(values=NUM), "mean_std_v": NUM,
+                                     "mean_entropy": NUM, "posterior_mean_v_r2": NUM},
+                                    ["coverage_90", "mean_std_v"]), min_props=1),
+        "rows": rows(obj({"model": STR, "seed": INT, "parameters": PARAMS, "latent": STR,
+                          "mean_v_r2": PER_K, "std_v_r2": PER_K, "v_r2": PER_K,
+                          "entropy_spearman_joint": obj(values={"type": ["number", "null"]}),
+                          "entropy_spearman_reduced": obj(values={"type": ["number", "null"]}),
+                          "coverage": obj(values=obj(values=NUM))},
+                         ["model", "seed", "mean_v_r2", "std_v_r2", "coverage"])),
+        "config": obj({"models": {"type": "array", "items": STR}, "n_eval": INT, "n_train": INT}),
+    }, ["config", "posterior"]),
     "multiverse": {
         "$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object",
         "required": ["experiment", "profile", "provenance", "seeds", "default", "universes"],

@@ -1,0 +1,182 @@
+"""Experiment `belief` (notebook 09, ours): is the latent a belief state? Each model's latent
+against the exact posterior over (x, v).
+
+The paper calls UWM-JEPA's latent a "belief state" and leaves calibrated posteriors outside
+its claims. The spring is linear with Gaussian process noise and binned position tokens, so
+the exact posterior given the tokens and actions comes from a grid filter
+(`uwm.posterior`). On held-out action-free trajectories, for the action-free runs of
+notebook 08 (UWM-JEPA with the paper's and the orbit-projected target, and the matched
+LSTM-JEPA with each predictor), at the end of the context (k = 0) and along a blind rollout
+(k = 1…5, the posterior then being the filter's prediction with no new token):
+
+- how well the package's linear probe decodes the posterior mean of v, the posterior standard
+  deviation of v, and (for reference) v itself;
+- for UWM-JEPA, the Spearman correlation between the latent's entropy, joint S(ρ) and reduced
+  S(ρ_S), and the posterior's entropy (that of its covariance, `posterior.moments`); a vector
+  latent has no entropy, and its rows say so;
+- calibration: a Gaussian readout (mean: the linear probe; log-variance: a ridge fit to the log
+  squared residuals on a held-apart half of the training set) gives 90 % intervals for v; their
+  coverage on held-out data, overall and within the thirds of the posterior's std. The exact
+  posterior's own 90 % interval is scored the same way, as the filter's check on real data.
+
+The evaluation sets are the same for every model and seed, so the posterior is computed once.
+The rules of the claims are in docs/protocol.md §10, fixed before the runs.
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import torch
+from scipy import stats
+from sklearn.linear_model import Ridge
+
+from . import density as dm
+from . import experiments as ex
+from . import posterior, predictors, probes
+from .env import trajectories
+from .evaluate import EVAL_SEED, encode, latent
+
+log = logging.getLogger(__name__)
+
+REQUIRED = ("rows", "config", "posterior")
+HORIZONS = (0, 1, 2, 3, 4, 5)
+NOMINAL = 0.90
+Z_90 = float(stats.norm.ppf(0.5 + NOMINAL / 2))
+LOG_CHI2_MEAN = float(stats.chi2(1).expect(np.log))
+"""E[log ε²] for ε ~ N(0, 1): log ε² underestimates log σ² by this much (≈ −1.27)."""
+CHUNK = 250
+"""Sequences filtered at a time (a 192 × 192 grid per sequence)."""
+
+
+def _sets(env, prof):
+    """The training and held-out trajectories (action-free), the same for every model."""
+    t, K = env.t_now, max(HORIZONS)
+    out = []
+    for split, n in (("train", prof.n_train), ("eval", prof.n_eval)):
+        rng = np.random.default_rng(EVAL_SEED + 400 + (split == "eval"))
+        out.append(trajectories(env, n, t + K + 1, rng, passive=True))
+    return out
+
+
+def exact_posterior(env, b) -> list[dict]:
+    """Posterior moments per horizon k = 0…5 for a batch of trajectories, and the exact 90 %
+    interval of v read off the posterior's marginal."""
+    t, K = env.t_now, max(HORIZONS)
+    f = posterior.GridFilter(env)
+    per_k = [dict() for _ in HORIZONS]
+    for lo in range(0, len(b.tokens), CHUNK):
+        sl = slice(lo, lo + CHUNK)
+        ps = f.filter(b.tokens[sl, : t + 1], b.actions[sl, :t], horizon=K,
+                      future_actions=b.actions[sl, t : t + K])
+        for k, p in zip(HORIZONS, ps):
+            f.check(p)
+            m = posterior.moments(p, f.grid)
+            cdf = np.cumsum(p.sum(1), 1)  # the marginal of v, cell by cell
+            m["v_lo"] = np.array([np.interp((1 - NOMINAL) / 2, c, f.grid.v) for c in cdf])
+            m["v_hi"] = np.array([np.interp((1 + NOMINAL) / 2, c, f.grid.v) for c in cdf])
+            for key, val in m.items():
+                per_k[k].setdefault(key, []).append(val)
+    return [{key: np.concatenate(v) for key, v in d.items()} for d in per_k]
+
+
+def _terciles(std: np.ndarray) -> np.ndarray:
+    return np.digitize(std, np.quantile(std, [1 / 3, 2 / 3]))
+
+
+def coverage(inside: np.ndarray, std: np.ndarray) -> dict:
+    """Share of examples inside their interval, overall and per third of the posterior std."""
+    third = _terciles(std)
+    return {"all": float(inside.mean()),
+            **{name: float(inside[third == i].mean()) for i, name in enumerate(("narrow", "middle", "wide"))}}
+
+
+def gaussian_readout(Z_tr, v_tr, Z_ev):
+    """Mean and std of v from the latent: the probe fitted on one half of the training set, a
+    log-variance ridge fitted on the other half's log squared residuals (bias-corrected)."""
+    half = len(Z_tr) // 2
+    probe = probes.ridge_probe(Z_tr[:half], v_tr[:half])
+    resid = v_tr[half:] - probe.predict(Z_tr[half:])
+    logvar = Ridge(alpha=1.0).fit(Z_tr[half:], np.log(resid**2 + 1e-12) - LOG_CHI2_MEAN)
+    return probe.predict(Z_ev), np.exp(0.5 * logvar.predict(Z_ev))
+
+
+@torch.no_grad()
+def _states(model, b, env):
+    t, K = env.t_now, max(HORIZONS)
+    ctx = encode(model, b.tokens[:, : t + 1], b.actions[:, :t])
+    return [ctx, *model.predict_steps(ctx, torch.from_numpy(b.actions[:, t : t + K]))]
+
+
+@torch.no_grad()
+def _entropies(model, state) -> dict:
+    if model.kind != "uwm":
+        return {"joint": None, "reduced": None}
+    rho = state.to(torch.complex128)
+    return {"joint": dm.von_neumann_entropy(rho).numpy(),
+            "reduced": dm.von_neumann_entropy(dm.partial_trace_env(rho, model.cfg.d_env)).numpy()}
+
+
+def _spearman(a, b) -> float | None:
+    if a is None:
+        return None
+    r = stats.spearmanr(a, b).statistic
+    return float(r) if np.isfinite(r) else None
+
+
+def evaluate_run(model, env, sets, post) -> dict:
+    (tr, ev), (post_tr, post_ev) = sets, post
+    t = env.t_now
+    S_tr, S_ev = _states(model, tr, env), _states(model, ev, env)
+    out = {key: {} for key in ("mean_v_r2", "std_v_r2", "v_r2", "entropy_spearman_joint",
+                               "entropy_spearman_reduced", "coverage")}
+    for k in HORIZONS:
+        Z_tr, Z_ev = latent(model, S_tr[k]), latent(model, S_ev[k])
+        pt, pe = post_tr[k], post_ev[k]
+        v_tr, v_ev = tr.v[:, t + k], ev.v[:, t + k]
+        out["mean_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["mean_v"], Z_ev, pe["mean_v"])
+        out["std_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["std_v"], Z_ev, pe["std_v"])
+        out["v_r2"][k] = probes.linear_probe_r2(Z_tr, v_tr, Z_ev, v_ev)
+        ent = _entropies(model, S_ev[k])
+        out["entropy_spearman_joint"][k] = _spearman(ent["joint"], pe["entropy"])
+        out["entropy_spearman_reduced"][k] = _spearman(ent["reduced"], pe["entropy"])
+        mu, sd = gaussian_readout(Z_tr, v_tr, Z_ev)
+        out["coverage"][k] = coverage(np.abs(v_ev - mu) <= Z_90 * sd, pe["std_v"])
+    return {key: {str(k): v for k, v in d.items()} for key, d in out.items()}
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    plan = {m: cfgs for (m, target), cfgs in predictors.configs(prof, seeds).items()
+            if target == "passive"}
+    every = [c for cfgs in plan.values() for c in cfgs]
+    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    env = every[0].env
+    sets = _sets(env, prof)
+    log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
+    post = [exact_posterior(env, b) for b in sets]
+    t = env.t_now
+    ev, pe = sets[1], post[1]
+    check = {str(k): {"coverage_90": coverage((ev.v[:, t + k] >= pe[k]["v_lo"]) & (ev.v[:, t + k] <= pe[k]["v_hi"]),
+                                              pe[k]["std_v"]),
+                      "mean_std_v": float(pe[k]["std_v"].mean()),
+                      "mean_entropy": float(pe[k]["entropy"].mean()),
+                      "posterior_mean_v_r2": float(1 - ((ev.v[:, t + k] - pe[k]["mean_v"]) ** 2).sum()
+                                                   / ((ev.v[:, t + k] - ev.v[:, t + k].mean()) ** 2).sum())}
+             for k in HORIZONS}
+    rows = []
+    for m, cfgs in plan.items():
+        for cfg in cfgs:
+            model, rec = runs[cfg]
+            rows.append({"model": m, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
+                         "latent": "uwm" if model.kind == "uwm" else "vector",
+                         **evaluate_run(model, env, sets, post)})
+    grid = posterior.Grid()
+    return {"config": {"models": list(plan), "horizons": list(HORIZONS), "nominal": NOMINAL,
+                       "n_train": prof.n_train, "n_eval": prof.n_eval,
+                       "grid": {"nx": grid.nx, "nv": grid.nv, "x_max": grid.x_max, "v_max": grid.v_max},
+                       "probe": probes.settings()["regression"],
+                       "train": plan["uwm"][0].to_dict(),
+                       "entropy": "Spearman of S(ρ) / S(ρ_S) against ½ log((2πe)² det Σ_posterior)"},
+            "seeds": seeds, "posterior": check, "rows": rows}
