@@ -32,8 +32,11 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from . import action_binding, blind_rollout, evaluate
-from . import experiments as ex
+from ... import evaluate
+from ... import experiments as ex
+from ... import train
+from ..action_binding import compute as action_binding
+from ..blind_rollout import compute as blind_rollout
 
 REQUIRED = ("rows", "indicator", "config", "models")
 VECTOR = {"lstm_matched": "mlp", "lie": "lie", "transformer": "transformer", "ssm": "ssm",
@@ -70,7 +73,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     seeds = list(seeds or prof.seeds3)
     plan = configs(prof, seeds)
     every = [c for cfgs in plan.values() for c in cfgs]
-    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    runs = dict(zip(every, train.train_many(every, jobs)))
     rows, indicator = [], []
     n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
     for (m, target), cfgs in plan.items():

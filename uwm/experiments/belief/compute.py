@@ -31,11 +31,12 @@ import torch
 from scipy import stats
 from sklearn.linear_model import Ridge
 
-from . import density as dm
-from . import experiments as ex
-from . import posterior, predictors, probes
-from .env import trajectories
-from .evaluate import EVAL_SEED, encode, latent
+from ... import density as dm
+from ... import experiments as ex
+from ... import posterior, probes, train
+from ...env import trajectories
+from ...evaluate import EVAL_SEED, encode, latent
+from ..predictors import compute as predictors
 
 log = logging.getLogger(__name__)
 
@@ -151,7 +152,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     plan = {m: cfgs for (m, target), cfgs in predictors.configs(prof, seeds).items()
             if target == "passive"}
     every = [c for cfgs in plan.values() for c in cfgs]
-    runs = dict(zip(every, ex.train.train_many(every, jobs)))
+    runs = dict(zip(every, train.train_many(every, jobs)))
     env = every[0].env
     sets = _sets(env, prof)
     log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
