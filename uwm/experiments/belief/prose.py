@@ -1,0 +1,49 @@
+"""Experiment 09 · belief (ours): its generated prose and table captions (every number from the data)."""
+from __future__ import annotations
+
+from ... import numbers, schemas
+from ... import prose as shared
+from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
+from ..predictors.plots import label
+from . import plots
+
+CAPTIONS = {
+    "ours_table_belief": "Each action-free latent against the exact posterior over (x, v), at the end of the "
+                         "context: held-out R² of the linear probe to the posterior mean of v, its std and v "
+                         "itself; Spearman rank correlation of the latent's entropy (joint S(ρ), reduced S(ρ_S)) "
+                         "with the entropy of the posterior's covariance; coverage of a Gaussian readout's 90 % "
+                         "interval for v, overall and in the thirds of narrowest and widest posteriors; mean "
+                         "[95 % bootstrap interval] over {n} seeds.",
+    "ours_table_posterior": "The exact posterior (grid filter) on the held-out set, per blind-rollout step k: the "
+                            "coverage of its own 90 % interval for v, overall and by third of its std (near 0.90 "
+                            "when the filter is right), its mean std of v and entropy, and the R² of its mean as a "
+                            "predictor of v.",
+}
+
+
+def caption(name: str, data: dict) -> str:
+    return shared.caption(CAPTIONS.get(name, ""), data)
+
+
+def _mean(rows, key, *sub) -> float:
+    return numbers.mean_std([plots._get(r, key, "0", *sub) for r in rows])[0]
+
+
+def belief_reading(data: dict) -> str:
+    groups = plots._groups(data["rows"], "model")
+    post = plots._get(data, "posterior", "0") or {}
+    out = [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(plots._get(post, 'coverage_90', 'all'))} "
+           f"of held-out examples (the filter's check); its mean std of v is {numbers.fmt(post.get('mean_std_v'))}."]
+    for m in plots.models(data):
+        g = groups[m]
+        ent = _mean(g, "entropy_spearman_reduced") if g[0].get("latent") == "uwm" else None
+        out.append(f"{label(m)}: R² of the posterior mean {numbers.fmt(_mean(g, 'mean_v_r2'))}, of its std "
+                   f"{numbers.fmt(_mean(g, 'std_v_r2'))}"
+                   + (f", Spearman S(ρ_S) {numbers.fmt(ent)}" if ent is not None else "")
+                   + f"; 90 % coverage {numbers.fmt(_mean(g, 'coverage', 'all'))} overall, "
+                   f"{numbers.fmt(_mean(g, 'coverage', 'narrow'))} where the posterior is narrow and "
+                   f"{numbers.fmt(_mean(g, 'coverage', 'wide'))} where it is wide.")
+    return _bullets(out)
+
+
+schemas.guard_module(globals())
