@@ -16,7 +16,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from uwm import stats as ustats
-from uwm import plots, prose, style
+from uwm import numbers, plots, prose, style
 from uwm.experiments.action_binding import plots as action_binding_plots
 from uwm.experiments.action_binding import prose as action_binding_prose
 from uwm.experiments.blind_rollout import plots as blind_rollout_plots
@@ -232,8 +232,8 @@ def test_mean_std_is_over_seeds_with_ddof_1():
     uwm = [r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"]
     cell = rows[[r[0] for r in rows].index("UWM")][header.index(f"probe R² (all {len(uwm)} seeds)")]
     iv = ustats.interval(uwm)
-    assert cell == (style.fmt_pm(np.mean(uwm), np.std(uwm, ddof=1), 3)
-                    + f" [{style.fmt_pm(iv['low'], None, 3)}, {style.fmt_pm(iv['high'], None, 3)}]")
+    assert cell == (numbers.fmt_pm(np.mean(uwm), np.std(uwm, ddof=1), 3)
+                    + f" [{numbers.fmt_pm(iv['low'], None, 3)}, {numbers.fmt_pm(iv['high'], None, 3)}]")
 
 
 def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
@@ -247,8 +247,8 @@ def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
     uwm = {r["seed"]: r["probe_r2"] for r in data["rows"] if r["model"] == "uwm"}
     row = rows[[r[0] for r in rows].index("UWM")]
     first5 = [uwm[s] for s in experiments.PAPER_SEEDS_5]
-    assert row[i_paper].startswith(style.fmt_pm(np.mean(first5), np.std(first5, ddof=1), 3) + " [")
-    assert row[i_all].startswith(style.fmt_pm(np.mean(list(uwm.values())), np.std(list(uwm.values()), ddof=1), 3))
+    assert row[i_paper].startswith(numbers.fmt_pm(np.mean(first5), np.std(first5, ddof=1), 3) + " [")
+    assert row[i_all].startswith(numbers.fmt_pm(np.mean(list(uwm.values())), np.std(list(uwm.values()), ddof=1), 3))
     assert "parameters" in header  # a column equal on both seed sets, without a mean, stays single
     h3, _ = blind_rollout_plots.table3_delta_r2(blind_rollout(seeds=seeds))
     assert "k = 1 (paper's 3 seeds)" in h3 and "k = 1 (all 10 seeds)" in h3

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from uwm import numbers, plots, probes, prose, rules, style
+from uwm import numbers, plots, prose, rules
 
 
 @pytest.mark.parametrize("x, expected", [
@@ -26,12 +26,11 @@ def test_no_number_prints_more_than_five_digits():
 def test_single_value_has_no_std_everywhere():
     # One seed has no spread: every helper says so the same way (std None, no "±").
     assert numbers.mean_std([0.5]) == (0.5, None)
-    assert probes.mean_std([0.5]) == (0.5, None)
     assert plots.mean_std([0.5]) == (0.5, None)
     assert rules._ms([0.5]) == (0.5, None)
     assert numbers.pm([0.5]) == "0.500"
     assert plots._pm([0.5]) == prose._pm([0.5]) == rules._pm([0.5]) == "0.500"
-    assert style.fmt_pm(0.5, None) == "0.500"
+    assert numbers.fmt_pm(0.5, None) == "0.500"
 
 
 def test_mean_std_over_seeds_ddof_1_and_drops_missing():
@@ -54,3 +53,44 @@ def test_audit_keeps_a_diverged_seed():
     assert numbers.mean_std(vals)[0] == pytest.approx(0.2)
     assert rules._ms(vals)[0] == float("-inf")
     assert math.isnan(rules._ms([0.1, math.nan])[0])
+
+
+@pytest.mark.parametrize("args, expected", [
+    ((0.9012, 0.0321), "0.901 ± 0.032"),
+    ((0.9012, 0.0321, 2), "0.90 ± 0.03"),
+    ((-0.0421, 0.0862), "-0.042 ± 0.086"),
+    ((-0.0001, 0.0), "-1.0e-04 ± 0.000"),  # below 1e-3: scientific, not rounded to zero
+    ((-0.004, 0.0, 1), "0.00 ± 0.0"),  # no "-0.00"
+    ((0.77, None), "0.770"),
+])
+def test_fmt_pm(args, expected):
+    assert numbers.fmt_pm(*args) == expected
+
+
+def test_fmt_pm_numpy_scalars():
+    np = pytest.importorskip("numpy")
+    assert numbers.fmt_pm(np.float32(0.5), np.float64(0.25), 2) == "0.50 ± 0.25"
+
+
+def test_missing_value_policies():
+    """One helper, three named policies: skip (prose), keep (audit), refuse (figures, tables)."""
+    assert list(numbers.values([1.0, None, math.inf, 3.0], "skip")) == [1.0, 3.0]
+    kept = numbers.values([1.0, None, math.inf], "keep")
+    assert kept[0] == 1.0 and math.isnan(kept[1]) and math.isinf(kept[2])
+    assert numbers.values([None, None], "refuse").size == 0  # absent from every row: "—", not an error
+    with pytest.raises(ValueError, match="value 2 of 3 is missing: refusing to drop it"):
+        numbers.values([1.0, None, 3.0], "refuse")
+    with pytest.raises(ValueError, match="not finite"):
+        numbers.values([1.0, math.nan], "refuse")
+    with pytest.raises(TypeError, match="expected a number"):
+        numbers.values([1.0, "0.5"], "refuse")
+    with pytest.raises(ValueError, match="missing must be one of"):
+        numbers.values([1.0], "drop")
+
+
+def test_pm_interval_and_empty_text():
+    assert numbers.pm([0.1, 0.2, 0.3], interval=True).startswith("0.200 ± 0.100 [")
+    assert "[" not in numbers.pm([0.5], interval=True)  # no interval from one value
+    assert numbers.pm([], empty="n/a") == "n/a" and numbers.pm([None], missing="refuse") == "—"
+    assert numbers.pm([0.1, math.inf], missing="keep") == "— ± —"  # a diverged seed shows, never vanishes
+

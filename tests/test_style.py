@@ -109,26 +109,9 @@ def test_colors_cover_models_and_are_distinct():
     assert len(set(chosen)) == len(chosen)
 
 
-@pytest.mark.parametrize("args, expected", [
-    ((0.9012, 0.0321), "0.901 ± 0.032"),
-    ((0.9012, 0.0321, 2), "0.90 ± 0.03"),
-    ((-0.0421, 0.0862), "-0.042 ± 0.086"),
-    ((-0.0001, 0.0), "-1.0e-04 ± 0.000"),  # below 1e-3: scientific, not rounded to zero
-    ((-0.004, 0.0, 1), "0.00 ± 0.0"),  # no "-0.00"
-    ((0.77, None), "0.770"),
-])
-def test_fmt_pm(args, expected):
-    assert style.fmt_pm(*args) == expected
-
-
 def test_fmt_pm_tex():
     assert style.fmt_pm_tex(0.9012, 0.0321) == r"$0.901 \pm 0.032$"
     assert style.fmt_pm_tex(-1.5, None, 1) == r"$-1.5$"
-
-
-def test_fmt_pm_numpy_scalars():
-    np = pytest.importorskip("numpy")
-    assert style.fmt_pm(np.float32(0.5), np.float64(0.25), 2) == "0.50 ± 0.25"
 
 
 def test_write_table_markdown(tmp_path):

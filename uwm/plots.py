@@ -52,14 +52,7 @@ _LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
 
 # --------------------------------------------------------------------------- data helpers
 
-def _num(x) -> float:
-    """A number as float; None (an absent metric) as nan. Anything else raises: a numeric string
-    or a boolean in the data is a defect, not a value (uwm.schemas refuses such files)."""
-    if x is None:
-        return math.nan
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise TypeError(f"expected a number, got {type(x).__name__} {x!r:.40}")
-    return float(x)
+_num = numbers.number
 
 
 def _get(d, *path, default=None):
@@ -76,36 +69,13 @@ def _get(d, *path, default=None):
     return d
 
 
-def _finite(values) -> np.ndarray:
-    """The values as a float array, all of them: [] when the metric is absent from every row.
-    A value missing from some rows only, a non-number or a non-finite number raises instead of
-    being dropped, so a mean and its "n seeds" are always over every row asked for."""
-    values = list(values)
-    if all(x is None for x in values):
-        return np.zeros(0)
-    v = np.asarray([_num(x) for x in values], float)
-    if not np.isfinite(v).all():
-        i = int(np.flatnonzero(~np.isfinite(v))[0])
-        what = "missing" if values[i] is None else f"not finite ({values[i]})"
-        raise ValueError(f"value {i + 1} of {len(values)} is {what}: refusing to drop it")
-    return v
-
-
-def mean_std(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1) of every value (see `_finite`); std None below two values."""
-    v = _finite(values)
-    if v.size == 0:
-        return math.nan, None
-    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else None
-
-
-def _pm(values, digits: int = 3) -> str:
-    """"mean ± std [95 % bootstrap interval]" of the finite values (no interval below two)."""
-    v = _finite(values)  # raises on a value missing from some rows only: nothing is dropped
-    if not v.size:
-        return MISSING
-    ci = ustats.format_interval(ustats.interval(v), lambda x: numbers.fmt(x, digits))
-    return numbers.fmt_pm(*mean_std(v), digits) + (f" {ci}" if ci else "")
+_finite = functools.partial(numbers.values, missing="refuse")
+"""Every value as a float array ([] when the metric is absent from every row); a value missing
+from some rows only, a non-number or a non-finite number raises instead of being dropped."""
+mean_std = functools.partial(numbers.mean_std, missing="refuse")
+"""Mean and sample std of every value (`_finite`); std None below two values."""
+_pm = functools.partial(numbers.pm, missing="refuse", interval=True)
+"""A table cell: "mean ± std [95 % bootstrap interval]" of every value (`_finite`)."""
 
 
 def _ci_err(v: np.ndarray, m: float) -> tuple[float, float]:

@@ -102,11 +102,3 @@ def welch(a, b) -> dict:
     """Welch's unequal-variance t-test (scipy)."""
     res = stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False)
     return {"t": float(res.statistic), "p": float(res.pvalue)}
-
-
-def mean_std(x) -> tuple[float, float | None]:
-    """Mean and sample standard deviation (ddof = 1, as the paper's ± over seeds); std None
-    for one value (`uwm.numbers.mean_std`, the one helper)."""
-    from . import numbers
-
-    return numbers.mean_std(x)

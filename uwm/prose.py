@@ -10,6 +10,8 @@ notes, Markdown tables and the caption rule.
 """
 from __future__ import annotations
 
+import functools
+
 from . import numbers, schemas
 from . import plots as P
 
@@ -19,13 +21,12 @@ SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code
 
 # --------------------------------------------------------------------------- helpers
 
-def _pm(values, digits: int = 3) -> str:
-    text = numbers.pm(values, digits)
-    return "n/a" if text == numbers.MISSING else text
+_pm = functools.partial(numbers.pm, empty="n/a")
+"""Mean ± std of the finite values, "n/a" when there is none."""
 
 
 def _mean(values) -> float:
-    return P.mean_std(values)[0]
+    return numbers.mean_std(values, missing="refuse")[0]
 
 
 def _bullets(lines) -> str:

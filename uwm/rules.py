@@ -6,10 +6,10 @@ A module of its own, outside the `uwm.audit` package, so that a claims module im
 vocabulary without importing the audit's evaluation, which imports every claims module."""
 from __future__ import annotations
 
+import functools
 import math
 import warnings
-from dataclasses import dataclass
-from dataclasses import field
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -226,9 +226,8 @@ def _first_key(d: dict, keys) -> str | None:
 
 # =============================================================================== statistics
 
-def _ms(values) -> tuple[float, float | None]:
-    """Mean and sample std (ddof = 1; None for one value; a non-finite seed is kept, not skipped)."""
-    return numbers.mean_std(list(values), skip_missing=False)
+_ms = functools.partial(numbers.mean_std, missing="keep")
+"""Mean and sample std (ddof = 1; None for one value; a non-finite seed is kept, not skipped)."""
 
 
 def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
@@ -266,8 +265,8 @@ def _f(x) -> str:
     return numbers.fmt(x)
 
 
-def _pm(values) -> str:
-    return numbers.fmt_pm(*_ms(values))
+_pm = functools.partial(numbers.pm, missing="keep")
+"""Mean ± std as text, a non-finite seed kept (`_ms`)."""
 
 
 def _seeds_text(seeds) -> str:

@@ -92,11 +92,6 @@ def panel(ax, letter: str, title: str = "", **kw) -> None:
 
 # --------------------------------------------------------------------------- numbers
 
-def fmt_pm(mean, std, digits: int = 3) -> str:
-    """"0.901 ± 0.032"; just the mean when `std` is None (the rule of `uwm.numbers`)."""
-    return numbers.fmt_pm(mean, std, digits)
-
-
 def fmt_pm_tex(mean, std, digits: int = 3) -> str:
     """"$0.901 \\pm 0.032$" (math mode, so minus signs are real minus signs)."""
     return "$" + numbers.fmt_pm(mean, std, digits).replace("±", r"\pm") + "$"
