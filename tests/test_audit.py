@@ -14,6 +14,7 @@ import tokenize
 import pytest
 
 from uwm import audit, cli, paths
+from uwm.env import ACTIONS
 from uwm.train import TrainConfig
 
 FIXED_IDS = [f"ladder-{i}" for i in range(1, 9)] + [
@@ -70,6 +71,7 @@ def paper_like() -> dict:
     rank = {"uwm": 10.0, "lstm": 8.0, "gru": 1.5, "ortho": 5.0, "mlp": 4.0}
     d["collapse"] = _file(
         "collapse", config={"train": uwm_teacher, "probe": "StandardScaler + Ridge(alpha=1.0)"},
+        checks={"stop_gradient": {"ok": True, "text": "target encoder frozen, h⁺ carries no gradient", "n_models": 3}},
         rule="collapsed when probe R² < 0.05 or effective rank < 2.0",
         rows=[{"model": m, "seed": s, "probe_r2": _jitter(r2, i), "effective_rank": rank[m]}
               for m, r2 in dash.items() for i, s in enumerate(S3)],
@@ -110,7 +112,8 @@ def paper_like() -> dict:
           "shuffled_time": 0.0091, "negated": 0.0132}
     d["action_binding"] = _file(
         "action_binding", config={"counterfactual": uwm_cf, "readout": "StandardScaler + LogisticRegression(C=1.0)",
-                                  "n_eval": N},
+                                  "n_eval": N, "actions": [int(a) for a in ACTIONS]},
+        checks={"stop_gradient": {"ok": True, "text": "target encoder frozen, h⁺ carries no gradient", "n_models": 3}},
         rows=ab_rows,
         indicator=[{"model": "uwm_cf", "seed": s, **_indicator(uwm_acc, i)} for i, s in enumerate(S3)]
         + [{"model": "lstm_cf", "seed": s, **_indicator(lstm_acc, i, one_class=True, target=0.6)} for i, s in enumerate(S3)],
@@ -287,6 +290,19 @@ def _no_ema(f):
         cfg["tau"] = 0.0
 
 
+def _stop_gradient_unrecorded(f):  # data files written before the check was recorded
+    for name in ("collapse", "action_binding"):
+        del f[name]["checks"]
+
+
+def _stop_gradient_broken(f):
+    f["action_binding"]["checks"]["stop_gradient"] = {"ok": False, "text": "gradient reaches the target branch"}
+
+
+def _actions_unrecorded(f):
+    del f["action_binding"]["config"]["actions"]
+
+
 def _fully_observed(f):
     f["action_binding"]["config"]["counterfactual"]["env"]["stride"] = 1
 
@@ -324,6 +340,9 @@ def _lstm_cf_solves(f):  # on one seed of three: seed-fragile, protocol §8
     (_drift_above_paper_bound, {"invariants": "partly"}),
     (_theorem_fails, {"theorem": "not reproduced"}),
     (_no_ema, {"ladder-1": "not reproduced"}),
+    (_stop_gradient_unrecorded, {"ladder-1": "partly"}),
+    (_stop_gradient_broken, {"ladder-1": "partly"}),
+    (_actions_unrecorded, {"ladder-8": "partly"}),
     (_fully_observed, {"ladder-8": "partly"}),
     (_retrieval_lost, {"retrieval": "not reproduced", "ladder-5": "partly"}),
     (_sign_lost, {"full-state-probe": "not reproduced"}),
@@ -334,6 +353,16 @@ def test_a_broken_relation_changes_the_verdict(tmp_path, break_it, expected):
     assert {k: v[k] for k in expected} == expected
     untouched = {k for k in v if k not in expected and v[k] != "reproduced"}
     assert untouched <= {c for c in v if c.startswith("ladder-")} | {"action-term", "indicator-lstm-cf", "long-horizon"}
+
+
+def test_an_unrecorded_stop_gradient_is_said_not_guessed(tmp_path):
+    """The audit judges the recorded check only: absent, the rung says so and gives `partly`."""
+    out = {c["id"]: c for c in audit.claims(write(tmp_path / "data", _mutate(paper_like(), _stop_gradient_unrecorded)))}
+    rung = out["ladder-1"]
+    assert rung["verdict"] == "partly"
+    assert rung["ours"]["text"].count("stop-gradient not recorded in this data file") == 2
+    recorded = {c["id"]: c for c in audit.claims(write(tmp_path / "ok", paper_like()))}["ladder-1"]
+    assert "not recorded" not in recorded["ours"]["text"] and recorded["verdict"] == "reproduced"
 
 
 # ------------------------------------------------------------------ smoke, profiles, malformed files

@@ -144,3 +144,7 @@ def test_notebooks_smoke(tmp_path, monkeypatch):
     assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
     written = sorted(p.name for p in data.glob("*.json"))
     assert written, "the smoke run wrote no data files"
+    for name in ("collapse", "action_binding"):  # the implementation check is made where the runs are
+        check = json.loads((data / f"{name}.json").read_text(encoding="utf-8"))["checks"]["stop_gradient"]
+        assert check["ok"] is True and check["n_models"] >= 1, (name, check)
+    assert json.loads((data / "action_binding.json").read_text(encoding="utf-8"))["config"]["actions"]

@@ -143,3 +143,25 @@ def context_latents(model, env: EnvConfig, n: int, seed: int, window: int | None
     b, w = context_set(env, n, seed, window)
     Z = latent(model, encode(model, b.tokens[:, :w], b.actions[:, : w - 1], target))
     return Z, {"v_now": b.v[:, w - 1], "x_now": b.x[:, w - 1], "v_next": b.v[:, w]}
+
+
+def stop_gradient_check(models, env: EnvConfig) -> dict:
+    """Is the target branch of each trained UWM-JEPA cut from the gradient? The target encoder
+    must be frozen and neither h⁺ nor the online φ head's output may carry a gradient. Made
+    where the runs are trained and recorded in the data file (`checks.stop_gradient`), so that
+    the audit judges the recorded result and never builds a model itself."""
+    T = int(env.context_len)
+    tok = torch.zeros((2, T), dtype=torch.long)
+    act = torch.zeros((2, T - 1), dtype=torch.long)
+    bad = 0
+    with torch.enable_grad():  # the question is whether sg[] cuts a gradient that would flow
+        for model in models:
+            frozen = not any(p.requires_grad for p in model.target_encoder.parameters())
+            h_plus = model.project_target(model.encode(tok, act, target=True))
+            h_online = model.project_target(model.encode(tok, act))  # sg[] also on the online φ head
+            bad += not (frozen and not h_plus.requires_grad and not h_online.requires_grad)
+    ok = bad == 0 and len(models) > 0
+    text = (f"target encoder frozen, h⁺ carries no gradient ({len(models)} trained models)" if ok else
+            f"gradient reaches the target branch in {bad} of {len(models)} trained models")
+    return {"ok": ok, "text": text, "n_models": len(models)}
+

@@ -58,11 +58,17 @@ PROBE = {"final_loss": NUM, "probe_r2": NUM, "effective_rank": NUM, "pairwise_di
          "latent_dim": INT, "collapsed": BOOL, "parameters": PARAMS}
 
 
+CHECKS = obj({"stop_gradient": obj({"ok": BOOL, "text": STR, "n_models": INT}, ["ok", "text"])})
+"""Implementation checks made on the trained models where the runs are made (`uwm.evaluate`),
+for the audit to judge without building a model."""
+
+
 def experiment(props: dict, required=()) -> dict:
     """The envelope every `python -m uwm run` file shares, plus the experiment's own keys."""
     base = {"experiment": STR, "profile": STR, "seeds": SEEDS, "config": {"type": "object"},
             "provenance": obj({"seeds": {"type": "array", "items": INT}, "profile": STR,
-                               "git_commit": STR, "wall_time_s": NUM})}
+                               "git_commit": STR, "wall_time_s": NUM}),
+            "checks": CHECKS}
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", "type": "object",
             "properties": {**base, **props},
             "required": ["experiment", "profile", "provenance", "rows", *required]}
@@ -130,7 +136,8 @@ SCHEMAS: dict[str, dict] = {
                                                     ["model", "seed", "hs_distance"])},
         "task": obj({"oracle_flip_share": obj(values=NUM), "n": INT, "class_counts": COUNTS,
                      "last_token_accuracy": NUM}),
-        "config": obj({"n_eval": INT, "n_train": INT, "cf_variants": obj()}),
+        "config": obj({"n_eval": INT, "n_train": INT, "cf_variants": obj(),
+                       "actions": {"type": "array", "items": INT, "minItems": 1}}),
     }, ["config", "indicator", "battery", "task"]),
     "ablations": experiment({
         "rows": rows(obj({"hidden": INT, "lr": NUM, "seed": INT, **INDICATOR_ROW},

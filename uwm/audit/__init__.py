@@ -60,10 +60,10 @@ claim is the middle sentence of its rule:
 A ladder rung is derived from the number claims that support it (`supports`): `reproduced`
 when all are reproduced, `not reproduced` when all are not reproduced, otherwise `partly`;
 `no data` until every supporting claim has data. The definitional rungs add a check of the
-implementation read from the data files' configs: rung 1 (JEPA-family membership: EMA target,
-stop-gradient, latent loss, density-matrix latent, frozen probes; the stop-gradient is checked
-on a model built from the recorded config) and rung 8 (the testbed: the partially observed
-spring of the paper).
+implementation read from the data files: rung 1 (JEPA-family membership: EMA target,
+stop-gradient, latent loss, density-matrix latent, frozen probes; the stop-gradient is the
+check that the experiments made on their trained models and recorded, `checks.stop_gradient`)
+and rung 8 (the testbed: the partially observed spring of the paper).
 
 **Smoke data.** A claim whose evidence includes a smoke-profile file gets the verdict
 `no data (smoke)`; what the rule would say on those numbers is kept apart in `rule_says` and
@@ -75,7 +75,8 @@ never shown as a verdict. Smoke numbers are therefore never reported as a reprod
 folder (`uwm/experiments/<name>/claims.py`, registered on import through `rules._claim`);
 `uwm.audit.ladder` holds the rungs; `uwm.audit.evaluation` runs the rules (`claims`,
 `Universes`, `SeedSubsets`); `uwm.audit.report` writes claims.md / claims.json and the README
-blocks, and is `python -m uwm audit` (`main`).
+blocks, and is `python -m uwm audit` (`main`). This package reads data files only: it imports
+neither torch nor the model, the simulator or the training code (tests/test_layout.py).
 """
 from __future__ import annotations
 

@@ -9,25 +9,14 @@ from ..rules import _dig, _rung, Data, Finding, Missing, NOT_REPRODUCED, Paper, 
 
 # ----------------------------------------------------------------------------- implementation checks
 
-def _stop_gradient(cfg: dict) -> tuple[bool | None, str]:
-    """Build UWM-JEPA from a recorded config; is the target branch cut from the gradient?"""
+def _stop_gradient(D: Data, name: str) -> tuple[bool | None, str]:
+    """The stop-gradient check that the experiment made on its trained models and recorded
+    (`checks.stop_gradient`); None, said plainly, when the data file does not record one."""
     try:
-        import torch
-
-        from ..env import EnvConfig
-        from ..model import UWMConfig, UWMJEPA
-
-        model = UWMJEPA(UWMConfig(**cfg["uwm"]), EnvConfig(**cfg["env"]))
-        T = int(cfg["env"]["context_len"])
-        tok = torch.zeros((2, T), dtype=torch.long)
-        act = torch.zeros((2, T - 1), dtype=torch.long)
-        frozen = not any(p.requires_grad for p in model.target_encoder.parameters())
-        h_plus = model.project_target(model.encode(tok, act, target=True))
-        h_online = model.project_target(model.encode(tok, act))  # sg[] also on the online φ head
-        ok = frozen and not h_plus.requires_grad and not h_online.requires_grad
-        return ok, ("target encoder frozen, h⁺ carries no gradient" if ok else "gradient reaches the target branch")
-    except Exception as e:  # a config the current code cannot build: say so, do not guess
-        return None, f"stop-gradient not verifiable from this config ({type(e).__name__}: {e})"
+        rec = D.get(name, "checks.stop_gradient")
+    except Missing:
+        return None, "stop-gradient not recorded in this data file"
+    return bool(rec["ok"]), str(rec["text"])
 
 
 def _uwm_configs(D: Data) -> list[tuple[str, dict]]:
@@ -49,7 +38,8 @@ def _jepa_check(D: Data, P: Paper) -> Finding:
     """Implementation check on the UWM training configs recorded in collapse.json and
     action_binding.json: an EMA target (τ > 0 and a regulariser that keeps the EMA, τ equal to the
     authors' recorded value), a latent target (not a label), stop-gradient on the target branch
-    (checked on a model built from the config), the density-matrix latent on d_sys × d_env of the
+    (the check each experiment made on its trained models and recorded, `checks.stop_gradient`;
+    partly when a file does not record it), the density-matrix latent on d_sys × d_env of the
     paper, and frozen linear probes recorded. Reproduced when every item holds; not reproduced when
     there is no EMA target or no latent target; partly otherwise."""
     items, core_ok, all_ok = [], True, True
@@ -60,8 +50,8 @@ def _jepa_check(D: Data, P: Paper) -> Finding:
         latent = cfg.get("target") in ("teacher", "counterfactual", "passive")
         dims = _dig(cfg, "uwm.d_sys") == d_sys and _dig(cfg, "uwm.d_env") == d_env
         tau_ok = isinstance(cfg.get("tau"), (int, float)) and math.isclose(cfg["tau"], tau)
-        sg, sg_text = _stop_gradient(cfg)
         name = where.split(".json")[0]
+        sg, sg_text = _stop_gradient(D, name)
         probes = any(k in D.get(name, "config") for k in ("probe", "readout"))
         core_ok &= ema and latent
         all_ok &= ema and latent and dims and tau_ok and bool(sg) and probes
@@ -77,7 +67,7 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
     """Implementation check of the testbed recorded in action_binding.json (the indicator's
     simulator): a partially observed spring with the paper's and the authors' records' vocabulary
     (position bins + mask), observation stride, context length, horizon K, action strength, action
-    alphabet (the code's constant) and counterfactual targets from simulator state. Reproduced when
+    alphabet (as recorded in the data file) and counterfactual targets from simulator state. Reproduced when
     all match; not reproduced when the observation is not partial (stride ≤ 1); partly otherwise."""
     cfg = D.get("action_binding", "config.counterfactual")
     env = cfg.get("env") if isinstance(cfg, dict) else None
@@ -91,11 +81,9 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
         "action strength": (env.get("action_strength"), P.num("setup.action_strength")),
         "target": (cfg.get("target"), "counterfactual"),
     }
-    try:
-        from ..env import ACTIONS
-        checks["actions"] = (sorted(int(a) for a in ACTIONS), sorted(P.row("setup.actions")["value"]))
-    except Exception as e:
-        checks["actions"] = (f"unreadable ({type(e).__name__})", P.row("setup.actions")["value"])
+    actions = _dig(D.get("action_binding", "config"), "actions")  # recorded by the experiment, from the simulator
+    checks["actions"] = (sorted(actions) if isinstance(actions, list) else "not recorded in this data file",
+                         sorted(P.row("setup.actions")["value"]))
     same = {k: (a == b if not isinstance(a, float) else math.isclose(a, b)) for k, (a, b) in checks.items()}
     partial = isinstance(env.get("stride"), int) and env["stride"] > 1
     verdict = NOT_REPRODUCED if not partial else REPRODUCED if all(same.values()) else PARTLY

@@ -23,6 +23,7 @@ from ... import evaluate
 from ... import experiments as ex
 from ... import train
 from ... import probes
+from ...env import ACTIONS
 
 REQUIRED = ("rows", "config", "indicator", "battery", "task")
 CONDITIONS = ("correct", "none", "shuffled_batch", "shuffled_time", "wrong")
@@ -122,5 +123,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "teacher_variants": TEACHER_VARIANTS, "cf_variants": CF_VARIANTS,
                        "matched_mlp_hidden": MATCHED_MLP_HIDDEN, "conditions": list(CONDITIONS),
                        "battery": list(BATTERY), "n_train": n_tr, "n_eval": n_ev,
-                       "readout": probes.settings()["classification"]},
-            "seeds": seeds, "rows": rows, "indicator": indicator, "battery": battery, "task": task}
+                       "readout": probes.settings()["classification"],
+                       "actions": sorted(int(a) for a in ACTIONS)},
+            "seeds": seeds, "rows": rows, "indicator": indicator, "battery": battery, "task": task,
+            "checks": {"stop_gradient": evaluate.stop_gradient_check([runs[c][0] for c in cf], cf[0].env)}}

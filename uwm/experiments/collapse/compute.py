@@ -13,7 +13,7 @@ from __future__ import annotations
 from ... import experiments as ex
 from ... import train
 from ... import probes
-from ...evaluate import context_latents
+from ...evaluate import context_latents, stop_gradient_check
 from ...train import REGULARISERS
 
 REQUIRED = ("rows", "sweep", "config", "rule")
@@ -84,4 +84,6 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
                        "probe_target": "v_t (hidden velocity at the last context step)"},
             "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows,
-            "lstm_protocols": lstm_rows}
+            "lstm_protocols": lstm_rows,
+            "checks": {"stop_gradient": stop_gradient_check(
+                [runs[c][0] for c in dash if c.model == "uwm"], dash[0].env)}}
