@@ -134,6 +134,33 @@ def paper_like() -> dict:
                      "blind_velocity_sign_accuracy": _jitter(sign, i), "target_velocity_sign_accuracy": 0.9}
                     for m, t, b, sign in (("uwm_cf", 0.5, 0.29, 0.73), ("lstm_cf_h12", 0.4, -0.5, 0.53),
                                           ("lstm_cf_h63", 0.85, -1.0, 0.54)) for i, s in enumerate(S3)])
+    # ours (docs/protocol.md §10): effects clear enough that every one of our rules says "holds"
+    delta = {"uwm": (0.10, 0.20, 0.30), "uwm_orbit": (0.05, 0.10, 0.15), "lie": (0.08, 0.15, 0.25),
+             "lstm_matched": (0.4, 0.6, 0.2)}
+    share = {"uwm": 0.6, "uwm_orbit": 0.3, "lie": None, "lstm_matched": None}
+    d["predictors"] = _file(
+        "predictors", config={"models": {m: {} for m in delta}, "n_eval": N, "n_train": 1000},
+        models=list(delta),
+        rows=[{"model": m, "seed": s, "parameters": 2048, "final_loss": 1.0, "action_ratio": None,
+               "delta_r2": {k: _jitter(v, i, 0.01) for k, v in zip(("1", "3", "5"), dr)},
+               "retrieval": {"1": 0.5}, "teacher_r2": {"1": 0.9}, "blind_r2": {"1": 0.8},
+               **({"spectrum_gap": {"5": _jitter(share[m], i, 0.01)}, "hs_sq": {"5": 1.0}} if share[m] else {})}
+              for m, dr in delta.items() for i, s in enumerate(S3)],
+        indicator=[{"model": m, "seed": s, "parameters": 2048, "action_ratio": None,
+                    **_indicator({"correct": 0.8, "none": 0.6, "wrong": 0.62}, i)}
+                   for m in delta for i, s in enumerate(S3)])
+    d["belief"] = _file(
+        "belief", config={"models": ["uwm", "lstm_matched"], "n_eval": N, "n_train": 1000, "horizons": [0]},
+        posterior={"0": {"coverage_90": {"all": 0.9, "narrow": 0.9, "middle": 0.9, "wide": 0.9}, "mean_std_v": 0.1,
+                         "mean_entropy": -3.0, "posterior_mean_v_r2": 0.99}},
+        rows=[{"model": m, "seed": s, "parameters": 2048, "latent": "uwm" if m == "uwm" else "vector",
+               "mean_v_r2": {"0": _jitter(0.9 if m == "uwm" else 0.6, i, 0.01)},
+               "std_v_r2": {"0": _jitter(0.8 if m == "uwm" else 0.2, i, 0.01)}, "v_r2": {"0": 0.9},
+               "entropy_spearman_joint": {"0": 0.5 if m == "uwm" else None},
+               "entropy_spearman_reduced": {"0": _jitter(0.6, i, 0.01) if m == "uwm" else None},
+               "coverage": {"0": {t: _jitter(c, i, 0.005) for t, c in
+                                  (("all", 0.9), ("narrow", 0.87), ("middle", 0.9), ("wide", 0.93))}}}
+              for m in ("uwm", "lstm_matched") for i, s in enumerate(S3)])
     return d
 
 
@@ -528,7 +555,8 @@ def test_update_readme_refuses_bad_markers_and_smoke(tmp_path, paper_claims):
 
 def test_section_for_each_experiment_notebook(paper_dir):
     assert set(audit.NOTEBOOK_CLAIMS) == {"00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
-                                          "04_blind_rollout", "05_action_binding", "06_ablations"}
+                                          "04_blind_rollout", "05_action_binding", "06_ablations",
+                                          "08_predictors", "09_belief"}
     numbered = {i for ids in audit.NOTEBOOK_CLAIMS.values() for i in ids}
     assert numbered == set(audit.NUMBER_CLAIMS)
     text = audit.section("05_action_binding", paper_dir)
@@ -585,7 +613,14 @@ def _paper_results():
     return out
 
 
-AUDIT_FILES = sorted([paths.ROOT / "uwm" / "rules.py", *(paths.ROOT / "uwm" / "audit").glob("*.py"),
+OURS_EXPERIMENTS = ("predictors", "belief")
+OURS_CONVENTIONS = {0.1: "the 'not decodable' R² bound and the per-third calibration tolerance of our "
+                         "belief claims (docs/protocol.md §10); equal to a paper number by coincidence"}
+"""Bounds of our own claims that happen to equal a number of the paper. Our claims compare with
+no paper value (their `paper` cell is a note), so only these exact values are let through, and
+only in our claims' files."""
+AUDIT_FILES = sorted([paths.ROOT / "uwm" / "rules.py", paths.ROOT / "uwm" / "rules_ours.py",
+                      *(paths.ROOT / "uwm" / "audit").glob("*.py"),
                       *(paths.ROOT / "uwm" / "experiments").glob("*/claims.py")])
 
 
@@ -603,6 +638,8 @@ def test_audit_module_types_none_of_the_papers_numbers(path):
                 literals.add(abs(float(tok.string)))
     literals |= {float(x) for x in re.findall(r"(?<![\w.])\d+\.\d+(?:e-?\d+)?", src)}
     hits = {x for x in literals if any(abs(x - p) <= 1e-12 * max(1.0, p) for p in results)}
+    if path.parent.name in OURS_EXPERIMENTS or path.name == "rules_ours.py":
+        hits -= set(OURS_CONVENTIONS)  # our claims quote no paper value; these bounds are ours
     assert not hits, f"paper numbers typed into {path.relative_to(paths.ROOT)}: {sorted(hits)}"
 
 
@@ -742,3 +779,55 @@ def test_holds_in_applies_each_rule_in_every_universe(tmp_path):
     assert h["universes"][1]["values"] == [0.0, 0.0, 0.0]
     assert cl["theorem"]["holds_in"] is None and cl["ladder-7"]["holds_in"]["tried"] == 2
     assert "1 of 2" in audit.markdown([cl["commutator"]])
+
+
+def test_our_claims_read_in_their_own_words_and_are_counted_apart():
+    """ours-* claims (docs/protocol.md §10): holds / partly / does not hold, a table of their own,
+    and counts apart from the paper's claims."""
+    from uwm.rules import NOT_REPRODUCED, PARTLY, REPRODUCED
+
+    base = {"claim": "c", "paper": {"text": "p"}, "ours": {"text": "o"}, "rule": "r", "reason": "why",
+            "n_seeds": 10, "paper_seeds": [42, 123, 456], "profile": "paper"}
+    cl = [{**base, "id": "delta-r2", "verdict": REPRODUCED},
+          {**base, "id": "ours-lie-blind", "verdict": REPRODUCED},
+          {**base, "id": "ours-belief-std", "verdict": NOT_REPRODUCED},
+          {**base, "id": "ours-orbit-floor", "verdict": PARTLY}]
+    line = audit.summary_line(cl)
+    assert "1 claims of the paper: 1 reproduced" in line
+    assert "3 of our own: 1 holds, 1 partly, 1 does not hold" in line
+    md = audit.markdown(cl)
+    paper_part, ours_part = md.split("Beyond the paper")
+    assert "`delta-r2`" in paper_part and "ours-" not in paper_part
+    assert "**holds**" in ours_part and "**does not hold**" in ours_part and "reproduced" not in ours_part
+
+
+def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_dir, tmp_path):
+    """The reverse of paper_like's effects: every one of our rules must flip (a rule that cannot
+    fail is a defect)."""
+    import json
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(paper_dir, data)
+    pred = json.loads((data / "predictors.json").read_text())
+    for r in pred["rows"]:
+        if r["model"] == "lie":
+            r["delta_r2"] = {k: v + 1.0 for k, v in r["delta_r2"].items()}
+        if r["model"] == "uwm_orbit":
+            r["delta_r2"] = {k: v + 1.0 for k, v in r["delta_r2"].items()}
+            r["spectrum_gap"] = {"5": r["spectrum_gap"]["5"] + 0.5}
+    for r in pred["indicator"]:
+        c = r["conditions"]
+        c["none"]["accuracy"], c["wrong"]["accuracy"] = c["correct"]["accuracy"] + 0.1, c["correct"]["accuracy"] + 0.1
+    (data / "predictors.json").write_text(json.dumps(pred))
+    bel = json.loads((data / "belief.json").read_text())
+    for r in bel["rows"]:
+        if r["model"] == "uwm":
+            r["mean_v_r2"]["0"] -= 0.6
+            r["std_v_r2"]["0"] -= 0.78
+            r["entropy_spearman_reduced"]["0"] -= 0.7
+            r["coverage"]["0"]["all"] -= 0.2
+    (data / "belief.json").write_text(json.dumps(bel))
+    ours = [c for c in audit.claims(data) if c["id"].startswith("ours-")]
+    assert len(ours) == 9
+    assert {c["id"]: c["verdict"] for c in ours} == {c["id"]: "not reproduced" for c in ours}

@@ -9,7 +9,19 @@ from pathlib import Path
 from .. import datafile, experiments, paths, provenance
 from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
 from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
+from ..rules_ours import OURS_WORDS
 from .. import stats as ustats
+
+
+def is_ours(c: dict) -> bool:
+    """One of our own claims (docs/protocol.md §10), not one of the paper's."""
+    return str(c.get("id", "")).startswith("ours-")
+
+
+def word(c: dict, verdict: str | None = None) -> str:
+    """A verdict as it reads: the paper's vocabulary, or holds / partly / does not hold for ours."""
+    v = c["verdict"] if verdict is None else verdict
+    return OURS_WORDS.get(v, v) if is_ours(c) else v
 
 
 # =============================================================================== output
@@ -19,7 +31,7 @@ def _cell(s) -> str:
 
 
 def _verdict_cell(c: dict) -> str:
-    v = f"**{c['verdict']}**"
+    v = f"**{word(c)}**"
     return f"{v}: {_cell(c['reason'])}" if c.get("reason") and c["verdict"] != SMOKE else v
 
 
@@ -64,10 +76,37 @@ def _holds_cell(c: dict) -> str:
 
 
 def markdown(claims: list[dict], rules: bool = True) -> str:
-    """The claims table (Markdown): id, claim, paper, ours, rule, the verdict on the paper's seeds and
-    on all seeds, its stability over 3-seed subsets, in how many universes of the multiverse it is
-    reproduced, and the 95 % interval of the claim's statistic against the paper's value. Without
-    the rule and interval columns when `rules` is False (the README's compact table)."""
+    """The claims tables (Markdown): the paper's claims (`paper_markdown`), then ours
+    (`ours_markdown`) when there are any."""
+    paper, ours = [c for c in claims if not is_ours(c)], [c for c in claims if is_ours(c)]
+    out = paper_markdown(paper, rules) if paper else ""
+    if ours:
+        out += ("\n" if out else "") + ("**Beyond the paper: our own claims** (rules fixed before their runs, "
+                                        "docs/protocol.md §10; verdicts: holds, partly, does not hold).\n\n"
+                                        + ours_markdown(ours, rules))
+    return out
+
+
+def ours_markdown(claims: list[dict], rules: bool = True) -> str:
+    """Our claims: id, claim, ours, rule, the verdict on all seeds and its stability over 3-seed
+    subsets (no paper value, so no paper's-seeds verdict and no interval against it)."""
+    _, n = seed_columns(claims)
+    cols = ["id", "claim", "ours"] + (["rule"] if rules else []) + [f"verdict (all {n or 'N'} seeds)", "stability"]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for c in claims:
+        cells = [f"`{c['id']}`", _cell(c["claim"]), _cell(c["ours"]["text"])]
+        cells += [_cell(c["rule"])] if rules else []
+        cells += [f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)}", _stability_cell(c)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def paper_markdown(claims: list[dict], rules: bool = True) -> str:
+    """The paper's claims table (Markdown): id, claim, paper, ours, rule, the verdict on the
+    paper's seeds and on all seeds, its stability over 3-seed subsets, in how many universes of
+    the multiverse it is reproduced, and the 95 % interval of the claim's statistic against the
+    paper's value. Without the rule and interval columns when `rules` is False (the README's
+    compact table)."""
     k, n = seed_columns(claims)
     cols = (["id", "claim", "paper", "ours"] + (["rule"] if rules else [])
             + [f"verdict (paper's {k or '—'} seeds)", f"verdict (all {n or 'N'} seeds)", "stability", "holds in"]
@@ -91,8 +130,9 @@ def robustness_markdown(claims: list[dict]) -> str:
     judged = [c for c in claims if c.get("stability") is not None and c["verdict"] not in (NO_DATA, SMOKE)]
     fragile = [c for c in judged if c.get("fragile")]
     robust_not = [c for c in judged if not c.get("fragile") and c["verdict"] == NOT_REPRODUCED
-                  and c.get("stability_subsets", 0) > 1]
-    differ = [c for c in claims if c.get("verdict_paper_seeds", c["verdict"]) != c["verdict"]]
+                  and c.get("stability_subsets", 0) > 1 and not is_ours(c)]
+    # our claims have no paper seeds to differ on
+    differ = [c for c in claims if c.get("verdict_paper_seeds", c["verdict"]) != c["verdict"] and not is_ours(c)]
     trivial = [c for c in judged if c.get("stability_subsets") == 1]
     ids = lambda cs: ", ".join(f"`{c['id']}`" for c in cs) or "none"  # noqa: E731
     lines = [f"**Verdict stability** (the share of {k}-seed subsets of the reporting seeds whose verdict is the "
@@ -114,11 +154,16 @@ def profiles(claims: list[dict]) -> list[str]:
 
 def summary_line(claims: list[dict]) -> str:
     """One line: the data profile and the verdict counts."""
-    counts = {v: sum(c["verdict"] == v for c in claims) for v in VERDICTS}
+    paper, ours = [c for c in claims if not is_ours(c)], [c for c in claims if is_ours(c)]
     prof = profiles(claims)
     shown = ", ".join(prof) if prof else "none (no data files)"
-    line = (f"Data profile: **{shown}**. {len(claims)} claims: " +
-            ", ".join(f"{n} {v}" for v, n in counts.items() if n) + ".")
+    parts = []
+    for group, what in ((paper, "claims of the paper"), (ours, "of our own")):
+        if group:
+            counts = {v: sum(c["verdict"] == v for c in group) for v in VERDICTS}
+            parts.append(f"{len(group)} {what}: " + ", ".join(f"{n} {word(group[0], v)}"
+                                                                for v, n in counts.items() if n))
+    line = f"Data profile: **{shown}**. " + "; ".join(parts) + "."
     if "smoke" in prof:
         line += (" Smoke-profile data are a pipeline check with tiny budgets: their claims are marked "
                  f"`{SMOKE}` and none is reported as a reproduction.")
