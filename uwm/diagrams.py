@@ -1,7 +1,7 @@
 """Drawings: Fig. 1a (concept), Fig. 1b (architecture), and the two panels of notebook 00.
 
 ``concept_figure`` and ``architecture_figure`` need no data. ``orbit_figure`` and
-``theorem_figure`` read the payload of ``uwm.theorem.compute`` (``data["orbit"]`` and the whole
+``theorem_figure`` read the payload of ``uwm.experiments.theorem.compute`` (``data["orbit"]`` and the whole
 dict). Every function returns a ``matplotlib.figure.Figure`` already released by pyplot (nothing
 shown twice, nothing saved: the notebook shows it as the cell's value and saves it through
 ``uwm.style.save_figure``).
@@ -352,7 +352,7 @@ def _floor(x, lo: float = 1e-18) -> np.ndarray:
 
 
 def theorem_figure(data: dict) -> Figure:
-    """Theorem S1 across random pairs, from ``uwm.theorem.compute``'s payload: (a) numerical
+    """Theorem S1 across random pairs, from ``uwm.experiments.theorem.compute``'s payload: (a) numerical
     minimum over U(d) vs the closed form (on y = x); (b) histogram of |numerical - closed| and
     |loss(U*) - closed|, per d; (c) Corollary S1: Haar-random unitaries all lie above the bound."""
     rows = data["rows"]

@@ -9,14 +9,14 @@ The paper fixes the architecture's shapes and the budgets but not these (docs/pr
   cross-validated α (`RidgeCV`);
 - `readout`: the indicator readout's feature scaling, standardised or raw;
 - `vector_protocol`: the vector JEPAs' training recipe, the authors' recorded defaults or the
-  one tuned by `uwm.lstm_tuning` on the validation seeds;
+  one tuned by `uwm.experiments.lstm_tuning` on the validation seeds;
 - `teacher_fed`: what the teacher-forced predictor is fed, the true actions or fresh random ones.
 
 An experiment reads the active universe through `experiments.base_config` (training axes) and
 `uwm.probes` (evaluation axes). The default universe is the package's reading: its values
 come from the paper where the text decides, from a rule fixed before any run otherwise
-(`DEFAULT_RULES`), applied on the validation seeds by `uwm.protocol_validation` and
-`uwm.lstm_tuning`. `uwm.multiverse` runs the claims' experiments in the other universes.
+(`DEFAULT_RULES`), applied on the validation seeds by `uwm.experiments.protocol_validation`
+and `uwm.experiments.lstm_tuning`. `uwm.experiments.multiverse` runs the claims' experiments in the other universes.
 """
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ class Universe:
     readout: str = "standardised"
     """standardised | raw: the indicator's logistic readout with or without a scaler"""
     vector_protocol: str = "authors"
-    """authors: the recorded defaults | tuned: `uwm.lstm_tuning`'s chosen recipe"""
+    """authors: the recorded defaults | tuned: `uwm.experiments.lstm_tuning`'s chosen recipe"""
     teacher_fed: str = "true"
     """true | random: the actions fed to a teacher-forced UWM-JEPA's predictor"""
     protocol_rows: bool = True
@@ -156,8 +156,8 @@ _RESOLVING: set = set()
 
 
 def default(profile: str | None = None) -> Universe:
-    """The default universe: the validated choices of `uwm.protocol_validation` (filter tying)
-    and `uwm.lstm_tuning` (vector protocol), the rest from the text (`DEFAULT_RULES`)."""
+    """The default universe: the validated choices of `uwm.experiments.protocol_validation`
+    (filter tying) and `uwm.experiments.lstm_tuning` (vector protocol), the rest from the text (`DEFAULT_RULES`)."""
     from . import experiments
 
     if profile is None:

@@ -42,5 +42,5 @@ def default_changes(claims: list[dict]) -> str:
     return _bullets(out) or "No mapped verdict differs between the two vector protocols."
 
 
-# As in uwm.figures: text built from data refuses bad values instead of writing around them.
+# As in the plots: text built from data refuses bad values instead of writing around them.
 schemas.guard_module(globals())

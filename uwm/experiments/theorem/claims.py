@@ -12,7 +12,7 @@ from ...rules import _claim, _f, _verdict_all_some, Data, Finding, Missing, Pape
         evidence=("theorem",), note="proved in Supplement S1; the paper reports no numerical check")
 def _theorem(D: Data, P: Paper) -> Finding:
     """Reproduced when, for every matrix size d in the data, the best numerical minimum over U(d)
-    equals the closed form within the experiment's tolerance (fixed in uwm/theorem.py before any
+    equals the closed form within the experiment's tolerance (fixed in its compute.py before any
     run), no optimiser start or Haar-random unitary goes below it, the aligning U* attains it, and
     orbit-projected targets have zero mismatch. Partly when this holds for some d but not all.
     Not reproduced when it holds for no d."""
