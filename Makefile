@@ -17,7 +17,7 @@ FIGURES := figures
 BUILD := build
 
 EXPERIMENTS := theorem invariants collapse context_probe blind_rollout action_binding ablations \
-	lstm_tuning protocol_validation multiverse
+	lstm_tuning protocol_validation multiverse predictors belief
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 EXECUTED := $(NOTEBOOKS:notebooks/%=$(BUILD)/executed/%)
 SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
@@ -37,8 +37,10 @@ data_03 := context_probe paper_reported multiverse
 data_04 := blind_rollout
 data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(EXPERIMENTS) paper_reported
-data_08 := $(EXPERIMENTS) paper_reported bench runs
+data_07 := $(filter-out predictors belief,$(EXPERIMENTS)) paper_reported
+data_08 := predictors
+data_09 := belief predictors
+data_10 := $(EXPERIMENTS) paper_reported bench runs
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 nb_lib = $(wildcard $(patsubst %,uwm/experiments/%/*.py,$(data_$(call nb_num,$(1)))))
@@ -139,11 +141,12 @@ $(BUILD)/smoke/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D) $(BUILD)/smoke/data $(BUILD)/smoke/figures
 	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(RUN_NOTEBOOK) $< $@ --figures $(BUILD)/smoke/figures $(SMOKE_PARAMS)
 
-# The multiverse (07) and the audit (08) read the smoke data of 00-06, plus the committed paper
-# numbers; the audit also reads the multiverse.
-SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_% $(BUILD)/smoke/executed/08_%,$(SMOKE))
+# The multiverse (07) and the audit (10) read the smoke data of 00-06, plus the committed paper
+# numbers; the audit also reads the multiverse and ours (08, 09); 09 reuses 08's runs.
+SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_% $(BUILD)/smoke/executed/10_%,$(SMOKE))
 $(SMOKE_AUDIT): $(filter-out $(SMOKE_AUDIT),$(SMOKE)) $(BUILD)/smoke/data/paper_reported.json
-$(filter %/08_claim_audit.ipynb,$(SMOKE)): $(filter %/07_multiverse.ipynb,$(SMOKE))
+$(filter %/10_claim_audit.ipynb,$(SMOKE)): $(filter %/07_multiverse.ipynb %/08_predictors.ipynb %/09_belief.ipynb,$(SMOKE))
+$(filter %/09_belief.ipynb,$(SMOKE)): $(filter %/08_predictors.ipynb,$(SMOKE))
 
 $(BUILD)/smoke/data/paper_reported.json: $(DATA)/paper_reported.json
 	@mkdir -p $(@D)

@@ -532,7 +532,7 @@ def test_update_readme_rewrites_only_between_the_markers(tmp_path, paper_claims)
     assert new.split(end)[1] == README.split(end)[1]
     inside = new.split(start)[1].split(end)[0]
     assert "old generated text" not in inside and audit.results_markdown(paper_claims, rules=False) in inside
-    # compact: the rules live in figures/claims.md and notebook 08, not in the README
+    # compact: the rules live in figures/claims.md and notebook 10, not in the README
     assert "| rule |" not in inside and "figures/claims.md" in inside
     assert all(c["rule"] not in inside for c in paper_claims if len(c["rule"]) > 40)
     assert "| rule |" in audit.results_markdown(paper_claims)

@@ -21,7 +21,7 @@ def _eval(expr: str) -> str:
 
 
 def test_audit_notebook_depends_on_the_cost_files():
-    deps = _eval("$(call nb_data,notebooks/08_claim_audit.ipynb)").split()
+    deps = _eval("$(call nb_data,notebooks/10_claim_audit.ipynb)").split()
     assert {"data/bench.json", "data/runs.json", "data/paper_reported.json"} <= set(deps)
 
 

@@ -86,7 +86,7 @@ def _claim(id, claim, notebook, evidence=(), paper=(), supports=(), note=""):
 
 
 def _rung(id, claim, supports, paper=(), evidence=(), check=None, note=""):
-    REGISTRY[id] = Claim(id, claim, "08_claim_audit", tuple(evidence), tuple(paper), check,
+    REGISTRY[id] = Claim(id, claim, "10_claim_audit", tuple(evidence), tuple(paper), check,
                          tuple(supports), note)
 
 

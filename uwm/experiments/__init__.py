@@ -121,10 +121,10 @@ REGISTRY = {e.name: e for e in [
     Experiment("action_binding", "05_action_binding", "‖H1‖/‖H0‖, action-control battery, hidden-velocity indicator", "action_binding"),
     Experiment("ablations", "06_ablations", "LSTM-CF tuning, supervised control, full-state probe", "ablations"),
     Experiment("lstm_tuning", "02_collapse", "Optuna search of the vector JEPA protocol on the validation seeds", "lstm_tuning"),
-    Experiment("protocol_validation", "08_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
+    Experiment("protocol_validation", "07_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
     Experiment("predictors", "08_predictors", "ours: Lie, Transformer, diagonal-SSM and neural-ODE predictors; the orbit target", "predictors"),
     Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
-    Experiment("multiverse", "08_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
+    Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""

@@ -6,7 +6,7 @@ one at a time, and the full product of the two training axes that interact (obse
 × filter tying). In each, experiments 03–05 (the context probe, the blind rollout, action
 binding) are computed again on the paper's three seeds, with their single-seed
 protocol rows left out; the audit then applies every claim's unchanged rule to each universe
-(`holds_in` in figures/claims.json) and notebook 08 draws the specification curves.
+(`holds_in` in figures/claims.json) and notebook 07 draws the specification curves.
 
 The default universe itself is not recomputed: it is the committed data restricted to the
 paper's seeds.
