@@ -21,9 +21,10 @@ from uwm import diagrams, paths
 RENDER = """
 import hashlib, io, json, matplotlib
 matplotlib.use("Agg")
-from uwm import diagrams, paths, style
+from uwm import paths, style
+from uwm.experiments.theorem import plots as theorem_plots
 style.apply()
-fig = diagrams.orbit_figure(json.loads((paths.DATA / "theorem.json").read_text())["orbit"])
+fig = theorem_plots.orbit_figure(json.loads((paths.DATA / "theorem.json").read_text())["orbit"])
 for fmt in ("png", "pdf"):
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=200, metadata=style._METADATA[fmt], bbox_inches="tight", pad_inches=0.02)

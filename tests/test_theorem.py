@@ -15,6 +15,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from uwm import density as D  # noqa: E402
 from uwm import diagrams  # noqa: E402
 from uwm.experiments.theorem import compute as theorem  # noqa: E402
+from uwm.experiments.theorem import plots as theorem_plots  # noqa: E402
+from uwm.experiments.theorem import prose as theorem_prose  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +80,7 @@ def test_summary_flags_a_wrong_closed_form(smoke):
     rows = [dict(r) for r in smoke["rows"]]
     rows[0]["abs_err"] = 1e-3  # as if the optimiser had missed the closed form
     assert not theorem._summary(rows)[0]["held"]
-    assert "failed" in theorem.summary_markdown(dict(smoke, summary=theorem._summary(rows)))
+    assert "failed" in theorem_prose.summary_markdown(dict(smoke, summary=theorem._summary(rows)))
 
 
 def test_check_pair_is_deterministic():
@@ -89,10 +91,10 @@ def test_check_pair_is_deterministic():
 
 
 def test_notebook_helpers(smoke):
-    header, rows = theorem.summary_table(smoke)
+    header, rows = theorem_plots.summary_table(smoke)
     assert len(rows) == 3 and all(len(r) == len(header) for r in rows)
     assert all(isinstance(c, str) for r in rows for c in r)
-    text = theorem.summary_markdown(smoke)
+    text = theorem_prose.summary_markdown(smoke)
     assert "held" in text and "Smoke profile" in text
 
 
@@ -157,10 +159,10 @@ def test_fig1_drawings(make, n_axes):
 
 
 def test_theorem_panels(smoke):
-    fig = diagrams.theorem_figure(smoke)
+    fig = theorem_plots.theorem_figure(smoke)
     assert isinstance(fig, Figure) and len(fig.axes) == 3
     FigureCanvasAgg(fig).draw()
-    fig = diagrams.orbit_figure(smoke["orbit"])
+    fig = theorem_plots.orbit_figure(smoke["orbit"])
     assert isinstance(fig, Figure) and len(fig.axes) == 3
     # the Bloch ball is drawn in 2-D from diagrams.bloch_view (mplot3d's BLAS projection moved
     # pixels between CPUs): its geodesic is the projected one

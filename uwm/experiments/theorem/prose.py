@@ -1,0 +1,43 @@
+"""Experiment 00 · Theorem S1 / Corollary S2: the notebook's closing text, built from the data."""
+from __future__ import annotations
+
+
+def summary_markdown(data: dict) -> str:
+    """Closing paragraph of notebook 00: did Theorem S1 / Corollary S2 hold, in numbers."""
+    summ, rows, cfg = data["summary"], data["rows"], data["config"]
+    tol = cfg["tolerances"]
+    held = all(s["held"] for s in summ)
+    worst = max(summ, key=lambda s: s["max_abs_err"])
+    rel = [s["max_rel_err"] for s in summ if s["max_rel_err"] is not None]
+    starts = sorted(set(cfg["n_starts"].values()))
+    at_min = [s["frac_starts_at_min"] for s in summ]
+    verdict = ("**Theorem S1 and Corollary S2 held in every case we tried.**" if held else
+               "**At least one check of Theorem S1 / Corollary S2 failed** (see the table: a \"NO\" row).")
+    lines = [
+        verdict,
+        "",
+        f"- {len(rows)} random pairs of density matrices ("
+        + ", ".join(f"d = {s['d']}: {s['n_pairs']}" for s in summ)
+        + "), full-rank, rank-deficient and within 5 % of I/d; closed forms from "
+        f"{min(r['closed_form'] for r in rows):.1e} to {max(r['closed_form'] for r in rows):.2f}.",
+        f"- Numerical minimum over U(d) (best of {'/'.join(str(n) for n in starts)} random starts) vs the closed form "
+        f"‖λ↓(ρ) − λ↓(σ)‖²: largest absolute error {worst['max_abs_err']:.1e} (d = {worst['d']}; pass threshold "
+        f"{tol['numerical_abs']:.0e})" + (f", largest relative error {max(rel):.1e}." if rel else "."),
+        ("- No unitary beat the bound by more than rounding (Corollary S1)"
+         if min(min(s["min_gap"], s["min_haar_excess"]) for s in summ) > -tol["gap_neg"]
+         else "- **Some unitary went below the bound** (Corollary S1 violated)")
+        + ": smallest numerical − closed = "
+        f"{min(s['min_gap'] for s in summ):.1e}; the best of {rows[0]['n_haar']} Haar-random unitaries per pair "
+        f"came no closer than {min(s['min_haar_excess'] for s in summ):.1e} above it.",
+        f"- The aligning unitary U* attains the closed form to {max(s['max_aligned_abs_err'] for s in summ):.1e}.",
+        f"- {100 * min(at_min):.0f} % of random starts (worst d) ended at the global minimum"
+        + (": no spurious local minima were met." if min(at_min) == 1 else
+           "; the rest stopped at a saddle or the iteration limit (the numerical minimum is the best start)."),
+        f"- Corollary S2: orbit-projected targets V₊Λ_tV₊† have spectrum mismatch ≤ "
+        f"{max(s['max_s2_closed_form'] for s in summ):.1e}, loss at U* ≤ "
+        f"{max(s['max_s2_aligned_loss'] for s in summ):.1e}, and the optimiser reaches ≤ "
+        f"{max(s['max_s2_numerical_min'] for s in summ):.1e} against them.",
+    ]
+    if cfg.get("profile") == "smoke" or data.get("profile") == "smoke":
+        lines += ["", "*Smoke profile: a handful of pairs, a pipeline check, not the reported check.*"]
+    return "\n".join(lines)
