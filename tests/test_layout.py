@@ -27,6 +27,9 @@ COMPUTE_REUSE = {
     ("context_probe", "collapse"): "the context probe reads the collapse dashboard's training run (one training, two uses)",
     ("lstm_tuning", "collapse"): "the vector-protocol search scores a recipe with the collapse dashboard's diagnosis",
     ("protocol_validation", "collapse"): "the filter-tying validation scores with the collapse dashboard's diagnosis",
+    ("predictors", "blind_rollout"): "the predictors are trained and scored as notebook 04 trains and scores its models",
+    ("predictors", "action_binding"): "the predictors are trained and scored as notebook 05 trains and scores its models",
+    ("belief", "predictors"): "the belief test reads notebook 08's action-free runs (one training, two uses)",
 }
 """Computes that legitimately reuse another experiment's compute (CONTRIBUTING.md)."""
 

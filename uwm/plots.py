@@ -182,6 +182,26 @@ def label(key) -> str:
     return key.replace("_", " ")
 
 
+PREDICTOR_LABELS = {"uwm": "UWM-JEPA", "uwm_orbit": "UWM-JEPA, orbit target", "lstm_matched": "MLP (LSTM-JEPA)",
+                    "lie": "Lie-algebra", "transformer": "Transformer", "ssm": "diagonal SSM", "ode": "neural ODE"}
+"""The models of notebooks 08 and 09 by predictor (every vector one is the matched LSTM-JEPA encoder)."""
+PREDICTOR_COLORS = {"uwm": style.COLORS["uwm"], "uwm_orbit": style.COLORS["mlp"], "lstm_matched": style.COLORS["lstm"],
+                    "lie": style.COLORS["gru"], "transformer": style.COLORS["ortho"],
+                    "ssm": style.COLORS["lstm_residual"], "ode": style.COLORS["supervised"]}
+
+
+def predictor_label(key) -> str:
+    return PREDICTOR_LABELS.get(key, str(key))
+
+
+def interval_cell(values) -> str:
+    """"mean [low, high]" over seeds: the mean and its 95 % bootstrap interval (`uwm.stats`)."""
+    iv = ustats.interval(values)
+    if iv["mean"] is None:
+        return numbers.MISSING
+    return f"{numbers.fmt(iv['mean'])} {ustats.format_interval(iv, numbers.fmt)}".strip()
+
+
 def cond_label(key) -> str:
     return CONDITIONS.get(key, str(key).replace("_", " "))
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 from matplotlib.figure import Figure
 
 from ... import numbers, style
-from ...plots import _categorical, _errorbar_points, _figure, _get, _groups, _line_band, _offsets, _panel
-from ..predictors.plots import COLORS, cell, label
+from ...plots import (PREDICTOR_COLORS as COLORS, _categorical, _errorbar_points, _figure, _get, _groups,
+                      _line_band, _offsets, _panel)
+from ...plots import interval_cell as cell
+from ...plots import predictor_label as label
 
 THIRDS = ("narrow", "middle", "wide")
 NOT_DEFINED = "n/a (vector latent)"

@@ -4,7 +4,7 @@ from __future__ import annotations
 from ... import numbers, schemas
 from ... import prose as shared
 from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
-from ..predictors.plots import label
+from ...plots import predictor_label as label
 from . import plots
 
 CAPTIONS = {

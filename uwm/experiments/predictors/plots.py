@@ -6,15 +6,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ... import numbers, style
-from ... import stats as ustats
-from ...plots import _categorical, _clip_linear, _errorbar_points, _figure, _get, _groups, _offsets, _panel
+from ...plots import (PREDICTOR_COLORS, PREDICTOR_LABELS, _categorical, _clip_linear, _errorbar_points, _figure,
+                      _get, _groups, _offsets, _panel, interval_cell)
 
-LABELS = {"uwm": "UWM-JEPA", "uwm_orbit": "UWM-JEPA, orbit target", "lstm_matched": "MLP (LSTM-JEPA)",
-          "lie": "Lie-algebra", "transformer": "Transformer", "ssm": "diagonal SSM", "ode": "neural ODE"}
-"""Row and tick labels: the predictor (every vector model is the matched LSTM-JEPA encoder)."""
-COLORS = {"uwm": style.COLORS["uwm"], "uwm_orbit": style.COLORS["mlp"], "lstm_matched": style.COLORS["lstm"],
-          "lie": style.COLORS["gru"], "transformer": style.COLORS["ortho"], "ssm": style.COLORS["lstm_residual"],
-          "ode": style.COLORS["supervised"]}
+LABELS, COLORS = PREDICTOR_LABELS, PREDICTOR_COLORS
 DELTA_K = ("1", "3", "5")
 DELTA_LIMIT = 3.0
 """ΔR² beyond ±3 (a blind R² far below zero) is drawn clipped at the axis edge, with its count."""
@@ -23,8 +18,7 @@ INDICATOR_CONDITIONS = ("correct", "none", "wrong")
 _K_MARKERS = {"1": "o", "3": "s", "5": "^"}
 
 
-def label(m) -> str:
-    return LABELS.get(m, m)
+label = PREDICTOR_LABELS.get
 
 
 def models(data: dict) -> list:
@@ -45,13 +39,7 @@ def spectrum_share(r, k="5"):
     return None if gap is None or not hs else gap / hs
 
 
-def cell(values) -> str:
-    """"mean [low, high]" over seeds: the 95 % bootstrap interval of the mean."""
-    iv = ustats.interval(values)
-    if iv["mean"] is None:
-        return numbers.MISSING
-    bracket = ustats.format_interval(iv, numbers.fmt)
-    return f"{numbers.fmt(iv['mean'])} {bracket}".strip()
+cell = interval_cell
 
 
 def fig_predictors(data: dict) -> Figure:
