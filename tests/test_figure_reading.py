@@ -17,7 +17,7 @@ from uwm.experiments.action_binding import plots as action_binding_plots
 from uwm.experiments.blind_rollout import plots as blind_rollout_plots
 from uwm.experiments.collapse import plots as collapse_plots
 from uwm.experiments.context_probe import plots as context_probe_plots
-from test_figures import ablations, action_binding, blind_rollout, collapse, context_probe
+from synthetic import ablations, action_binding, blind_rollout, collapse, context_probe
 
 
 @pytest.fixture(autouse=True)
