@@ -12,9 +12,9 @@ import numpy as np
 from scipy import stats
 
 from .. import datafile, experiments
+from .. import stats as ustats
 from ..rules import (_dig, Claim, Data, Finding, Missing, NO_DATA, NOT_REPRODUCED, Paper, PARTLY,
     REGISTRY, REPRODUCED, SMOKE, Validated)
-from .. import stats as ustats
 from . import ladder  # noqa: F401  (registers the rungs)
 
 

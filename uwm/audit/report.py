@@ -7,9 +7,9 @@ import logging
 from pathlib import Path
 
 from .. import datafile, experiments, paths, provenance
-from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
-from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
 from .. import stats as ustats
+from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
+from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
 
 
 # =============================================================================== output

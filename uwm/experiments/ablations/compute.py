@@ -19,8 +19,8 @@ import torch
 
 from ... import evaluate
 from ... import experiments as ex
-from ... import train
 from ... import probes
+from ... import train
 from ...env import indicator_set
 from ...train import supervised_batch
 

@@ -21,8 +21,8 @@ from dataclasses import replace
 
 from ... import evaluate
 from ... import experiments as ex
-from ... import train
 from ... import probes
+from ... import train
 from ...env import ACTIONS
 
 REQUIRED = ("rows", "config", "indicator", "battery", "task")

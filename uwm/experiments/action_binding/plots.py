@@ -8,11 +8,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ... import schemas, style
+from ...plots import best_cells, paper_numbers  # noqa: F401  (the notebook's shared cells)
 from ...plots import (_categorical, _ci_err, _count_cell, _errorbar_points, _figure, _finite,
     _get, _groups, _indicator_acc, _is_teacher, _num, _offsets, _order, _panel, _params,
     _plain_log_labels, _pm, _seeds, color, cond_label, label, mean_std, MISSING, PAPER_STYLE,
     paper_vs_all)
-from ...plots import best_cells, paper_numbers  # noqa: F401  (the notebook's shared cells)
 
 
 # ============================================================================ 05 action binding

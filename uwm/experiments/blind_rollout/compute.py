@@ -31,8 +31,8 @@ import torch
 
 from ... import density as dm
 from ... import experiments as ex
-from ... import train
 from ... import probes
+from ... import train
 from ...env import trajectories
 from ...evaluate import EVAL_SEED, encode, latent
 

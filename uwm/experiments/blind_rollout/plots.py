@@ -6,9 +6,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ... import schemas, style
+from ...plots import best_cells  # noqa: F401  (the notebook's shared cells)
 from ...plots import (_clip_linear, _figure, _get, _groups, _horizon_axis, _line_band, _offsets,
     _order, _panel, _pm, color, label, paper_vs_all)
-from ...plots import best_cells  # noqa: F401  (the notebook's shared cells)
 
 
 EXTRAPOLATION_K = 10

@@ -11,8 +11,8 @@ Sweep: UWM-JEPA under six protocols × 3 seeds, the same held-out probe.
 from __future__ import annotations
 
 from ... import experiments as ex
-from ... import train
 from ... import probes
+from ... import train
 from ...evaluate import context_latents, stop_gradient_check
 from ...train import REGULARISERS
 

@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import prose as shared
-from ...prose import _bullets, _pm, profile_note
 from ... import plots as P
-from . import plots
+from ... import prose as shared
 from ... import schemas
+from ...prose import _bullets, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+from . import plots
 
 
 # ============================================================================ 02 collapse

@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 
 from ... import experiments as ex
-from ... import train
 from ... import probes
-from ..collapse.compute import DEFAULT, ENCODERS
+from ... import train
 from ...evaluate import context_latents, context_set
 from ...provenance import set_determinism
+from ..collapse.compute import DEFAULT, ENCODERS
 
 REQUIRED = ("rows", "config", "welch")
 WINDOW = 9

@@ -5,10 +5,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ... import experiments, schemas, style
+from ...plots import paper_numbers  # noqa: F401  (the notebook's shared cells)
 from ...plots import (_categorical, _count_cell, _errorbar_points, _figure, _finite, _fmt_p,
     _get, _groups, _order, _params, _pm, _seeds, color, label, mean_std, MISSING, PAPER_STYLE,
     paper_vs_all)
-from ...plots import paper_numbers  # noqa: F401  (the notebook's shared cells)
 
 
 # ============================================================================ 03 context probe

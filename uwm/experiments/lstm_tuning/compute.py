@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import logging
 
-from ..collapse import compute as collapse
 from ... import experiments as ex
 from ... import protocols, train
+from ..collapse import compute as collapse
 
 log = logging.getLogger(__name__)
 

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from ... import numbers, schemas
-from ...prose import _bullets
 from ... import plots as P
+from ...prose import _bullets
 from . import plots
 
 

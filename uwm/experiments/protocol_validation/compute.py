@@ -12,9 +12,9 @@ the criterion never looks at a paper number. The observation phase is not chosen
 """
 from __future__ import annotations
 
-from ..collapse import compute as collapse
 from ... import experiments as ex
 from ... import protocols, train
+from ..collapse import compute as collapse
 
 REQUIRED = ("rows", "chosen", "validation_seeds")
 TYINGS = protocols.AXES["filter_tying"]
