@@ -7,10 +7,10 @@ import logging
 from pathlib import Path
 
 from .. import datafile, experiments, paths, provenance
-from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
+from .. import stats as ustats
 from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
 from ..rules_ours import OURS_WORDS
-from .. import stats as ustats
+from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
 
 
 def is_ours(c: dict) -> bool:
