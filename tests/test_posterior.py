@@ -98,3 +98,21 @@ def test_a_grid_too_small_for_the_state_is_refused():
     p = f.prior(1)
     with pytest.raises(ValueError, match="enlarge Grid"):
         f.check(p)
+
+
+def test_defects_flag_sequences_the_grid_cannot_resolve_and_pass_ordinary_ones():
+    env = EnvConfig()
+    small = P.GridFilter(env, P.Grid(nx=64, nv=64, x_max=1.4, v_max=1.4))
+    assert small.defects(small.prior(2)).all()  # mass at the border
+    f = P.GridFilter(env)
+    rng = np.random.default_rng(3)
+    x, v = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 8)
+    xs = [x]
+    for _ in range(14):
+        x, v = step(env, x, v, np.full(8, 2), rng)
+        xs.append(x)
+    p = f.filter(tokenize(env, np.stack(xs, 1)), np.full((8, 14), 2))[0]
+    assert not f.defects(p).any()
+    spike = np.zeros((1, f.grid.nx, f.grid.nv))
+    spike[0, 96, 96], spike[0, 96, 97], spike[0, 96, 95] = 1.0, -0.6, -0.6  # ringing that dominates
+    assert f.defects(spike / spike.sum()).all()  # a non-positive variance

@@ -155,6 +155,18 @@ class GridFilter:
             out.append(p)
         return out
 
+    def defects(self, p: np.ndarray, tol: float = 1e-3) -> np.ndarray:
+        """Per sequence, whether the grid failed to resolve its density: more than `tol` of its
+        mass in the outermost cells (mass that would wrap round, or ringing that reached the
+        border), or a variance of x or v that is not positive (a density so sharp that the
+        grid's ringing dominates it)."""
+        edge = p[:, [0, -1], :].sum(axis=(1, 2)) + p[:, :, [0, -1]].sum(axis=(1, 2))
+        px, pv = p.sum(2), p.sum(1)
+        g = self.grid
+        vx = px @ g.x**2 - (px @ g.x) ** 2
+        vv = pv @ g.v**2 - (pv @ g.v) ** 2
+        return (np.abs(edge) > tol) | (vx <= 0) | (vv <= 0)
+
     def check(self, p: np.ndarray, tol: float = 1e-3) -> None:
         """Refuse densities with more than `tol` of their mass in the outermost cells (they
         would wrap round under the next shear). The spectral ringing alone puts up to ~1e-4

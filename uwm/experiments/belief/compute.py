@@ -60,25 +60,35 @@ def _sets(env, prof):
     return out
 
 
-def exact_posterior(env, b) -> list[dict]:
-    """Posterior moments per horizon k = 0…5 for a batch of trajectories, and the exact 90 %
-    interval of v read off the posterior's marginal."""
+def exact_posterior(env, b) -> tuple[list[dict], np.ndarray]:
+    """Posterior moments per horizon k = 0…5 for a batch of trajectories, the exact 90 %
+    interval of v read off the posterior's marginal, and which sequences the grid could not
+    resolve at some horizon (`GridFilter.defects`)."""
     t, K = env.t_now, max(HORIZONS)
     f = posterior.GridFilter(env)
     per_k = [dict() for _ in HORIZONS]
+    bad = np.zeros(len(b.tokens), bool)
     for lo in range(0, len(b.tokens), CHUNK):
         sl = slice(lo, lo + CHUNK)
         ps = f.filter(b.tokens[sl, : t + 1], b.actions[sl, :t], horizon=K,
                       future_actions=b.actions[sl, t : t + K])
         for k, p in zip(HORIZONS, ps):
-            f.check(p)
-            m = posterior.moments(p, f.grid)
+            bad[sl] |= f.defects(p)
+            with np.errstate(divide="ignore", invalid="ignore"):  # a defective sequence's moments are dropped below
+                m = posterior.moments(p, f.grid)
             cdf = np.cumsum(p.sum(1), 1)  # the marginal of v, cell by cell
             m["v_lo"] = np.array([np.interp((1 - NOMINAL) / 2, c, f.grid.v) for c in cdf])
             m["v_hi"] = np.array([np.interp((1 + NOMINAL) / 2, c, f.grid.v) for c in cdf])
             for key, val in m.items():
                 per_k[k].setdefault(key, []).append(val)
-    return [{key: np.concatenate(v) for key, v in d.items()} for d in per_k]
+    return [{key: np.concatenate(v) for key, v in d.items()} for d in per_k], bad
+
+
+def _keep(b, keep: np.ndarray):
+    """The trajectories of batch `b` where `keep` is true."""
+    from dataclasses import replace
+
+    return replace(b, tokens=b.tokens[keep], actions=b.actions[keep], x=b.x[keep], v=b.v[keep])
 
 
 def _terciles(std: np.ndarray) -> np.ndarray:
@@ -156,7 +166,18 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     env = every[0].env
     sets = _sets(env, prof)
     log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
-    post = [exact_posterior(env, b) for b in sets]
+    post, excluded, bads = [], {}, []
+    for split, b in zip(("train", "eval"), sets):
+        moments, bad = exact_posterior(env, b)
+        bads.append(bad)
+        # A sequence the grid cannot resolve has no reference posterior: it leaves the test for
+        # every model alike, and the data file says how many and which.
+        excluded[split] = {"n": int(bad.sum()), "of": int(len(bad)), "index": np.flatnonzero(bad).tolist()}
+        post.append([{key: v[~bad] for key, v in m.items()} for m in moments])
+        if bad.any():
+            log.warning("belief: %d of %d %s sequences excluded: the grid filter could not resolve their "
+                        "posterior", bad.sum(), len(bad), split)
+    sets = [_keep(b, ~bad) for b, bad in zip(sets, bads)]
     t = env.t_now
     ev, pe = sets[1], post[1]
     check = {str(k): {"coverage_90": coverage((ev.v[:, t + k] >= pe[k]["v_lo"]) & (ev.v[:, t + k] <= pe[k]["v_hi"]),
@@ -179,5 +200,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "grid": {"nx": grid.nx, "nv": grid.nv, "x_max": grid.x_max, "v_max": grid.v_max},
                        "probe": probes.settings()["regression"],
                        "train": plan["uwm"][0].to_dict(),
-                       "entropy": "Spearman of S(ρ) / S(ρ_S) against ½ log((2πe)² det Σ_posterior)"},
+                       "entropy": "Spearman of S(ρ) / S(ρ_S) against ½ log((2πe)² det Σ_posterior)",
+                       "excluded": {**excluded, "reason": "the grid filter could not resolve the sequence's "
+                                    "posterior (border mass or a non-positive variance, GridFilter.defects)"}},
             "seeds": seeds, "posterior": check, "rows": rows}

@@ -32,7 +32,11 @@ def _mean(rows, key, *sub) -> float:
 def belief_reading(data: dict) -> str:
     groups = plots._groups(data["rows"], "model")
     post = plots._get(data, "posterior", "0") or {}
-    out = [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(plots._get(post, 'coverage_90', 'all'))} "
+    exc = plots._get(data, "config", "excluded") or {}
+    gone = [f"{e['n']} of {e['of']} {split}" for split, e in exc.items() if isinstance(e, dict) and e.get("n")]
+    out = ([f"Excluded, for every model alike: {' and '.join(gone)} sequences, whose posterior the grid filter "
+            "could not resolve (mass at the grid's border or a non-positive variance)."] if gone else [])
+    out += [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(plots._get(post, 'coverage_90', 'all'))} "
            f"of held-out examples (the filter's check); its mean std of v is {numbers.fmt(post.get('mean_std_v'))}."]
     for m in plots.models(data):
         g = groups[m]
