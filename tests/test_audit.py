@@ -795,6 +795,7 @@ def test_our_claims_read_in_their_own_words_and_are_counted_apart():
     line = audit.summary_line(cl)
     assert "1 claims of the paper: 1 reproduced" in line
     assert "3 of our own: 1 holds, 1 partly, 1 does not hold" in line
+    assert "2 do not hold" in audit.summary_line(cl + [dict(cl[2], id="ours-belief-mean")])
     md = audit.markdown(cl)
     paper_part, ours_part = md.split("Beyond the paper")
     assert "`delta-r2`" in paper_part and "ours-" not in paper_part

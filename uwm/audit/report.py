@@ -161,8 +161,10 @@ def summary_line(claims: list[dict]) -> str:
     for group, what in ((paper, "claims of the paper"), (ours, "of our own")):
         if group:
             counts = {v: sum(c["verdict"] == v for c in group) for v in VERDICTS}
-            parts.append(f"{len(group)} {what}: " + ", ".join(f"{n} {word(group[0], v)}"
-                                                                for v, n in counts.items() if n))
+            plural = {"holds": "hold", "does not hold": "do not hold"}
+            parts.append(f"{len(group)} {what}: " + ", ".join(
+                f"{n} {plural.get(word(group[0], v), word(group[0], v)) if n > 1 else word(group[0], v)}"
+                for v, n in counts.items() if n))
     line = f"Data profile: **{shown}**. " + "; ".join(parts) + "."
     if "smoke" in prof:
         line += (" Smoke-profile data are a pipeline check with tiny budgets: their claims are marked "
