@@ -74,16 +74,21 @@ def test_grid_filter_matches_rejection_sampling_on_the_binned_spring():
     np.testing.assert_allclose(mo["mean_x"][0], x[keep].mean(), atol=4 * x[keep].std() / np.sqrt(keep.sum()) + 5e-3)
 
 
+def _passive_tokens(env, n: int, seed: int) -> np.ndarray:
+    """Tokens of the 15 context steps of `n` action-free trajectories started in [−1, 1]²."""
+    rng = np.random.default_rng(seed)
+    x, v = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+    xs = [x]
+    for _ in range(14):
+        x, v = step(env, x, v, np.full(n, 2), rng)
+        xs.append(x)
+    return tokenize(env, np.stack(xs, 1))
+
+
 def test_horizon_steps_spread_the_belief_and_keep_the_mass():
     env = EnvConfig()
     f = P.GridFilter(env)
-    rng = np.random.default_rng(2)
-    x, v = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
-    xs = [x]
-    for _ in range(14):
-        x, v = step(env, x, v, np.full(4, 2), rng)
-        xs.append(x)
-    tok = tokenize(env, np.stack(xs, 1))
+    tok = _passive_tokens(env, 4, 2)
     act = np.full((4, 19), 2)
     ps = f.filter(tok, act, horizon=5, future_actions=act[:, 14:])
     assert len(ps) == 6
@@ -105,13 +110,7 @@ def test_defects_flag_sequences_the_grid_cannot_resolve_and_pass_ordinary_ones()
     small = P.GridFilter(env, P.Grid(nx=64, nv=64, x_max=1.4, v_max=1.4))
     assert small.defects(small.prior(2)).all()  # mass at the border
     f = P.GridFilter(env)
-    rng = np.random.default_rng(3)
-    x, v = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 8)
-    xs = [x]
-    for _ in range(14):
-        x, v = step(env, x, v, np.full(8, 2), rng)
-        xs.append(x)
-    p = f.filter(tokenize(env, np.stack(xs, 1)), np.full((8, 14), 2))[0]
+    p = f.filter(_passive_tokens(env, 8, 3), np.full((8, 14), 2))[0]
     assert not f.defects(p).any()
     spike = np.zeros((1, f.grid.nx, f.grid.nv))
     spike[0, 96, 96], spike[0, 96, 97], spike[0, 96, 95] = 1.0, -0.6, -0.6  # ringing that dominates
