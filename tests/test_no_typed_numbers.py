@@ -57,6 +57,7 @@ def paper_numbers() -> set[float]:
 def config_constants() -> set[float]:
     from uwm import experiments, probes
     from uwm.experiments.ablations import compute as ablations
+    from uwm.experiments.belief import compute as belief
     from uwm.experiments.blind_rollout import compute as blind_rollout
     from uwm.experiments.collapse import compute as collapse
     from uwm.experiments.invariants import compute as invariants
@@ -74,6 +75,7 @@ def config_constants() -> set[float]:
     out |= set(_leaves([ablations.TUNING, ablations.SUPERVISED_HIDDEN, blind_rollout.HORIZONS,
                         blind_rollout.RETRIEVAL_HORIZONS, invariants.N_STEPS, probes.RIDGE_ALPHA, probes.LOGISTIC_C,
                         collapse.R2_MIN, collapse.RANK_MIN]))
+    out |= {100 * belief.NOMINAL}  # the belief test's nominal interval, in percent
     return {abs(v) for v in out}
 
 
