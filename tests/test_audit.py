@@ -829,6 +829,6 @@ def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_
             r["entropy_spearman_reduced"]["0"] -= 0.7
             r["coverage"]["0"]["all"] -= 0.2
     (data / "belief.json").write_text(json.dumps(bel))
-    ours = [c for c in audit.claims(data) if c["id"].startswith("ours-")]
+    ours = audit.claims(data, ids=[i for i in audit.NUMBER_CLAIMS if i.startswith("ours-")])
     assert len(ours) == 9
     assert {c["id"]: c["verdict"] for c in ours} == {c["id"]: "not reproduced" for c in ours}

@@ -158,7 +158,7 @@ def evaluate_run(model, env, sets, post) -> dict:
 
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
+    seeds = list(seeds or predictors.default_seeds(prof))  # notebook 08's runs
     plan = {m: cfgs for (m, target), cfgs in predictors.configs(prof, seeds).items()
             if target == "passive"}
     every = [c for cfgs in plan.values() for c in cfgs]

@@ -44,6 +44,13 @@ VECTOR = {"lstm_matched": "mlp", "lie": "lie", "transformer": "transformer", "ss
 """Model label → `VectorConfig.predictor` of the matched LSTM-JEPA."""
 MODELS = ("uwm", "uwm_orbit", *VECTOR)
 MLP_HIDDEN = action_binding.MATCHED_MLP_HIDDEN
+SMOKE_SEEDS = 1
+"""The smoke profile trains its 14 models on the first seed only: it proves the code runs (the
+rules' paired intervals are tested on synthetic data, tests/test_audit.py)."""
+
+
+def default_seeds(prof) -> list:
+    return list(prof.seeds3 if prof.name == "paper" else prof.seeds3[:SMOKE_SEEDS])
 
 
 def _vector(prof, predictor: str, target: str, seed: int):
@@ -70,7 +77,7 @@ def configs(prof, seeds) -> dict:
 
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
+    seeds = list(seeds or default_seeds(prof))
     plan = configs(prof, seeds)
     every = [c for cfgs in plan.values() for c in cfgs]
     runs = dict(zip(every, train.train_many(every, jobs)))
