@@ -155,12 +155,17 @@ class GridFilter:
             out.append(p)
         return out
 
+    @staticmethod
+    def border_mass(p: np.ndarray) -> np.ndarray:
+        """Per sequence, the (signed) mass in the grid's outermost rows and columns."""
+        return p[:, [0, -1], :].sum(axis=(1, 2)) + p[:, :, [0, -1]].sum(axis=(1, 2))
+
     def defects(self, p: np.ndarray, tol: float = 1e-3) -> np.ndarray:
         """Per sequence, whether the grid failed to resolve its density: more than `tol` of its
         mass in the outermost cells (mass that would wrap round, or ringing that reached the
         border), or a variance of x or v that is not positive (a density so sharp that the
         grid's ringing dominates it)."""
-        edge = p[:, [0, -1], :].sum(axis=(1, 2)) + p[:, :, [0, -1]].sum(axis=(1, 2))
+        edge = self.border_mass(p)
         px, pv = p.sum(2), p.sum(1)
         g = self.grid
         vx = px @ g.x**2 - (px @ g.x) ** 2
@@ -171,7 +176,7 @@ class GridFilter:
         """Refuse densities with more than `tol` of their mass in the outermost cells (they
         would wrap round under the next shear). The spectral ringing alone puts up to ~1e-4
         there (signed) on the package's spring, ten times below `tol`."""
-        edge = p[:, [0, -1], :].sum(axis=(1, 2)) + p[:, :, [0, -1]].sum(axis=(1, 2))
+        edge = self.border_mass(p)
         if edge.max() > tol:
             raise ValueError(f"{edge.max():.1e} of a posterior's mass lies at the grid's border; "
                              "enlarge Grid.x_max / v_max")
