@@ -1,5 +1,6 @@
 import hashlib
 import inspect
+import json
 import os
 import re
 import subprocess
@@ -24,6 +25,20 @@ fig, ax = plt.subplots()
 ax.plot([0, 1, 2], [1, 0.5, 2], label="UWM ± σ", color=style.COLORS["uwm"])
 ax.set_xlabel("horizon k"); ax.set_title("ΔR²"); ax.legend()
 for p in style.save_figure(fig, "fig", sys.argv[1]):
+    print(p.suffix, hashlib.sha256(p.read_bytes()).hexdigest())
+"""
+
+# The multiverse figure (constrained layout, 18 sub-grids) drawn from the committed data's
+# claims. Before its layout was frozen, about one hash seed in ten gave a PDF one digit apart
+# (which seeds depends on the environment), hence four seeds; the layout test below is exact.
+MULTIVERSE_SCRIPT = """
+import sys, json, hashlib, matplotlib
+matplotlib.use("Agg")
+from uwm import style
+from uwm.experiments.multiverse import plots
+style.apply()
+fig = plots.fig_multiverse(json.load(open(sys.argv[1])))
+for p in style.save_figure(fig, "fig", sys.argv[2]):
     print(p.suffix, hashlib.sha256(p.read_bytes()).hexdigest())
 """
 
@@ -78,6 +93,32 @@ def test_save_figure_identical_across_processes(tmp_path):
     assert hashes[0] == hashes[1] and hashes[0].count("\n") == 2
 
 
+@pytest.mark.slow
+def test_constrained_layout_identical_across_hash_seeds(tmp_path):
+    from uwm import audit
+
+    claims = tmp_path / "claims.json"
+    claims.write_text(json.dumps(audit.claims(paths.ROOT / "data")))
+    procs = []
+    for seed in ("0", "4", "5", "9"):
+        env = {**os.environ, "PYTHONHASHSEED": seed, "PYTHONPATH": str(paths.ROOT)}
+        env.pop("MPLBACKEND", None)
+        procs.append(subprocess.Popen([sys.executable, "-c", MULTIVERSE_SCRIPT, str(claims), str(tmp_path / seed)],
+                                      stdout=subprocess.PIPE, text=True, env=env))
+    hashes = [p.communicate(timeout=120)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    assert len(set(hashes)) == 1 and hashes[0].count("\n") == 2
+
+
+def test_save_figure_freezes_the_layout(tmp_path):
+    fig = plt.figure(layout="constrained")
+    ax = fig.add_subplot()
+    style.save_figure(fig, "f", tmp_path)
+    plt.close(fig)
+    assert fig.get_layout_engine() is None or type(fig.get_layout_engine()).__name__ == "PlaceHolderLayoutEngine"
+    assert all(round(v, style._LAYOUT_DECIMALS) == v for v in ax.get_position().bounds)
+
+
 def test_bad_names_rejected(tmp_path):
     fig = make_fig()
     for bad in ("", "a/b", "fig.pdf"):
@@ -107,11 +148,6 @@ def test_colors_cover_models_and_are_distinct():
         assert re.fullmatch(r"#[0-9A-Fa-f]{6}", style.COLORS[m]), m
     chosen = [style.COLORS[m].lower() for m in MODELS]
     assert len(set(chosen)) == len(chosen)
-
-
-def test_fmt_pm_tex():
-    assert style.fmt_pm_tex(0.9012, 0.0321) == r"$0.901 \pm 0.032$"
-    assert style.fmt_pm_tex(-1.5, None, 1) == r"$-1.5$"
 
 
 def test_write_table_markdown(tmp_path):

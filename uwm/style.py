@@ -10,7 +10,6 @@ import os
 import re
 from pathlib import Path
 
-from . import numbers
 from .provenance import atomic_write_bytes, atomic_write_text
 
 # Okabe-Ito palette (colour-blind safe); one colour per model across all figures.
@@ -75,6 +74,7 @@ def _check_stem(name: str) -> None:
 def save_figure(fig, name: str, figures_dir: str | os.PathLike, formats=("pdf", "png")) -> list[Path]:
     """Write `figures_dir/name.pdf` and `name.png` (dpi 200), byte-identical across runs."""
     _check_stem(name)
+    _freeze_layout(fig)
     out = []
     for fmt in formats:
         buf = io.BytesIO()
@@ -84,17 +84,32 @@ def save_figure(fig, name: str, figures_dir: str | os.PathLike, formats=("pdf", 
     return out
 
 
+# Decimals of a figure fraction kept when the layout is frozen: 1e-9 of a 7-inch figure is
+# a ten-thousandth of a PDF point, far below what the files print.
+_LAYOUT_DECIMALS = 9
+
+
+def _freeze_layout(fig) -> None:
+    """Run the figure's layout engine once, round every axes' box and switch the engine off.
+
+    The constrained-layout solver returns positions whose last bits depend on Python's hash
+    order (they changed with PYTHONHASHSEED), and the PDF prints six decimals of a point, so
+    now and then a file changed by one digit. Rounded boxes are the same bits in every process.
+    """
+    import numpy as np
+
+    if fig.get_layout_engine() is None:
+        return
+    fig.draw_without_rendering()
+    for ax in fig.axes:
+        ax.set_position(np.round(ax.get_position().bounds, _LAYOUT_DECIMALS).tolist(), which="both")
+    fig.set_layout_engine("none")
+
+
 def panel(ax, letter: str, title: str = "", **kw) -> None:
     """The one panel-label style: bold letter (A, B, C), then the panel's title, top left."""
     ax.set_title(f"{letter}  {title}" if letter and title else letter or title, loc="left",
                  fontweight="bold", **kw)
-
-
-# --------------------------------------------------------------------------- numbers
-
-def fmt_pm_tex(mean, std, digits: int = 3) -> str:
-    """"$0.901 \\pm 0.032$" (math mode, so minus signs are real minus signs)."""
-    return "$" + numbers.fmt_pm(mean, std, digits).replace("±", r"\pm") + "$"
 
 
 # --------------------------------------------------------------------------- tables
