@@ -800,6 +800,12 @@ def test_our_claims_read_in_their_own_words_and_are_counted_apart():
     paper_part, ours_part = md.split("Beyond the paper")
     assert "`delta-r2`" in paper_part and "ours-" not in paper_part
     assert "**holds**" in ours_part and "**does not hold**" in ours_part and "reproduced" not in ours_part
+    pub = {c["id"]: c for c in audit.published([dict(c, verdict_all_seeds=PARTLY) for c in cl])}
+    assert (pub["delta-r2"]["source"], pub["delta-r2"]["reads"]) == ("paper", REPRODUCED)
+    assert (pub["ours-lie-blind"]["source"], pub["ours-lie-blind"]["reads"]) == ("ours", "holds")
+    assert pub["ours-belief-std"]["reads"] == "does not hold"
+    assert pub["ours-belief-std"]["reads_all_seeds"] == "partly" and "reads_paper_seeds" not in pub["delta-r2"]
+    assert pub["ours-belief-std"]["verdict"] == NOT_REPRODUCED  # the rule's verdict is kept as it is
 
 
 def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_dir, tmp_path):

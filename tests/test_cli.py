@@ -56,12 +56,40 @@ def test_diverging_run_leaves_no_record(tmp_path):
 def test_list_and_help():
     r = run("list")
     assert r.returncode == 0 and "action_binding" in r.stdout
-    for sub in ("train", "run", "audit", "check-data", "bench"):
+    for sub in ("train", "run", "plan", "audit", "check-data", "bench"):
         assert run(sub, "--help").returncode == 0
 
 
 def test_unknown_experiment(tmp_path):
     r = run("run", "nonsense", "--out", str(tmp_path))
+    assert r.returncode == 2 and "unknown experiment" in r.stderr
+
+
+def test_plan_counts_cached_and_missing_runs(tmp_path, monkeypatch, capsys):
+    """`uwm plan` on the committed data: with an empty cache every run of notebook 01 is still
+    to train, and the estimate comes from runs.json; one cached run moves one row over."""
+    from uwm import cli, experiments, paths
+    from uwm import train as T
+
+    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
+    p = experiments.plan(["invariants"], "paper", data_dir=paths.DATA)
+    (row,) = p["rows"]
+    assert row["runs"] == row["to_train"] == len(experiments.REPORTING_SEEDS) and row["cached"] == 0
+    assert row["estimate_s"] > 0 and p["total"]["to_train"] == row["runs"]
+    cfg = experiments.planned_runs("invariants", "paper")[0]
+    folder = tmp_path / "runs" / T.run_key(cfg)
+    folder.mkdir(parents=True)
+    (folder / "record.json").write_text("{}")
+    row = experiments.plan(["invariants"], "paper", data_dir=paths.DATA)["rows"][0]
+    assert (row["cached"], row["to_train"]) == (1, row["runs"] - 1)
+    assert cli.main(["plan", "invariants"]) == 0
+    assert "to train" in capsys.readouterr().out
+
+
+def test_plan_refuses_without_the_validation_files(tmp_path):
+    r = run("plan", "all", "--data", str(tmp_path))
+    assert r.returncode == 2 and "lstm_tuning.json" in r.stderr and "Traceback" not in r.stderr
+    r = run("plan", "nonsense")
     assert r.returncode == 2 and "unknown experiment" in r.stderr
 
 

@@ -2,6 +2,7 @@
 import json
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 import torch
@@ -61,6 +62,27 @@ def test_run_cache_trains_once(tmp_path, monkeypatch, model):
     T.get_or_train(cfg, tmp_path)
     assert len(calls) == 1
     assert T.run_key(cfg) != T.run_key(replace(cfg, seed=cfg.seed + 1))
+
+
+def test_code_version_ignores_documentation_but_not_code(tmp_path):
+    import shutil
+
+    src = Path(T.__file__).parent
+    for name in T._CODE:
+        shutil.copy(src / name, tmp_path / name)
+    assert T.code_version(tmp_path) == T.code_version()
+    model = tmp_path / "model.py"
+    text = model.read_text(encoding="utf-8")
+    doc = '"""UWM-JEPA: a density-matrix latent'
+    assert doc in text and "\n\nclass " in text
+    edited = text.replace(doc, '"""A reworded docstring.\n\n' + doc[3:], 1)
+    edited = edited.replace("\n\nclass ", "\n\n# a new comment\n\n\nclass ", 1)
+    model.write_text(edited, encoding="utf-8")
+    assert T.code_version(tmp_path) == T.code_version()  # documentation, comments, blank lines
+    model.write_text(text.replace("0.5", "0.50001", 1), encoding="utf-8")
+    assert "0.5" in text and T.code_version(tmp_path) != T.code_version()  # one constant
+    model.write_text(text.replace("\n\nclass ", "\n\nx = 1\n\n\nclass ", 1), encoding="utf-8")
+    assert T.code_version(tmp_path) != T.code_version()  # one statement
 
 
 def test_parallel_runs_equal_serial(tmp_path):

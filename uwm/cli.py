@@ -21,8 +21,6 @@ log = logging.getLogger("uwm")
 SCHEDULER_TIMEOUT_S = 3.0
 """How long `--scheduler` may take to accept a TCP connection before the run is refused."""
 
-log = logging.getLogger("uwm")
-
 
 class UsageError(Exception):
     """A problem with what the user asked for: printed as one line, exit status 2."""
@@ -36,6 +34,13 @@ def _writable_dir(path: str) -> Path:
         raise UsageError(f"--out {path}: cannot create the output folder: {(e.strerror or type(e).__name__).lower()}")
     if not os.access(p, os.W_OK):
         raise UsageError(f"--out {path}: the output folder is not writable")
+    return p
+
+
+def _existing_dir(path: str) -> Path:
+    p = Path(path)
+    if not p.is_dir():
+        raise UsageError(f"--data {path}: no such folder")
     return p
 
 
@@ -119,6 +124,32 @@ def _cmd_list(args) -> int:
     widths = [max(len(r[i]) for r in rows) for i in range(2)]
     for name, nb, summary in rows:
         print(f"{name:<{widths[0]}}  {nb:<{widths[1]}}  {summary}")
+    return 0
+
+
+def _cmd_plan(args) -> int:
+    from . import experiments
+
+    names = list(experiments.REGISTRY) if args.experiment == "all" else [args.experiment]
+    if args.experiment != "all" and args.experiment not in experiments.REGISTRY:
+        raise UsageError(f"unknown experiment {args.experiment!r}; known: "
+                         f"{', '.join(experiments.REGISTRY)} (or all)")
+    _check_seeds(args.seeds)
+    p = experiments.plan(names, args.profile, args.seeds, _existing_dir(args.data))
+
+    def when(s):
+        return "unknown" if s is None else "—" if not s else f"{s / 60:.0f} min" if s >= 60 else f"{s:.0f} s"
+
+    rows = [("experiment", "runs", "cached", "to train", "training time")]
+    rows += [(r["experiment"], str(r["runs"]), str(r["cached"]), str(r["to_train"]), when(r["estimate_s"]))
+             for r in p["rows"]]
+    t = p["total"]
+    rows.append(("all (each run once)", str(t["runs"]), str(t["cached"]), str(t["to_train"]), when(t["estimate_s"])))
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    for r in rows:
+        print(f"{r[0]:<{widths[0]}}  " + "  ".join(f"{c:>{w}}" for c, w in zip(r[1:], widths[1:])))
+    print(f"(profile {p['profile']}; training time: summed over the runs still to train, from the "
+          "runs of the same kind in runs.json; divide by --jobs for the wall time)")
     return 0
 
 
@@ -221,6 +252,13 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--jobs", type=int, default=1, help="parallel training processes (default 1)")
     r.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port) to train on a cluster")
     r.set_defaults(func=_cmd_run)
+
+    pl = sub.add_parser("plan", help="what `run` would train: runs planned, cached, still to train")
+    pl.add_argument("experiment", help="experiment name (see `list`), or all")
+    pl.add_argument("--profile", default="paper", choices=["paper", "smoke"], help="budget (default paper)")
+    pl.add_argument("--seeds", type=int, nargs="+", help="override the experiment's seeds")
+    pl.add_argument("--data", default="data", help="data folder holding the validation files (default data)")
+    pl.set_defaults(func=_cmd_plan)
 
     c = sub.add_parser("check-data", help="validate every data file; one sentence per problem")
     c.add_argument("--data", default="data", help="data folder (default data)")

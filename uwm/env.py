@@ -36,7 +36,7 @@ class EnvConfig:
     the last context step t = 14 is masked and t+1 is observed; 2: tokens at 2, 5, …, 14, so
     the context ends on an observation and t+1, t+2 are masked. 0 is the default because it
     is the plain reading of a stride counted from the context start (step 0 observed), and
-    no validation criterion chose otherwise (notebook 08 maps both)"""
+    no validation criterion chose otherwise (notebook 07 maps both)"""
     context_len: int = 15
     """context steps 0…14 (fact)"""
     horizon: int = 5

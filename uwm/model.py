@@ -65,7 +65,7 @@ class UWMConfig:
     is the predictor's U(a) itself, a belief filter's "prediction step" in the strict sense.
     The paper calls the step a unitary conjugation and a prediction step without saying
     which; none is the default as the reading that assumes least, and no validation
-    criterion chose otherwise (notebook 08 maps all three)"""
+    criterion chose otherwise (notebook 07 maps all three)"""
     head: str = "none"
     """g_φ: none (identity: the loss reads the 63 features) | mlp (63→head_hidden→head_out) |
     linear (63→head_out) | residual (63→63, identity at initialisation) (choose). Every

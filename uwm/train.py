@@ -445,11 +445,30 @@ def _record(cfg, model, curve, wall):
 _CODE = ("env.py", "density.py", "model.py", "baselines.py", "train.py", "ensemble.py")
 
 
-def code_version() -> str:
-    """Hash of the sources a trained run depends on: editing them invalidates the cache."""
+def _code_text(source: str) -> str:
+    """What a source computes: its syntax tree without comments and docstrings (every statement
+    that is a bare string), so a documentation edit keeps the run cache while any code edit,
+    down to a constant, invalidates it."""
+    import ast
+
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list):
+            kept = [s for s in body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant)
+                                            and isinstance(s.value.value, str))]
+            node.body = kept or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
+
+
+def code_version(folder: Path | None = None) -> str:
+    """Hash of the sources a trained run depends on (`_CODE`): editing their code invalidates the
+    cache; editing their comments or docstrings does not. The tree's dump can differ between
+    Python versions, so the cache is also per Python version."""
+    folder = Path(__file__).parent if folder is None else Path(folder)
     h = hashlib.sha256()
     for name in _CODE:
-        h.update((Path(__file__).parent / name).read_bytes())
+        h.update(name.encode() + b"\0" + _code_text((folder / name).read_text(encoding="utf-8")).encode())
     return h.hexdigest()[:12]
 
 

@@ -24,6 +24,20 @@ def word(c: dict, verdict: str | None = None) -> str:
     return OURS_WORDS.get(v, v) if is_ours(c) else v
 
 
+def published(claims: list[dict]) -> list[dict]:
+    """The claims as claims.json and `audit --json` give them: each also says whose claim it is
+    (`source`: paper or ours) and how its verdicts read (`reads`, `reads_paper_seeds`,
+    `reads_all_seeds`), since our claims' verdicts read holds / partly / does not hold."""
+    out = []
+    for c in _clean(claims):
+        c = {**c, "source": "ours" if is_ours(c) else "paper", "reads": word(c)}
+        for key in ("verdict_paper_seeds", "verdict_all_seeds"):
+            if key in c:
+                c[key.replace("verdict", "reads")] = word(c, c[key])
+        out.append(c)
+    return out
+
+
 # =============================================================================== output
 
 def _cell(s) -> str:
@@ -230,7 +244,7 @@ def write_outputs(claims: list[dict], figures_dir) -> list[Path]:
     """Write `claims.md` and `claims.json` (a list of objects) into `figures_dir`, atomically."""
     figures_dir = Path(figures_dir)
     md = provenance.atomic_write_text(figures_dir / "claims.md", results_markdown(claims))
-    js = provenance.atomic_write_json(figures_dir / "claims.json", _clean(claims))
+    js = provenance.atomic_write_json(figures_dir / "claims.json", published(claims))
     return [md, js]
 
 
@@ -334,7 +348,7 @@ def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:
     Returns 1 under `strict` when any claim is `not reproduced`, else 0."""
     cl = claims(data_dir)
     if as_json:
-        print(json.dumps(_clean(cl), indent=1, ensure_ascii=False))
+        print(json.dumps(published(cl), indent=1, ensure_ascii=False))
     else:
         print(f"Claim audit of {datafile.display_path(Path(data_dir))}. {summary_line(cl)}\n")
         print(markdown(cl))

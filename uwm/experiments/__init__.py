@@ -259,6 +259,49 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     return path
 
 
+def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict:
+    """What `run` would train, without training: per experiment its planned runs, how many the
+    run cache holds, and an estimate of the training time of the rest.
+
+    The validation experiments' runs are read from their data files, and every other
+    experiment is planned in the universe they chose, so the plan needs those files; it never
+    runs a validation to make one (`protocols.default` would). The estimate sums, per missing
+    run, the median training time of the runs of the same model, target and steps recorded in
+    `data_dir/runs.json` (None when no such run is recorded)."""
+    from .. import train
+
+    prof = get_profile(profile)
+    names = list(names)
+    for v in VALIDATION:
+        path = Path(data_dir) / f"{v}.json"
+        if not path.exists() or json.loads(path.read_text(encoding="utf-8")).get("profile") != prof.name:
+            raise datafile.DataFileError(
+                f"the plan needs {datafile.display_path(path)} of profile {prof.name}, which fixes the default "
+                f"universe; run `uwm run {v} --profile {prof.name} --out {datafile.display_path(Path(data_dir))}` first")
+    times: dict = {}
+    runs_file = Path(data_dir) / "runs.json"
+    if runs_file.exists():
+        for r in json.loads(runs_file.read_text(encoding="utf-8")).get("rows", []):
+            times.setdefault((r["model"], r["target"], r["steps"]), []).append(r["wall_time_s"])
+    median = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+    rows, union = [], {}
+    with protocols.data_dir(data_dir):
+        for name in names:
+            cfgs = (validation_configs(name, prof.name, data_dir) if name in VALIDATION
+                    else planned_runs(name, prof.name, seeds))
+            missing = [c for c in dict.fromkeys(cfgs) if not train.is_cached(c)]
+            guesses = [median.get((c.model, c.target, c.steps)) for c in missing]
+            rows.append({"experiment": name, "runs": len(set(cfgs)), "cached": len(set(cfgs)) - len(missing),
+                         "to_train": len(missing),
+                         "estimate_s": None if None in guesses else sum(guesses)})
+            union.update({train.run_key(c): (c in missing, g) for c, g in zip(missing, guesses)})
+            union.update({train.run_key(c): (False, 0.0) for c in cfgs if c not in missing})
+    todo = [g for m, g in union.values() if m]
+    total = {"runs": len(union), "to_train": len(todo), "cached": len(union) - len(todo),
+             "estimate_s": None if None in todo else sum(todo)}
+    return {"profile": prof.name, "rows": rows, "total": total}
+
+
 def validation_configs(name: str, profile: str, data_dir) -> list:
     """Every run validation experiment `name` trained, rebuilt from its data file."""
     data = datafile.load(name, data_dir)
