@@ -71,6 +71,20 @@ def _calls(name):
     return sorted(set(re.findall(r"\b(plots|prose)\.([a-z0-9_]+)\(data[,)]", text)))
 
 
+OTHER_DATA = {"tuning": "lstm_tuning"}
+"""A notebook function's further data arguments, by parameter name: the notebooks pass the
+data file of this experiment (clean; only `data` is poisoned)."""
+
+
+def _with_others(fn):
+    import functools
+    import inspect
+
+    extra = [p for p in list(inspect.signature(fn).parameters)[1:]
+             if inspect.signature(fn).parameters[p].default is inspect.Parameter.empty]
+    return functools.partial(fn, **{p: _raw(OTHER_DATA[p]) for p in extra})
+
+
 CASES = [pytest.param(n, m, f, id=f"{n}-{m}.{f}") for n in EXPERIMENTS for m, f in _calls(n)]
 HOW = ("nan", "inf", "string", "missing")
 
@@ -95,7 +109,7 @@ def test_every_notebook_function_is_covered():
 
 @pytest.mark.parametrize("name, module, fn", CASES)
 def test_poisoned_values_raise_or_are_unused(name, module, fn):
-    f = getattr(importlib.import_module(f"uwm.experiments.{name}.{module}"), fn)
+    f = _with_others(getattr(importlib.import_module(f"uwm.experiments.{name}.{module}"), fn))
     clean = _raw(name)
     expected = _output(f, clean)
     for how in HOW:

@@ -102,7 +102,8 @@ SCHEMAS: dict[str, dict] = {
         "rows": rows(obj({"model": STR, "seed": INT, **PROBE}, ["model", "seed", "probe_r2", "effective_rank"])),
         "sweep": rows(obj({"regulariser": STR, "seed": INT, **PROBE},
                           ["regulariser", "seed", "probe_r2", "effective_rank"])),
-        "lstm_protocols": {"type": "array", "items": obj({"protocol": STR, "seed": INT, "overrides": obj(), **PROBE},
+        "lstm_protocols": {"type": "array", "items": obj({"protocol": STR, "seed": INT, "overrides": obj(),
+                                                          "same_as_default": BOOL, **PROBE},
                                                          ["protocol", "seed", "probe_r2"])},
     }, ["config", "sweep", "rule"]),
     "context_probe": experiment({

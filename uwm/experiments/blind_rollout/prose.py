@@ -5,7 +5,7 @@ import math
 
 from ... import plots as P
 from ... import prose as shared
-from ... import schemas
+from ... import numbers, schemas
 from ...prose import _bullets, _join, _mean, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
 from . import plots
@@ -97,10 +97,40 @@ def blind_diagnostics(data: dict) -> str:
     return _bullets(out) or "The data hold no blind-rollout diagnostics (re-run `make data-blind_rollout`)."
 
 
+def blind_reading(data: dict) -> str:
+    """What the diagnostics say together, per model: the range over horizons of the blind R² with
+    the target-fitted probe and with a blind-fitted probe, the horizon where the blind latents
+    come closest to their targets, and for UWM-JEPA the largest spectrum share (Theorem S1)."""
+    groups = P._groups(data["rows"], "model")
+    ks = plots._horizons(data, "horizons", "delta_r2")
+    trained = P._get(data, "config", "train", "horizon")
+    out = []
+    for m in P._order(groups, plots.BLIND_ORDER):
+        fit = {k: _mean(_blind(data, "blind_fit_r2", m, k)) for k in ks
+               if all(v is not None for v in _blind(data, "blind_fit_r2", m, k))}
+        if not fit:
+            continue
+        target = {k: _mean(_blind(data, "blind_r2", m, k)) for k in fit}
+        dist = {k: _mean(_blind(data, "blind_target_distance", m, k)) for k in fit}
+        near = min(dist, key=dist.get)
+        text = (f"{P.label(m)}: over k = {_join(str(k) for k in fit)}, the probe fitted on the blind latents "
+                f"scores R² {numbers.fmt(min(fit.values()))} to {numbers.fmt(max(fit.values()))}, the "
+                f"target-fitted probe {numbers.fmt(min(target.values()))} to {numbers.fmt(max(target.values()))}; "
+                f"the blind latents come closest to their targets at k = {near}"
+                + (" (the trained horizon)" if near == trained else f" (trained at k = {trained})")
+                + f", mean distance {numbers.fmt(dist[near])} against up to {numbers.fmt(max(dist.values()))}")
+        shares = [plots.spectrum_share(r, k) for r in groups[m] for k in fit]
+        if shares and all(v is not None for v in shares):
+            text += (f"; the spectrum, which no unitary changes, is at most {numbers.fmt(max(shares))} of "
+                     "‖ρ̂ − σ‖² on any seed and horizon")
+        out.append(text + ".")
+    return _bullets(out)
+
+
 def blind_rollout_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**Retrieval.**", blind_retrieval(data),
                         "**Information loss.**", blind_delta(data),
-                        "**Why the blind R² is low.**", blind_diagnostics(data)])
+                        "**Why the blind R² is low.**", blind_diagnostics(data), blind_reading(data)])
 
 
 # As in the plots: text built from data refuses bad values instead of writing around them.

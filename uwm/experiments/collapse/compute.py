@@ -53,6 +53,17 @@ def diagnose(model, env, prof: ex.Profile, seed: int) -> dict:
             "latent_dim": int(Z_ev.shape[1]), "collapsed": collapsed(r2, rank)}
 
 
+def _differs(cfg) -> dict:
+    """The training settings of `cfg` that differ from `TrainConfig`'s defaults (model, target
+    and seed aside): what the default LSTM-JEPA run of the dashboard actually trains with."""
+    base = train.TrainConfig(model=cfg.model).to_dict()
+    mine = cfg.to_dict()
+    out = {k: v for k, v in mine.items()
+           if k not in ("model", "target", "seed", "steps", "env", "uwm", "vector") and v != base[k]}
+    out.update({f"vector.{k}": v for k, v in mine["vector"].items() if v != base["vector"][k]})
+    return out
+
+
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
     seeds = list(seeds or prof.seeds3)
@@ -74,12 +85,17 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         sweep_rows.append({"regulariser": cfg.regulariser, "seed": cfg.seed,
                            "final_loss": rec["final_loss"], **d})
     lstm_rows = []
+    lstm_default = next(c for c in dash if c.model == "lstm" and c.seed == seeds[0])
     for name, cfg in lstm.items():
         model, rec = runs[cfg]
+        # an override the universe's recipe already has trains the default run itself
         lstm_rows.append({"protocol": name, "seed": cfg.seed, "overrides": LSTM_PROTOCOLS[name],
+                          "same_as_default": cfg == lstm_default,
                           "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, cfg.seed)})
     return {"config": {"train": dash[0].to_dict(), "encoders": list(ENCODERS),
                        "lstm_protocols": LSTM_PROTOCOLS,
+                       "lstm_default": {"vector_protocol": ex.protocols.active(prof.name).vector_protocol,
+                                        **_differs(lstm_default)},
                        "regularisers": list(REGULARISERS), "n_train": prof.n_train,
                        "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
                        "probe_target": "v_t (hidden velocity at the last context step)"},

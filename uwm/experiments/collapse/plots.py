@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from ... import schemas, style
+from ... import numbers, schemas, style
 from ...plots import (_count_cell, _figure, _finite, _get, _groups, _log_axis, _num, _order,
     _params, _pm, color, label, MISSING, paper_vs_all)
 
@@ -109,19 +109,27 @@ def table_s1_anticollapse(data: dict):
 
 def table_lstm_protocols(data: dict):
     """The LSTM-JEPA collapse investigation: each protocol tried (first seed), beside the
-    default run of the same seed."""
+    default run of the same seed; the default's settings are the ones that differ from
+    `TrainConfig`'s, and a protocol the default recipe already includes is marked as such."""
     r2_min, rank_min = collapse_thresholds(data)
     header = ["protocol", "overrides", "seed", "probe R²", "effective rank", "final loss", "collapsed"]
     seed0 = (data.get("seeds") or [None])[0]
     base = [r for r in data["rows"] if r.get("model") == "lstm" and r.get("seed") == seed0]
-    rows = [["default (ema_only)", "—", str(r["seed"]), f"{r['probe_r2']:.3f}",
-             f"{r['effective_rank']:.2f}", f"{r['final_loss']:.3g}",
-             "yes" if _collapsed(r, r2_min, rank_min) else "no"] for r in base]
+    default = dict(_get(data, "config", "lstm_default", default=None) or {})
+    name = default.pop("vector_protocol", None)
+    label = f"default ({name} protocol)" if name else "default"
+    settings = ", ".join(f"{k}={numbers.fmt(v) if isinstance(v, float) else v}" for k, v in default.items())
+
+    def row(r, protocol, over):
+        return [protocol, over or "—", str(r["seed"]), numbers.fmt(r["probe_r2"]),
+                numbers.fmt(r["effective_rank"]), numbers.fmt(r["final_loss"]),
+                "yes" if _collapsed(r, r2_min, rank_min) else "no"]
+
+    rows = [row(r, label, settings) for r in base]
     for r in data.get("lstm_protocols") or []:
         over = ", ".join(f"{k}={v}" for k, v in (r.get("overrides") or {}).items())
-        rows.append([r["protocol"], over, str(r["seed"]), f"{r['probe_r2']:.3f}",
-                     f"{r['effective_rank']:.2f}", f"{r['final_loss']:.3g}",
-                     "yes" if _collapsed(r, r2_min, rank_min) else "no"])
+        rows.append(row(r, r["protocol"] + (" (= default: the recipe has it)" if r.get("same_as_default") else ""),
+                        "default + " + over))
     return header, rows
 
 

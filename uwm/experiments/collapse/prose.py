@@ -5,7 +5,7 @@ import numpy as np
 
 from ... import plots as P
 from ... import prose as shared
-from ... import schemas
+from ... import numbers, schemas
 from ...prose import _bullets, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
 from . import plots
@@ -57,6 +57,29 @@ def collapse_sweep(data: dict) -> str:
         f"Lowest seed: `{worst.get('regulariser')}` seed {worst.get('seed')}, probe R² "
         f"{P._num(worst.get('probe_r2')):.3f}.",
     ])
+
+
+def tuning_transfer(data: dict, tuning: dict) -> str:
+    """The search's objective of the chosen vector recipe on the validation seeds, beside the
+    same objective on the dashboard's (reporting) seeds: how much of the search's best score
+    was the luck of being the best of many trials."""
+    r2_min, rank_min = plots.collapse_thresholds(data)
+    chosen = tuning.get("chosen") or {}
+    rs = [r for r in data["rows"] if r.get("model") == "lstm"]
+    if not rs or chosen.get("objective") is None:
+        return ""
+    scores = [0.0 if plots._collapsed(r, r2_min, rank_min) else P._num(r.get("probe_r2")) for r in rs]
+    k = sum(plots._collapsed(r, r2_min, rank_min) for r in rs)
+    val = P._num(chosen["objective"])
+    rep = float(np.mean(scores))
+    text = (f"The search's objective (probe R², a collapsed seed counting 0) of the `{chosen.get('protocol')}` "
+            f"vector recipe: {numbers.fmt(val)} on the {len(tuning.get('seeds') or [])} validation seeds; "
+            f"on the dashboard's {len(rs)} reporting seeds the same objective of LSTM-JEPA is "
+            f"{_pm(scores)}, {k} of {len(rs)} seeds collapsed.")
+    if rep < val:
+        text += (" The search's best score is optimistic, as the best of many noisy trials is; "
+                 "the reporting seeds, which the search never saw, give the number to quote.")
+    return text
 
 
 def collapse_summary(data: dict) -> str:
