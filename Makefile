@@ -24,12 +24,15 @@ SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
 # Library code the notebooks call: editing a plot function re-runs the notebooks (not training).
 # LIB is what every notebook shares (the flat modules, the audit, the registry); each notebook
 # also depends on the folders of the experiments it reads (nb_lib), so editing one experiment's
-# plots re-runs its own notebook (and 07, 08, which read every experiment), not the others.
+# plots re-runs its own notebook (and 07, which reads all but predictors and belief, and 10,
+# which reads every experiment), not the others.
 LIB := $(wildcard uwm/*.py uwm/audit/*.py) uwm/experiments/__init__.py
 
 # Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
-# values from paper_reported; 02 also draws the vector-protocol search; 07 maps the multiverse
-# (and audits every claim in it); 08 audits them all and writes the cost block from bench and runs.
+# values from paper_reported, and 03 the multiverse's other vector protocol; 02 also draws the
+# vector-protocol search; 07 maps the multiverse (and audits in it every claim but those of
+# predictors and belief); 08 is the predictors; 09 the belief test, which also lists predictors
+# because its runs are 08's; 10 audits them all and writes the cost block from bench and runs.
 data_00 := theorem
 data_01 := invariants
 data_02 := collapse lstm_tuning
