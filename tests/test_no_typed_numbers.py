@@ -1,5 +1,5 @@
-"""No result typed by hand: the README (outside its generated results section) and the notebooks'
-markdown cells may state a number only when it is
+"""No result typed by hand: the README (outside its generated results section), the notebooks'
+markdown cells, CONTRIBUTING.md and the documents in docs/ may state a number only when it is
 
 1. one of the paper's numbers in `data/paper_reported.json` (exactly, or rounded as quoted), in a
    paragraph that says whose it is (mentions the paper, the authors, "reported" or the claim
@@ -8,8 +8,11 @@ markdown cells may state a number only when it is
    horizons, dimensions, the figure / table / notebook numbering), a seed, a profile budget
    (`uwm.experiments.PROFILES`), a default of the configuration dataclasses (and 1/d for the
    density-matrix dimensions d: the maximally mixed state), or a constant of an experiment
-   module (ablation grid, horizons, rollout steps, the collapse rule's thresholds), or a setting
-   of `uwm.stats` (the intervals' confidence in percent, the subset size, the fragility threshold).
+   module (ablation grid, horizons, rollout steps, the collapse rule's thresholds, the
+   vector-protocol search's trial counts), a threshold a claim's rule compares against (read from
+   the rules' code in `uwm/experiments/*/claims.py`), a setting of `uwm.stats` (the intervals'
+   confidence in percent, the subset size, the fragility threshold) or of `uwm.numbers` (where
+   the notation turns scientific).
 
 Our own results are never typed: they reach the reader through generated text (the README's
 results section, notebook outputs). Code (fenced blocks, `inline code`), URLs and cross-references
@@ -17,6 +20,7 @@ results section, notebook outputs). Code (fenced blocks, `inline code`), URLs an
 """
 from __future__ import annotations
 
+import ast
 import dataclasses
 import json
 import math
@@ -25,6 +29,7 @@ import re
 import pytest
 
 from uwm import audit, paths
+from uwm import numbers as unumbers
 from uwm import stats as ustats
 
 SUPERSCRIPT = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻", "0123456789-")
@@ -61,6 +66,7 @@ def config_constants() -> set[float]:
     from uwm.experiments.blind_rollout import compute as blind_rollout
     from uwm.experiments.collapse import compute as collapse
     from uwm.experiments.invariants import compute as invariants
+    from uwm.experiments.lstm_tuning import compute as lstm_tuning
     from uwm.train import TrainConfig
 
     out = {float(n) for n in range(0, max(blind_rollout.HORIZONS) + 1)}
@@ -76,7 +82,26 @@ def config_constants() -> set[float]:
                         blind_rollout.RETRIEVAL_HORIZONS, invariants.N_STEPS, probes.RIDGE_ALPHA, probes.LOGISTIC_C,
                         collapse.R2_MIN, collapse.RANK_MIN]))
     out |= {100 * belief.NOMINAL}  # the belief test's nominal interval, in percent
+    out |= set(_leaves(lstm_tuning.N_TRIALS))  # the vector-protocol search's trials per profile
+    out |= {float(sum(len(v) for v in lstm_tuning.UWM_SETTINGS_TRIED.values()))}  # the UWM settings it must exceed
+    out |= {unumbers.SCI_ABOVE, unumbers.SCI_BELOW}  # where the number rule turns scientific
+    out |= rule_thresholds()
     return {abs(v) for v in out}
+
+
+def rule_thresholds() -> set[float]:
+    """Every number a claim's rule compares a statistic with (`x > 0.3`, `p < 0.05`), read from
+    the rules' syntax trees, so a protocol that states a rule's threshold is checked against the
+    code that applies it."""
+    out = set()
+    for f in sorted((paths.ROOT / "uwm" / "experiments").glob("*/claims.py")):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Compare):
+                for side in (node.left, *node.comparators):
+                    side = side.operand if isinstance(side, ast.UnaryOp) else side
+                    if isinstance(side, ast.Constant) and type(side.value) in (int, float):
+                        out.add(float(side.value))
+    return out
 
 
 def _decimals(token: str) -> int | None:
@@ -188,3 +213,18 @@ NOTEBOOKS = sorted(paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
 def test_notebook_markdown_states_no_typed_numbers(path, pools):
     bad = [b for cell in markdown_cells(path) for b in typed_numbers(cell, *pools)]
     assert not bad, f"numbers typed by hand in {path.name}'s markdown cells:\n  " + "\n  ".join(bad)
+
+
+DOCS = sorted([*(paths.ROOT / "docs").glob("*.md"), paths.ROOT / "CONTRIBUTING.md"])
+
+
+def test_the_docs_are_checked():
+    """The protocol and the contributor's guide are among the files checked."""
+    names = {p.relative_to(paths.ROOT).as_posix() for p in DOCS}
+    assert {"docs/protocol.md", "CONTRIBUTING.md"} <= names and all(p.exists() for p in DOCS)
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.relative_to(paths.ROOT).as_posix()) for p in DOCS])
+def test_docs_state_no_typed_numbers(path, pools):
+    bad = typed_numbers(path.read_text(encoding="utf-8"), *pools)
+    assert not bad, f"numbers typed by hand in {path.relative_to(paths.ROOT).as_posix()}:\n  " + "\n  ".join(bad)
