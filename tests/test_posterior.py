@@ -98,6 +98,27 @@ def test_horizon_steps_spread_the_belief_and_keep_the_mass():
     assert (h[-1] > h[0]).all()  # no observation: uncertainty grows
 
 
+def test_covariance_entropy_does_not_fall_along_a_blind_rollout():
+    """With no observation, Σ' = A Σ Aᵀ + Q, where det A = 1 (the spring's step is symplectic,
+    no damping) and Q ⪰ 0, so det Σ, and the covariance entropy, cannot fall from one step to
+    the next. The default grid keeps that on all but the thinnest posteriors, which notebook 09
+    excludes by this very test (`belief.compute.exact_posterior`); 192 cells a side broke it on
+    about a third of the held-out sequences."""
+    from uwm.env import trajectories
+    from uwm.experiments.belief.compute import ENTROPY_TOL, exact_posterior
+
+    env = EnvConfig()
+    n = 20
+    b = trajectories(env, n, env.t_now + 6, np.random.default_rng(7), passive=True)  # as notebook 09 draws them
+    moments, why = exact_posterior(env, b)
+    assert why["defect"].sum() + why["entropy_falls"].sum() <= 0.05 * n
+    ok = ~(why["defect"] | why["entropy_falls"])
+    dh = np.diff([m["entropy"][ok] for m in moments], axis=0)
+    assert dh.min() >= -ENTROPY_TOL and (dh.sum(0) > 0).all()  # and it does grow over five steps
+    coarse = exact_posterior(env, b, P.Grid(nx=192, nv=192))[1]
+    assert coarse["defect"].sum() + coarse["entropy_falls"].sum() > 0.1 * n  # why the default is finer
+
+
 def test_a_grid_too_small_for_the_state_is_refused():
     f = P.GridFilter(EnvConfig(), P.Grid(nx=64, nv=64, x_max=1.4, v_max=1.4))
     p = f.prior(1)

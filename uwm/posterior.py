@@ -32,10 +32,10 @@ from .env import ACTIONS, EnvConfig
 class Grid:
     """A regular grid of cell centres over [−x_max, x_max] × [−v_max, v_max]."""
 
-    nx: int = 192
+    nx: int = 384
     """cells along x (192 over ±2.5 matches the Kalman filter to 1e-8 in tests/test_posterior.py;
     128 over ±3 is 11 % off in the posterior std)"""
-    nv: int = 192
+    nv: int = 384
     """cells along v"""
     x_max: float = 2.5
     """half-width in x: must hold the states (action-free spring: |x| ≤ 1.7)"""

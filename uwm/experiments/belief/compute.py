@@ -47,7 +47,14 @@ Z_90 = float(stats.norm.ppf(0.5 + NOMINAL / 2))
 LOG_CHI2_MEAN = float(stats.chi2(1).expect(np.log))
 """E[log ε²] for ε ~ N(0, 1): log ε² underestimates log σ² by this much (≈ −1.27)."""
 CHUNK = 250
-"""Sequences filtered at a time (a 192 × 192 grid per sequence)."""
+"""Sequences filtered at a time (a 384 × 384 grid per sequence)."""
+GRIDS = {"paper": posterior.Grid(), "smoke": posterior.Grid(nx=192, nv=192)}
+"""The reference's grid per profile. The paper profile's 384 cells a side keep the covariance
+entropy from falling along a blind rollout, which it cannot (det A = 1, Q ⪰ 0), on all but a
+few sequences; 192 broke that on about a third. The smoke profile only proves the code runs."""
+ENTROPY_TOL = 1e-6
+"""Nats by which a sequence's covariance entropy may fall from one blind step to the next
+(rounding) before the grid counts as unable to resolve it."""
 
 
 def _sets(env, prof):
@@ -60,12 +67,14 @@ def _sets(env, prof):
     return out
 
 
-def exact_posterior(env, b) -> tuple[list[dict], np.ndarray]:
+def exact_posterior(env, b, grid: posterior.Grid = posterior.Grid()) -> tuple[list[dict], dict]:
     """Posterior moments per horizon k = 0…5 for a batch of trajectories, the exact 90 %
     interval of v read off the posterior's marginal, and which sequences the grid could not
-    resolve at some horizon (`GridFilter.defects`)."""
+    resolve, by reason: `defect` at some horizon (`GridFilter.defects`), or a covariance
+    entropy that falls along the blind rollout (`entropy_falls`), which the exact posterior's
+    cannot."""
     t, K = env.t_now, max(HORIZONS)
-    f = posterior.GridFilter(env)
+    f = posterior.GridFilter(env, grid)
     per_k = [dict() for _ in HORIZONS]
     bad = np.zeros(len(b.tokens), bool)
     for lo in range(0, len(b.tokens), CHUNK):
@@ -81,7 +90,10 @@ def exact_posterior(env, b) -> tuple[list[dict], np.ndarray]:
             m["v_hi"] = np.array([np.interp((1 + NOMINAL) / 2, c, f.grid.v) for c in cdf])
             for key, val in m.items():
                 per_k[k].setdefault(key, []).append(val)
-    return [{key: np.concatenate(v) for key, v in d.items()} for d in per_k], bad
+    per_k = [{key: np.concatenate(v) for key, v in d.items()} for d in per_k]
+    with np.errstate(invalid="ignore"):  # a defect's entropy may be NaN: it is out already
+        falls = np.any(np.diff([d["entropy"] for d in per_k], axis=0) < -ENTROPY_TOL, axis=0) & ~bad
+    return per_k, {"defect": bad, "entropy_falls": falls}
 
 
 def _keep(b, keep: np.ndarray):
@@ -167,12 +179,15 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     sets = _sets(env, prof)
     log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
     post, excluded, bads = [], {}, []
+    grid = GRIDS[prof.name]
     for split, b in zip(("train", "eval"), sets):
-        moments, bad = exact_posterior(env, b)
+        moments, why = exact_posterior(env, b, grid)
+        bad = why["defect"] | why["entropy_falls"]
         bads.append(bad)
         # A sequence the grid cannot resolve has no reference posterior: it leaves the test for
-        # every model alike, and the data file says how many and which.
-        excluded[split] = {"n": int(bad.sum()), "of": int(len(bad)), "index": np.flatnonzero(bad).tolist()}
+        # every model alike, and the data file says how many, which and why.
+        excluded[split] = {"n": int(bad.sum()), "of": int(len(bad)), "index": np.flatnonzero(bad).tolist(),
+                           "by_reason": {r: int(v.sum()) for r, v in why.items()}}
         post.append([{key: v[~bad] for key, v in m.items()} for m in moments])
         if bad.any():
             log.warning("belief: %d of %d %s sequences excluded: the grid filter could not resolve their "
@@ -194,7 +209,6 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
             rows.append({"model": m, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
                          "latent": "uwm" if model.kind == "uwm" else "vector",
                          **evaluate_run(model, env, sets, post)})
-    grid = posterior.Grid()
     return {"config": {"models": list(plan), "horizons": list(HORIZONS), "nominal": NOMINAL,
                        "n_train": prof.n_train, "n_eval": prof.n_eval,
                        "grid": {"nx": grid.nx, "nv": grid.nv, "x_max": grid.x_max, "v_max": grid.v_max},
@@ -202,5 +216,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "train": plan["uwm"][0].to_dict(),
                        "entropy": "Spearman of S(ρ) / S(ρ_S) against ½ log((2πe)² det Σ_posterior)",
                        "excluded": {**excluded, "reason": "the grid filter could not resolve the sequence's "
-                                    "posterior (border mass or a non-positive variance, GridFilter.defects)"}},
+                                    "posterior: border mass or a non-positive variance (defect, "
+                                    "GridFilter.defects), or a covariance entropy that falls along the "
+                                    "blind rollout (entropy_falls)"}},
             "seeds": seeds, "posterior": check, "rows": rows}

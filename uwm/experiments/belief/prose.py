@@ -34,8 +34,17 @@ def belief_reading(data: dict) -> str:
     post = plots._get(data, "posterior", "0") or {}
     exc = plots._get(data, "config", "excluded") or {}
     gone = [f"{e['n']} of {e['of']} {split}" for split, e in exc.items() if isinstance(e, dict) and e.get("n")]
+    why = {}
+    for e in exc.values():
+        for reason, n in (e.get("by_reason") or {}).items() if isinstance(e, dict) else ():
+            why[reason] = why.get(reason, 0) + n
+    reasons = {"defect": "mass at the grid's border or a non-positive variance",
+               "entropy_falls": "a covariance entropy that falls along the blind rollout, which the exact "
+                                "posterior's cannot"}
+    said = "; ".join(f"{reasons.get(r, r)}: {n}" for r, n in why.items() if n) or \
+        "mass at the grid's border or a non-positive variance"
     out = ([f"Excluded, for every model alike: {' and '.join(gone)} sequences, whose posterior the grid filter "
-            "could not resolve (mass at the grid's border or a non-positive variance)."] if gone else [])
+            f"could not resolve ({said})."] if gone else [])
     out += [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(plots._get(post, 'coverage_90', 'all'))} "
            f"of held-out examples (the filter's check); its mean std of v is {numbers.fmt(post.get('mean_std_v'))}."]
     for m in plots.models(data):
