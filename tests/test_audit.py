@@ -712,6 +712,23 @@ def test_claims_without_seeds_to_resample_say_so(paper_claims):
     assert not any(c["fragile"] for c in paper_claims)
 
 
+def test_seed_columns_read_sensibly_beside_a_one_seed_check():
+    """A rung's table holding the theorem check (one generator seed, none of the paper's) and a
+    ten-seed claim: headed by the ten seeds, the check noted as one seed and as judged on all
+    its data, never "all 1 seeds" above a ten-seed row."""
+    base = {"claim": "c", "paper": {"text": "p"}, "ours": {"text": "o"}, "rule": "r", "reason": "why",
+            "profile": "paper", "verdict": "reproduced", "verdict_paper_seeds": "reproduced"}
+    one = {**base, "id": "theorem", "n_seeds": 1, "paper_seeds": []}
+    ten = {**base, "id": "invariants", "n_seeds": 10, "paper_seeds": [42, 123, 456]}
+    md = audit.markdown([one, ten])
+    head, _, row_one, row_ten = md.splitlines()[:4]
+    assert "| verdict (paper's 3 seeds) | verdict (all 10 seeds) |" in head and "1 seeds" not in md
+    assert "**reproduced** (on all its data: 1 seed) | **reproduced**: why (1 seed) |" in row_one
+    assert "**reproduced** | **reproduced**: why |" in row_ten  # the column's own counts: no note
+    alone = audit.markdown([one])
+    assert "| verdict (paper's seeds) | verdict (all 1 seed) |" in alone  # no paper's seeds: no count
+
+
 def test_a_rung_is_rederived_on_each_subset(tmp_path):
     files = paper_like()
     uwm = dict(zip(S5, [0.95, 0.96, 0.97, 0.88, 0.87]))  # on 42, 123, 456 alone UWM is significantly higher
@@ -793,7 +810,7 @@ def test_our_claims_read_in_their_own_words_and_are_counted_apart():
           {**base, "id": "ours-belief-std", "verdict": NOT_REPRODUCED},
           {**base, "id": "ours-orbit-floor", "verdict": PARTLY}]
     line = audit.summary_line(cl)
-    assert "1 claims of the paper: 1 reproduced" in line
+    assert "1 claim of the paper: 1 reproduced" in line
     assert "3 of our own: 1 holds, 1 partly, 1 does not hold" in line
     assert "2 do not hold" in audit.summary_line(cl + [dict(cl[2], id="ours-belief-mean")])
     md = audit.markdown(cl)

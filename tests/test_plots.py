@@ -15,7 +15,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from uwm import stats as ustats
-from uwm import numbers, plots, prose, style
+from uwm import numbers, paths, plots, prose, style
 from uwm.experiments.action_binding import plots as action_binding_plots
 from uwm.experiments.blind_rollout import plots as blind_rollout_plots
 from uwm.experiments.context_probe import plots as context_probe_plots
@@ -138,3 +138,124 @@ def test_plotting_code_never_shows_saves_or_picks_a_backend():
     src = "".join(inspect.getsource(m) for m in [plots, *(_module(e, "plots") for e in BUILDERS)])
     for bad in ("plt.", "savefig", "matplotlib.use(", "import matplotlib.pyplot", "from matplotlib import pyplot"):
         assert bad not in src, bad
+
+
+# ------------------------------------------------------------------ the multiverse (notebook 07)
+
+LONG_STATISTIC = "HS distance of the final predicted state to the correct counterfactual target, correct actions"
+
+
+def _universe(label, verdict, choices, values=None, statistic=LONG_STATISTIC):
+    u = {"label": label, "verdict": verdict, "choices": {"obs_phase": 0, "filter_tying": "none",
+                                                          "target_projection": "none", **choices}}
+    if values is not None:
+        u.update(statistic=statistic, values=values, mean=float(np.mean(values)))
+    return u
+
+
+def _mapped(cid, values=True, verdicts=("reproduced", "reproduced", "not reproduced", "partly"), **extra):
+    worlds = [("default", {}), ("obs_phase=2, filter_tying=h0", {"obs_phase": 2, "filter_tying": "h0"}),
+              ("target_projection=orbit", {"target_projection": "orbit"}), ("probe=raw_cv", {"probe": "raw_cv"})]
+    us = [_universe(label, v, ch, [0.2 + i, 0.3 + i, 0.4 + i] if values else None)
+          for i, ((label, ch), v) in enumerate(zip(worlds, verdicts))]
+    return {"id": cid, "holds_in": {"reproduced": sum(v == "reproduced" for v in verdicts), "tried": len(us),
+                                    "seeds": [42, 123, 456], "universes": us},
+            "interval": {"paper": 0.5} if values else None, **extra}
+
+
+MAPPED = [_mapped("ladder-7", values=False, supports=["action-controls", "commutator"]),
+          _mapped("retrieval", values=False), _mapped("action-controls"), _mapped("commutator")]
+
+
+def test_multiverse_table_leaves_out_claims_without_a_statistic():
+    from uwm.experiments.multiverse import plots as mv, prose as mv_prose
+
+    header, rows = mv.table_multiverse(MAPPED)
+    assert {r[0] for r in rows} == {"action-controls", "commutator"}  # no row that is "—" throughout
+    assert all(r[header.index("mean")] != plots.MISSING for r in rows)
+    note = mv_prose.table_note(MAPPED)
+    assert "`ladder-7` (derived from `action-controls`, `commutator`)" in note and "`retrieval`" in note
+    assert "`commutator` (" not in note and "`action-controls` (" not in note
+    assert "holds them all" in mv_prose.table_note(MAPPED[2:])
+
+
+def test_multiverse_summary_separates_universes_by_semicolons():
+    """A universe's label holds commas, so a list of universes is joined by semicolons."""
+    from uwm.experiments.multiverse import prose as mv_prose
+
+    text = mv_prose.multiverse_summary([
+        _mapped("commutator"),
+        _mapped("action-term", verdicts=("partly", "reproduced", "reproduced", "reproduced")),
+        _mapped("delta-r2", verdicts=("reproduced",) * 4),
+        _mapped("retrieval", values=False, verdicts=("partly",) * 4)])
+    lines = text.splitlines()
+    assert "reproduced in 2 of 4 universes (`default`; `obs_phase=2, filter_tying=h0`)" in lines[0]
+    assert "(all but `default`)" in lines[1]
+    assert "reproduced in 4 of 4 universes (every one)" in lines[2]
+    assert lines[3] == "- `retrieval`: reproduced in 0 of 4 universes."
+
+
+def test_multiverse_figure_labels_fit_beside_their_panels(tmp_path):
+    """Every statistic label is shown whole, wrapped on words, within its panel's height and
+    clear of every other panel; the strip shows every axis a universe chooses on."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from uwm.experiments.multiverse import plots as mv
+
+    fig = mv.fig_multiverse(MAPPED)
+    style.save_figure(fig, "ours_fig_multiverse", tmp_path, formats=("png",))
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    tops = [ax for ax in fig.axes if ax.get_ylabel()]
+    assert len(tops) == len(mv.multiverse_claims(MAPPED)) == 2
+    for ax in tops:
+        label = ax.yaxis.label
+        assert "…" not in label.get_text() and " ".join(label.get_text().split()) == LONG_STATISTIC
+        assert max(len(line) for line in label.get_text().splitlines()) <= mv.LABEL_WIDTH
+        box, own = label.get_window_extent(renderer), ax.get_window_extent(renderer)
+        assert own.y0 - 1 <= box.y0 and box.y1 <= own.y1 + 1, "the label is taller than its panel"
+        assert not [o for o in fig.axes if o is not ax and box.overlaps(o.get_window_extent(renderer))]
+    strips = [ax for ax in fig.axes if not ax.get_ylabel()]
+    assert [t.get_text() for t in strips[0].get_yticklabels()] == ["phase", "tying", "probe", "target"]
+
+
+def test_profile_note_falls_back_to_the_files_seeds():
+    """A data file without per-seed rows (the multiverse's) keeps its seeds at top level."""
+    import json
+
+    data = {"experiment": "multiverse", "profile": "paper", "seeds": [42, 123, 456], "universes": [],
+            "provenance": {"command": "python -m uwm run multiverse --profile paper"}}
+    assert prose.profile_note(data) == ("Data: `multiverse`, profile `paper`, seeds 42, 123, 456 "
+                                        "(`python -m uwm run multiverse --profile paper`).")
+    committed = json.loads((paths.DATA / "multiverse.json").read_text(encoding="utf-8"))
+    assert "rows" not in committed and committed["seeds"]  # the structure this note reads
+    assert f"seeds {', '.join(map(str, committed['seeds']))}" in prose.profile_note(committed)
+    rows = context_probe(seeds=[42, 123])  # rows present: their seeds, in the file's order
+    assert "seeds 42, 123," in prose.profile_note(rows)
+    assert "seeds not recorded" in prose.profile_note({"experiment": "x", "profile": "paper"})
+
+
+def test_context_probe_p_value_is_printed_as_the_audit_prints_it():
+    from uwm.experiments.context_probe import prose as cp_prose
+
+    data = context_probe(seeds=SEEDS)
+    _, p = context_probe_plots.welch_p(data)
+    assert f"p = {numbers.fmt(p)} (" in cp_prose.context_probe_reading(data)
+
+
+def _tuning(protocol="tuned"):
+    recipe = {"lr": 1e-3, "warmup": 10, "tau": 0.99, "tau_schedule": "constant", "regulariser": "ema_only",
+              "reg_on": "projection", "reg_weight": 0.0, "head_norm": "none", "head_act": "gelu",
+              "weight_decay": 1e-5, "grad_clip": None}
+    trials = [{"number": n, "value": 0.1 * n, "per_seed": [{"collapsed": n == 0}], "recipe": recipe} for n in range(3)]
+    return {"config": {"sampler": "TPE (optuna x), seed s + trial number", "uwm_settings_count": 2,
+                       "objective": "o"}, "chosen": {"protocol": protocol, "trial": 2}, "trials": trials}
+
+
+def test_lstm_tuning_summary_names_the_sampler_once_and_where_the_other_protocol_is():
+    from uwm.experiments.lstm_tuning import prose as tuning_prose
+
+    text = tuning_prose.lstm_tuning_summary(_tuning())
+    assert "sampler TPE (optuna x), seed s + trial number;" in text and "TPE, TPE" not in text
+    assert "The other protocol (`vector_protocol=authors`) is a universe of the multiverse (notebook 07)." in text
+    here = tuning_prose.lstm_tuning_summary(_tuning("authors"), in_multiverse=True)
+    assert "notebook 07" not in here and "(`vector_protocol=tuned`) is one of the universes mapped below." in here

@@ -102,3 +102,61 @@ def test_missing_notebook_is_exit_2(tmp_path):
 def test_value_parsing_matches_papermill_cli():
     assert [staging._value(v) for v in ("True", "False", "None", "3", "0.5", "../data")] == \
         [True, False, None, 3, 0.5, "../data"]
+
+
+SHOW = ("from uwm import datafile\nprint(FIGURES_DIR)\n"
+        "print(datafile.display_path(Path(FIGURES_DIR) / 'table_a.md'))\nprint(paths.README)")
+
+
+def test_executed_copy_names_the_published_paths_not_the_staging_folder(tree):
+    """The injected parameters, papermill's record of them and what the cells printed name the
+    folder the files were published to, as if the notebook had written there directly."""
+    tmp_path, figs, readme = tree
+    nb = notebook(tmp_path / "ok.ipynb", WRITE, SHOW)
+    out = _run(tmp_path, nb, figs, readme)
+    assert out.returncode == 0, out.stderr
+    executed = tmp_path / "out" / "nb.ipynb"
+    assert ".stage-" not in executed.read_text(encoding="utf-8")
+    ex = nbformat.read(str(executed), as_version=4)
+    assert ex.metadata.papermill.parameters["FIGURES_DIR"] == "figures"  # relative to the kernel's folder
+    [injected] = [c for c in ex.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert 'FIGURES_DIR = "figures"' in injected.source
+    assert ex.cells[-1].outputs[0].text.splitlines() == ["figures", "figures/table_a.md", str(readme.resolve())]
+    assert (figs / "table_a.md").read_text() == "new" and not _leftovers(tmp_path)  # still all published
+
+
+def test_published_paths_as_the_makefile_stages_them():
+    """`make figures`: kernels in notebooks/, staging under build/executed/; every form a notebook
+    prints (its parameter, a repository path, an absolute one) maps to the published path."""
+    stage = paths.ROOT / "build" / "executed" / ".stage-10_claim_audit"
+    mapping = staging.published_paths([(stage / "figures", paths.FIGURES), (stage / "README.md", paths.ROOT / "README.md")],
+                                      paths.NOTEBOOKS)
+    assert mapping["../build/executed/.stage-10_claim_audit/figures"] == "../figures"
+    assert mapping["build/executed/.stage-10_claim_audit/figures"] == "figures"
+    assert list(mapping) == sorted(mapping, key=len, reverse=True)  # "../build/…" before its tail "build/…"
+    printed = ("Wrote `build/executed/.stage-10_claim_audit/figures/claims.md`, "
+               "`build/executed/.stage-10_claim_audit/README.md`.")
+    assert staging._swap(printed, mapping) == "Wrote `figures/claims.md`, `README.md`."
+    assert staging._swap('FIGURES_DIR = "../build/executed/.stage-10_claim_audit/figures"\n', mapping) == \
+        'FIGURES_DIR = "../figures"\n'
+
+
+def test_unstage_rewrites_text_only(tmp_path):
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["papermill"] = {"parameters": {"FIGURES_DIR": "st/figures", "PROFILE": "paper"}}
+    inj = nbformat.v4.new_code_cell('FIGURES_DIR = "st/figures"\n', metadata={"tags": ["injected-parameters"]})
+    own = nbformat.v4.new_code_cell('print("st/figures is a string in the code")')
+    own.outputs = [nbformat.v4.new_output("stream", name="stdout", text="wrote st/figures/a.md\n"),
+                   nbformat.v4.new_output("display_data", data={"text/markdown": "`st/figures/b.md`",
+                                                                "image/png": "c3QvZmlndXJlcw=="})]
+    nb.cells = [inj, own]
+    path = tmp_path / "nb.ipynb"
+    nbformat.write(nb, str(path))
+    staging.unstage(path, {"st/figures": "figures"})
+    got = nbformat.read(str(path), as_version=4)
+    assert got.metadata.papermill.parameters == {"FIGURES_DIR": "figures", "PROFILE": "paper"}
+    assert got.cells[0].source == 'FIGURES_DIR = "figures"\n'
+    assert got.cells[1].source == own.source  # the notebook's own code is what it is
+    assert got.cells[1].outputs[0].text == "wrote figures/a.md\n"
+    assert got.cells[1].outputs[1].data["text/markdown"] == "`figures/b.md`"
+    assert got.cells[1].outputs[1].data["image/png"] == "c3QvZmlndXJlcw=="  # images untouched

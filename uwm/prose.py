@@ -11,6 +11,7 @@ notes, Markdown tables and the caption rule.
 from __future__ import annotations
 
 import functools
+import re
 
 from . import numbers, schemas
 from . import plots as P
@@ -46,15 +47,22 @@ def _steps(data) -> int | None:
     return None
 
 
+def _data_seeds(data: dict) -> list:
+    """The seeds of the data: those of its per-seed rows (`plots._seeds`), else the file's
+    top-level `seeds` (a file without per-seed rows, such as the multiverse's, keeps them there)."""
+    return P._seeds(data) or list(data.get("seeds") or [])
+
+
 def profile_note(data: dict) -> str:
     """Which profile, seeds and budget produced the data (a bold warning for smoke)."""
     prof = data.get("profile", "unknown")
-    seeds = P._seeds(data)
+    seeds = _data_seeds(data)
     steps = _steps(data)
     cmd = (data.get("provenance") or {}).get("command")
-    s = (f"Data: `{data.get('experiment', '?')}`, profile `{prof}`, seeds "
-         f"{', '.join(str(x) for x in seeds)}" + (f", {steps} training steps" if steps else "")
-         + (f" (`{cmd}`)." if cmd else "."))
+    shown = (f"seed{'s' if len(seeds) > 1 else ''} {', '.join(str(x) for x in seeds)}" if seeds
+             else "seeds not recorded")
+    s = (f"Data: `{data.get('experiment', '?')}`, profile `{prof}`, {shown}"
+         + (f", {steps} training steps" if steps else "") + (f" (`{cmd}`)." if cmd else "."))
     return f"{SMOKE_WARNING} {s}" if prof == "smoke" else s
 
 
@@ -89,8 +97,9 @@ def table(header, rows, caption: str = "") -> str:
 def caption(template: str, data: dict, table=None) -> str:
     """A table's caption from its experiment's template, with the seed count (and rule, steps)
     from the data; `table` is the table's builder (a `plots.paper_vs_all` table says so)."""
-    text = template.format(n=len(P._seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
+    text = template.format(n=len(_data_seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
                                           steps=(data.get("config") or {}).get("n_steps", "the"))
+    text = re.sub(r"\b1 seeds\b", "1 seed", text)  # a one-seed run (a smoke test) in the plural template
     if "mean ± std" in text:
         text += " In brackets: the 95 % bootstrap interval of the mean over seeds."
     if getattr(table, "paper_vs_all", False):

@@ -7,6 +7,12 @@ run are the staged files moved into DIR (each with `os.replace`; unchanged files
 the README replaced and EXECUTED written. A failed notebook leaves DIR, the README and EXECUTED
 as they were, removes its staging folder and temporary notebook, and prints one sentence naming
 the notebook, the cell and its error (exit status 1; 2 for bad arguments).
+
+The executed copy reads as if the notebook had written to DIR and the README directly: once the
+run has succeeded, and before EXECUTED is written, every staged path in it (the injected
+`FIGURES_DIR`, papermill's record of the parameters, and the paths the cells printed, such as
+notebook 10's "Wrote `…/claims.md`") is replaced by the path the file was published to
+(`unstage`). The staging folder is a detail of how the run was made safe, not of its result.
 """
 from __future__ import annotations
 
@@ -63,6 +69,63 @@ def publish(staged: Path, dest: Path) -> list[Path]:
     return moved
 
 
+def _forms(path: Path, cwd: Path) -> list[str]:
+    """The ways a notebook may print `path`: relative to its working directory (its parameters),
+    relative to the repository (`datafile.display_path`), absolute (as given and resolved)."""
+    from .datafile import display_path
+
+    out = [os.path.relpath(path.resolve(), cwd), display_path(path), os.path.abspath(path), str(path.resolve())]
+    return [Path(x).as_posix() for x in out]
+
+
+def published_paths(pairs, cwd: Path) -> dict[str, str]:
+    """{staged path as the notebook may print it: the same form of the published path}, for
+    each (staged, published) pair; longest first, so that "../build/…/figures" is replaced
+    before its tail "build/…/figures"."""
+    out: dict[str, str] = {}
+    for staged, final in pairs:
+        for a, b in zip(_forms(Path(staged), cwd), _forms(Path(final), cwd)):
+            if a != b:
+                out.setdefault(a, b)
+    return dict(sorted(out.items(), key=lambda kv: -len(kv[0])))
+
+
+def _swap(text, mapping: dict[str, str]):
+    if isinstance(text, list):
+        return [_swap(t, mapping) for t in text]
+    if not isinstance(text, str):
+        return text
+    for a, b in mapping.items():
+        text = text.replace(a, b)
+    return text
+
+
+def unstage(nb_path: Path, mapping: dict[str, str]) -> None:
+    """Rewrite the executed notebook `nb_path` in place, staged paths replaced by published ones
+    (`published_paths`): the injected-parameters cell, papermill's parameters and every text
+    output (streams and text/* data; images are left alone). Only a successful run calls this,
+    just before it publishes its files, so each path named is where the file ends up; should the
+    rewrite fail, nothing has been published yet."""
+    import nbformat
+
+    if not mapping:
+        return
+    nb = nbformat.read(str(nb_path), as_version=nbformat.NO_CONVERT)
+    pm = (nb.get("metadata") or {}).get("papermill") or {}
+    if isinstance(pm.get("parameters"), dict):
+        pm["parameters"] = {k: _swap(v, mapping) for k, v in pm["parameters"].items()}
+    for cell in nb.get("cells", []):
+        if "injected-parameters" in (cell.get("metadata") or {}).get("tags", []):
+            cell["source"] = _swap(cell.get("source", ""), mapping)
+        for out in cell.get("outputs", []) or []:
+            if "text" in out:
+                out["text"] = _swap(out["text"], mapping)
+            for mime, value in (out.get("data") or {}).items():
+                if mime.startswith("text/"):
+                    out["data"][mime] = _swap(value, mapping)
+    nbformat.write(nb, str(nb_path))
+
+
 def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = None,
         parameters: dict | None = None, cwd: Path | None = None, log_output: bool = True) -> int:
     """Execute `notebook` all-or-nothing (see the module docstring); the exit status."""
@@ -78,8 +141,8 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
     staged_figures = stage / "figures"
     staged_figures.mkdir(parents=True)
     # relative to the kernel's working directory: no machine path in the executed copy
-    params = {**(parameters or {}), "FIGURES_DIR": os.path.relpath(staged_figures.resolve(),
-                                                                    Path(cwd or notebook.parent).resolve())}
+    kernel_cwd = Path(cwd or notebook.parent).resolve()
+    params = {**(parameters or {}), "FIGURES_DIR": os.path.relpath(staged_figures.resolve(), kernel_cwd)}
     env_before = {k: os.environ.get(k) for k in ("UWM_README", "UWM_PROFILE", "PYTHONHASHSEED")}
     # a fixed hash seed for the kernel: matplotlib's PDF writer orders some objects by hash, so
     # without it a figure's PDF bytes change from one process to the next
@@ -109,6 +172,10 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
+        # the executed copy names the published paths, not the staging folder (module docstring)
+        unstage(tmp, published_paths([(staged_figures, figures)]
+                                     + ([(staged_readme, Path(readme))] if staged_readme is not None else []),
+                                     kernel_cwd))
         publish(staged_figures, figures)
         if staged_readme is not None and staged_readme.read_bytes() != Path(readme).read_bytes():
             os.replace(staged_readme, readme)

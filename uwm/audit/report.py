@@ -50,12 +50,33 @@ def _verdict_cell(c: dict) -> str:
 
 
 def _common(counts) -> int | None:
+    """The most common non-zero count; on a tie, the largest (a table holding a one-seed check
+    and a ten-seed claim is headed by the ten seeds, the check noted as one seed)."""
     counts = [n for n in counts if n]
-    return max(set(counts), key=counts.count) if counts else None
+    return max(set(counts), key=lambda n: (counts.count(n), n)) if counts else None
+
+
+def _seeds(n: int) -> str:
+    return f"{n} seed{'' if n == 1 else 's'}"
 
 
 def _n_note(n, common) -> str:
-    return f" ({n} seeds)" if n and n != common else ""
+    return f" ({_seeds(n)})" if n and n != common else ""
+
+
+def _paper_note(c: dict, common) -> str:
+    """The seed note of a claim's verdict on the paper's seeds: its count when it differs from
+    the column's; a claim with per-seed data but none of the paper's seeds (the theorem check's
+    one generator seed) is judged on all its data, and says so."""
+    k, n = len(c.get("paper_seeds", [])), c.get("n_seeds")
+    if not k and n:
+        return f" (on all its data: {_seeds(n)})"
+    return _n_note(k, common)
+
+
+def _header(what: str, n) -> str:
+    """"verdict (paper's 3 seeds)", "verdict (all 1 seed)"; without a count when no claim has one."""
+    return f"verdict ({what} {_seeds(n)})" if n else f"verdict ({what} seeds)"
 
 
 def _stability_cell(c: dict) -> str:
@@ -105,7 +126,7 @@ def ours_markdown(claims: list[dict], rules: bool = True) -> str:
     """Our claims: id, claim, ours, rule, the verdict on all seeds and its stability over 3-seed
     subsets (no paper value, so no paper's-seeds verdict and no interval against it)."""
     _, n = seed_columns(claims)
-    cols = ["id", "claim", "ours"] + (["rule"] if rules else []) + [f"verdict (all {n or 'N'} seeds)", "stability"]
+    cols = ["id", "claim", "ours"] + (["rule"] if rules else []) + [_header("all", n), "stability"]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for c in claims:
         cells = [f"`{c['id']}`", _cell(c["claim"]), _cell(c["ours"]["text"])]
@@ -123,14 +144,14 @@ def paper_markdown(claims: list[dict], rules: bool = True) -> str:
     compact table)."""
     k, n = seed_columns(claims)
     cols = (["id", "claim", "paper", "ours"] + (["rule"] if rules else [])
-            + [f"verdict (paper's {k or '—'} seeds)", f"verdict (all {n or 'N'} seeds)", "stability", "holds in"]
+            + [_header("paper's", k), _header("all", n), "stability", "holds in"]
             + (["95 % interval vs paper"] if rules else []))
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for c in claims:
         paper_v = c.get("verdict_paper_seeds", c["verdict"])
         cells = [f"`{c['id']}`", _cell(c["claim"]), _cell(c["paper"]["text"]), _cell(c["ours"]["text"])]
         cells += [_cell(c["rule"])] if rules else []
-        cells += [f"**{paper_v}**{_n_note(len(c.get('paper_seeds', [])), k)}",
+        cells += [f"**{paper_v}**{_paper_note(c, k)}",
                   f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)}", _stability_cell(c), _holds_cell(c)]
         cells += [_interval_cell(c)] if rules else []
         lines.append("| " + " | ".join(cells) + " |")
@@ -172,8 +193,9 @@ def summary_line(claims: list[dict]) -> str:
     prof = profiles(claims)
     shown = ", ".join(prof) if prof else "none (no data files)"
     parts = []
-    for group, what in ((paper, "claims of the paper"), (ours, "of our own")):
+    for group, what in ((paper, "claim{} of the paper"), (ours, "of our own")):
         if group:
+            what = what.format("" if len(group) == 1 else "s")
             counts = {v: sum(c["verdict"] == v for c in group) for v in VERDICTS}
             plural = {"holds": "hold", "does not hold": "do not hold"}
             parts.append(f"{len(group)} {what}: " + ", ".join(

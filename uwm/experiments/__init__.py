@@ -116,7 +116,7 @@ REGISTRY = {e.name: e for e in [
                trains=False),
     Experiment("invariants", "01_invariants", "30-step blind rollout of a trained predictor: spectral invariants", "invariants"),
     Experiment("collapse", "02_collapse", "collapse dashboard (5 encoders) and the anti-collapse sweep on UWM", "collapse"),
-    Experiment("context_probe", "03_context_probe", "held-out linear probe of frozen encoders, 5 seeds, Welch test", "context_probe"),
+    Experiment("context_probe", "03_context_probe", "held-out linear probe of frozen encoders on the ten reporting seeds, Welch test", "context_probe"),
     Experiment("blind_rollout", "04_blind_rollout", "teacher vs blind R² and top-1 retrieval over horizons", "blind_rollout"),
     Experiment("action_binding", "05_action_binding", "‖H1‖/‖H0‖, action-control battery, hidden-velocity indicator", "action_binding"),
     Experiment("ablations", "06_ablations", "LSTM-CF tuning, supervised control, full-state probe", "ablations"),

@@ -5,7 +5,7 @@ import math
 
 from ... import plots as P
 from ... import prose as shared
-from ... import schemas
+from ... import numbers, schemas
 from ...prose import _bullets, _mean, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
 from . import plots
@@ -45,7 +45,7 @@ def context_probe_reading(data: dict) -> str:
         welch = "Welch test UWM vs LSTM: not computed (fewer than two seeds)."
     else:
         verdict = "not significant at 0.05" if p >= 0.05 else "significant at 0.05"
-        welch = f"Welch test UWM vs LSTM: t = {t:.2f}, p = {P._fmt_p(p)} ({verdict})."
+        welch = f"Welch test UWM vs LSTM: t = {t:.2f}, p = {numbers.fmt(p)} ({verdict})."  # as the audit prints it
     out += [welch, "Ranking by mean R²: " + " > ".join(P.label(m) for m in ranking) + "."]
     return _bullets(out)
 

@@ -9,8 +9,13 @@ from . import plots
 
 # ----------------------------------------------------------------------------- 02: the LSTM search
 
-def lstm_tuning_summary(data: dict) -> str:
-    """What the search tried, what it chose, and against what."""
+PROTOCOLS = ("authors", "tuned")
+"""The two vector protocols the search decides between (the multiverse's `vector_protocol` axis)."""
+
+
+def lstm_tuning_summary(data: dict, in_multiverse: bool = False) -> str:
+    """What the search tried, what it chose, and against what; `in_multiverse`: shown in the
+    multiverse notebook itself, which maps the other protocol further down."""
     cfg, ch = data["config"], data["chosen"]
     trials = data["trials"]
     authors = next(t for t in trials if t["number"] == 0)
@@ -18,7 +23,7 @@ def lstm_tuning_summary(data: dict) -> str:
     collapsed = sum(all(q["collapsed"] for q in t["per_seed"]) for t in trials)
     r = best["recipe"]
     return _bullets([
-        f"Budget: {len(trials)} trials (TPE, {cfg['sampler']}); UWM-JEPA's settings were chosen from "
+        f"Budget: {len(trials)} trials, sampler {cfg['sampler']}; UWM-JEPA's settings were chosen from "
         f"{cfg['uwm_settings_count']} that this package records trying.",
         f"Objective, fixed before the search: {cfg['objective']}.",
         f"The authors' recipe (trial 0) scores {numbers.fmt(authors['value'])}: collapsed on "
@@ -29,7 +34,15 @@ def lstm_tuning_summary(data: dict) -> str:
         f"LayerNorm {'yes' if r['head_norm'] == 'layernorm' else 'no'}, {r['head_act'].upper()}, weight decay "
         f"{r['weight_decay']}, clipping {r['grad_clip'] or 'none'}.",
         f"Default vector protocol: **{ch['protocol']}** (the objective decides: tuned only if its best trial "
-        f"beats the authors' recipe). The other protocol is mapped in notebook 07."])
+        f"beats the authors' recipe). {_other(ch['protocol'], in_multiverse)}"])
+
+
+def _other(chosen: str, in_multiverse: bool) -> str:
+    """Where the protocol not chosen is mapped: a universe of the multiverse (notebook 07)."""
+    others = [p for p in PROTOCOLS if p != chosen]
+    name = f" (`vector_protocol={others[0]}`)" if len(others) == 1 else ""
+    where = "one of the universes mapped below" if in_multiverse else "a universe of the multiverse (notebook 07)"
+    return f"The other protocol{name} is {where}."
 
 
 # As in the plots: text built from data refuses bad values instead of writing around them.

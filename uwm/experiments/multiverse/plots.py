@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -12,7 +13,8 @@ from ...plots import _panel, MISSING
 
 
 AXIS_LABELS = {"obs_phase": "phase", "filter_tying": "tying", "probe": "probe", "readout": "readout",
-               "vector_protocol": "vector", "teacher_fed": "TF fed"}
+               "vector_protocol": "vector", "teacher_fed": "TF fed", "target_projection": "target"}
+"""Short names of the multiverse's axes for the indicator strips (an axis not named here shows as its key)."""
 
 
 def multiverse_claims(claims: list[dict]) -> list[dict]:
@@ -33,7 +35,7 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
     nrow = max(1, math.ceil(len(cs) / ncol))
     fig = Figure(figsize=(6.8, 2.0 * nrow), layout="constrained")
     outer = fig.add_gridspec(nrow, ncol)
-    axes_names = list(AXIS_LABELS)
+    axes_names = _axes(cs)
     for i, c in enumerate(cs):
         inner = outer[i // ncol, i % ncol].subgridspec(2, 1, height_ratios=[2.2, 1], hspace=0.05)
         top, bottom = fig.add_subplot(inner[0]), fig.add_subplot(inner[1])
@@ -53,10 +55,10 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
             top.axhline(ref, color="#555555", ls="--", lw=0.7)
         top.set_xticks([])
         top.set_xlim(-0.6, len(us) - 0.4)
-        top.set_ylabel(_short(c["holds_in"]["universes"][0].get("statistic", "")), fontsize=5.5)
+        top.set_ylabel(_wrap(c["holds_in"]["universes"][0].get("statistic", "")), fontsize=5.5, linespacing=1.1)
         _panel(top, chr(ord("A") + i), f"{c['id']}: reproduced in {c['holds_in']['reproduced']} of {c['holds_in']['tried']}")
         bottom.set_yticks(range(len(axes_names)))
-        bottom.set_yticklabels([AXIS_LABELS[a] for a in axes_names], fontsize=5)
+        bottom.set_yticklabels([AXIS_LABELS.get(a, a) for a in axes_names], fontsize=5)
         bottom.set_ylim(-0.6, len(axes_names) - 0.4)
         bottom.set_xlim(-0.6, len(us) - 0.4)
         bottom.set_xticks(range(len(us)))
@@ -69,23 +71,45 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
     return fig
 
 
-def _short(text: str, n: int = 28) -> str:
-    return text if len(text) <= n else text[: n - 1] + "…"
+def _axes(claims: list[dict]) -> list[str]:
+    """The axes the universes choose on: those of `AXIS_LABELS` in its order, then any other."""
+    seen = {a for c in claims for u in c["holds_in"]["universes"] for a in u.get("choices", {})}
+    return [a for a in AXIS_LABELS if a in seen] + sorted(seen - set(AXIS_LABELS))
+
+
+LABEL_WIDTH = 24
+"""Characters per line of a panel's statistic label: about the height of a curve panel at 5.5 pt."""
+LABEL_LINES = 4
+
+
+def _wrap(text: str) -> str:
+    """A statistic's name as a y-axis label, wrapped on words to fit beside its panel (shortened
+    with "…" only past `LABEL_LINES` lines)."""
+    return textwrap.fill(" ".join(str(text).split()), width=LABEL_WIDTH, max_lines=LABEL_LINES, placeholder=" …",
+                         break_on_hyphens=False)
 
 
 def table_multiverse(claims: list[dict]):
-    """Every mapped claim in every universe: the verdict, the statistic's mean and its per-seed values."""
+    """Every mapped claim that has a statistic in some universe, in every universe: the verdict,
+    the statistic's mean and its per-seed values. Claims without a statistic in any universe (the
+    ladder rungs, derived from their supporting claims, and any claim without a headline number)
+    are left out: their rows would hold verdicts only (`unmapped_statistics`)."""
     header = ["claim", "universe", "verdict", "statistic", "mean", "per seed"]
     rows = []
     for c in claims:
         h = c.get("holds_in")
-        if not h:
+        if not h or not any("mean" in u for u in h["universes"]):
             continue
         for u in h["universes"]:
             rows.append([c["id"], u["label"], u["verdict"], u.get("statistic", "—"),
                          numbers.fmt(u["mean"]) if "mean" in u else MISSING,
                          ", ".join(numbers.fmt(v) for v in u.get("values", [])) or MISSING])
     return header, rows
+
+
+def unmapped_statistics(claims: list[dict]) -> list[dict]:
+    """The mapped claims `table_multiverse` leaves out: no statistic in any universe."""
+    return [c for c in claims if c.get("holds_in") and not any("mean" in u for u in c["holds_in"]["universes"])]
 
 
 # Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on

@@ -2,29 +2,55 @@
 from __future__ import annotations
 
 from ... import numbers, schemas
-from ...prose import _bullets, _join
+from ...prose import _bullets
 from ...prose import profile_note, table  # noqa: F401  (the notebook's shared cells)
+from . import plots
+
+
+def _universes(labels) -> str:
+    """Universe labels as code, joined by semicolons: a label itself may hold commas
+    ("obs_phase=2, filter_tying=h0")."""
+    return "; ".join(f"`{x}`" for x in labels)
 
 
 def multiverse_summary(claims: list[dict]) -> str:
-    """Per mapped claim: where it holds, the universe nearest the paper's value and whether that
-    universe is the default reading."""
+    """Per mapped claim: where it holds (or, when it holds in most, where it does not), the
+    universe nearest the paper's value and whether that universe is the default reading."""
     out = []
     for c in claims:
         h = c.get("holds_in")
         if not h:
             continue
         where = [u["label"] for u in h["universes"] if u["verdict"] == "reproduced"]
+        elsewhere = [u["label"] for u in h["universes"] if u["verdict"] != "reproduced"]
         line = f"`{c['id']}`: reproduced in {h['reproduced']} of {h['tried']} universes"
-        line += f" ({_join(where)})" if where else ""
+        if where and not elsewhere:
+            line += " (every one)"
+        elif len(where) > len(elsewhere):
+            line += f" (all but {_universes(elsewhere)})"
+        elif where:
+            line += f" ({_universes(where)})"
         ref = (c.get("interval") or {}).get("paper")
         stats = [u for u in h["universes"] if "mean" in u]
         if ref is not None and stats:
             near = min(stats, key=lambda u: abs(u["mean"] - ref))
-            line += (f"; nearest the paper's {numbers.fmt(ref)}: {near['label']} ({numbers.fmt(near['mean'])}"
+            line += (f"; nearest the paper's {numbers.fmt(ref)}: {_universes([near['label']])} ({numbers.fmt(near['mean'])}"
                      f"{', the default reading' if near['label'] == 'default' else ''})")
         out.append(line + ".")
     return _bullets(out) or "No claim is mapped: `data/multiverse.json` is absent."
+
+
+def table_note(claims: list[dict]) -> str:
+    """What the table of every claim in every universe leaves out: the mapped claims with no
+    statistic in any universe (a rung says what it is derived from); their verdicts per universe
+    are in `multiverse_summary`."""
+    left = [f"`{c['id']}`" + (f" (derived from {', '.join(f'`{s}`' for s in c['supports'])})" if c.get("supports")
+                              else " (no headline statistic)")
+            for c in plots.unmapped_statistics(claims)]
+    if not left:
+        return "Every mapped claim has a statistic in some universe: the table holds them all."
+    return ("Left out of the table, having no statistic in any universe (their verdicts per universe are in the "
+            "list above): " + "; ".join(left) + ".")
 
 
 def default_changes(claims: list[dict]) -> str:
