@@ -33,8 +33,10 @@ class Grid:
     """A regular grid of cell centres over [−x_max, x_max] × [−v_max, v_max]."""
 
     nx: int = 384
-    """cells along x (192 over ±2.5 matches the Kalman filter to 1e-8 in tests/test_posterior.py;
-    128 over ±3 is 11 % off in the posterior std)"""
+    """cells along x. 192 over ±2.5 already matches the Kalman filter to 1e-8 on a Gaussian
+    (tests/test_posterior.py; 128 over ±3 is 11 % off in the posterior std), but the thinnest
+    binned posteriors need 384 for their covariance to keep the blind rollout's invariant
+    (det Σ never falls)"""
     nv: int = 384
     """cells along v"""
     x_max: float = 2.5
