@@ -7,14 +7,12 @@ import re
 from uwm import paths
 
 PROTOCOL = paths.ROOT / "docs" / "protocol.md"
-# The run-cache-hashed modules are edited by their owner only; their references are switched
-# in the same commit that changes their hash.
-HASHED = {"env.py", "density.py", "model.py", "baselines.py", "train.py"}
 
 
 def _shipped():
     files = [paths.README, paths.ROOT / "CONTRIBUTING.md", *paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"),
-             *(paths.ROOT / "tests").glob("*.py"), *(p for p in (paths.ROOT / "uwm").glob("*.py") if p.name not in HASHED)]
+             *(paths.ROOT / "tests").glob("**/*.py"), *(paths.ROOT / "uwm").glob("**/*.py"),
+             *(paths.ROOT / "docs").glob("*.md"), paths.ROOT / "Makefile", paths.DATA / "paper_reported.json"]
     return [f for f in files if f.exists()]
 
 

@@ -45,17 +45,18 @@ class EnvConfig:
     """force per action unit entering the dynamics (fact)"""
     omega: float = 2.0
     """spring angular frequency (choose). With ω = 1 the sign of v_{t+5} is ≈ −sign(x_12), so the
-    last observed token alone decodes the label (0.92 accuracy); at ω = 2 the seven steps from
-    the last token to t+5 turn the phase by 3.5 rad and the last token alone gives 0.60, while
-    a supervised linear model on all context tokens and actions reaches 0.96 (notebook 05)"""
+    last observed token alone decodes the label; at ω = 2 the seven steps from the last token to
+    t+5 turn the phase by 3.5 rad, and the label needs the whole context (notebook 05 reports
+    the last token's and a supervised linear model's accuracy)"""
     dt: float = 0.25
     """integration step (choose)"""
     damping: float = 0.0
     """linear velocity damping per unit time (choose)"""
     force_scale: float = 2 / 3
     """force = force_scale · action_strength · a, i.e. β = 1.0 per action unit as in protocol §8's
-    prototype: wrong actions flip ≈ 16 % of indicator labels, negated ≈ 22 %, and x stays in
-    the binned range 99 % of the time (choose; notebook 05 reports the oracle flip shares)"""
+    prototype: wrong and negated actions flip a share of the indicator labels large enough to
+    test, and x stays in the binned range almost always (choose; notebook 05 reports the
+    oracle flip shares)"""
     process_noise: float = 0.02
     """std of Gaussian noise added to v each step (choose)"""
     init_range: float = 1.5

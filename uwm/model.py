@@ -44,9 +44,9 @@ class UWMConfig:
     """std of the entries of A_o, K(o) = exp(A_o) (choose; protocol §8: 0.5 keeps the filter alive)"""
     h0_init_scale: float = 0.01
     """std of the entries of H0 and of the encoder's generators (choose). Near-identity
-    unitaries at initialisation: at 0.1 a random 16×16 generator turns the state by ≈ 0.8 rad
-    per step and scrambles the filter (held-out velocity R² of the untrained encoder 0.2 vs
-    0.6–0.7 at 0.01–0.03), and training never recovers from it (notebook 05 records both)"""
+    unitaries at initialisation: at 0.1 a random 16×16 generator turns the state by most of a
+    radian per step and scrambled the filter in development runs, and training did not recover
+    from it (notebook 05's `cf_large_init` protocol row trains at 0.1)"""
     h1_init_scale: float = 0.01
     """std of the entries of H1 (choose): equal to H0's, so ‖H1‖/‖H0‖ ≈ 1 at step 0; the
     ratio's curve is recorded, and notebook 05 varies this initialisation"""

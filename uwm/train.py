@@ -36,10 +36,9 @@ REGULARISERS = ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "
 
 
 UWM_LR = 3e-3
-"""UWM-JEPA's learning rate (choose, against the authors' 3e-4): with 5000 steps at batch 8 the
-filter barely moves at 3e-4 (seed 42: target-latent readout 0.76, indicator 0.60 with no
-action ordering) and learns at 3e-3 (0.84, 0.71 > no-action 0.67 > wrong 0.63); notebook 05
-keeps the 3e-4 and 1e-3 runs as protocol rows."""
+"""UWM-JEPA's learning rate (choose, against the authors' 3e-4): in development runs of 5000
+steps at batch 8 the filter learned faster at 3e-3. Notebook 05 keeps runs at 3e-4 and 1e-3 as
+protocol rows (`ours_table_indicator_all`), so the comparison is in the data."""
 
 
 def default_lr(model: str) -> float:
