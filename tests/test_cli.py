@@ -53,11 +53,15 @@ def test_diverging_run_leaves_no_record(tmp_path):
     assert not (tmp_path / "record.json").exists()
 
 
-def test_list_and_help():
-    r = run("list")
+def test_list_and_help(capsys):
+    r = run("list")  # one real process: the console entry point works
     assert r.returncode == 0 and "action_binding" in r.stdout
+    from uwm import cli
+
     for sub in ("train", "run", "plan", "audit", "check-data", "bench"):
-        assert run(sub, "--help").returncode == 0
+        with pytest.raises(SystemExit) as e:
+            cli.main([sub, "--help"])
+        assert e.value.code == 0 and f"usage: uwm {sub}" in capsys.readouterr().out
 
 
 def test_unknown_experiment(tmp_path):
@@ -86,11 +90,15 @@ def test_plan_counts_cached_and_missing_runs(tmp_path, monkeypatch, capsys):
     assert "to train" in capsys.readouterr().out
 
 
-def test_plan_refuses_without_the_validation_files(tmp_path):
-    r = run("plan", "all", "--data", str(tmp_path))
-    assert r.returncode == 2 and "lstm_tuning.json" in r.stderr and "Traceback" not in r.stderr
-    r = run("plan", "nonsense")
-    assert r.returncode == 2 and "unknown experiment" in r.stderr
+def test_plan_refuses_without_the_validation_files(tmp_path, capsys):
+    from uwm import cli
+
+    assert cli.main(["plan", "all", "--data", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "lstm_tuning.json" in err and "Traceback" not in err and err.count("\n") == 1
+    assert cli.main(["plan", "nonsense"]) == 2 and "unknown experiment" in capsys.readouterr().err
+    assert cli.main(["plan", "all", "--data", str(tmp_path / "absent")]) == 2
+    assert "no such folder" in capsys.readouterr().err
 
 
 def test_check_data_names_missing_file(tmp_path):

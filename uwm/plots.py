@@ -227,10 +227,9 @@ def _fmt_lr(lr) -> str:
 
 
 def _fmt_p(p) -> str:
+    """A p-value as the prose and the audit print it (`numbers.fmt`); n/a when there is none."""
     p = _num(p)
-    if math.isnan(p):
-        return "n/a"
-    return f"{p:.2f}" if p >= 0.01 else f"{p:.1e}"
+    return "n/a" if math.isnan(p) else numbers.fmt(p)
 
 
 def paper_numbers(ref_dir=None) -> dict:

@@ -115,8 +115,10 @@ def action_diagnostics(data: dict) -> str:
                    + " of the examples: the accuracy a perfect model would lose under each perturbation.")
     cc = task.get("class_counts")
     if cc:
-        out.append(f"Class balance {cc[0]}/{cc[1]} (majority {max(cc) / sum(cc):.3f}); a readout of the "
-                   f"last observed token alone reaches {P._num(task.get('last_token_accuracy')):.3f}.")
+        out.append(f"Class balance {cc[0]}/{cc[1]} (majority {max(cc) / sum(cc):.3f}) on the {sum(cc)} labels of "
+                   "one task-diagnostics set, drawn apart from every seed's evaluation set (the tables' "
+                   "majority class is each seed's own); a readout of the last observed token alone "
+                   f"reaches {P._num(task.get('last_token_accuracy')):.3f} on its held-out half.")
     groups = P._groups(data.get("indicator", []), "model")
     conds = plots._indicator_columns(data)[1:]
     for m in plots._main_models(data):
