@@ -46,3 +46,15 @@ def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path):
         a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
         a.pop("provenance"), b.pop("provenance")
         assert a == b
+
+
+def test_run_experiment_evaluates_at_one_fixed_thread_count(tmp_path, monkeypatch):
+    import torch
+
+    torch.set_num_threads(2)
+    seen = []
+    module = ex.REGISTRY["lstm_tuning"].load_module()  # a validation experiment: no universe to record
+    monkeypatch.setattr(module, "compute", lambda *a: seen.append(torch.get_num_threads()) or {"config": {}})
+    ex.run_experiment("lstm_tuning", "smoke", out_dir=tmp_path)
+    assert seen == [ex.EVAL_THREADS]
+    assert json.loads((tmp_path / "lstm_tuning.json").read_text())["provenance"]["torch_threads"] == ex.EVAL_THREADS

@@ -126,6 +126,8 @@ REGISTRY = {e.name: e for e in [
     Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
+EVAL_THREADS = 1
+"""torch threads of every experiment's evaluation (`run_experiment`), as of its training."""
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""
 
@@ -145,6 +147,9 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     module = REGISTRY[name].load_module()
     seeds = list(seeds) if seeds else None
     train.RUNNER.update(jobs=jobs, scheduler=scheduler)
+    # Evaluation at one fixed thread count: otherwise it ran at the machine's default when every
+    # run came from the cache and at the training's count when one trained in this process.
+    train.torch.set_num_threads(EVAL_THREADS)
     t0 = time.perf_counter()
     CURRENT_PROFILE.append(prof.name)
     try:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from ... import evaluate
+from ... import evaluate, probes
 from ... import experiments as ex
 from ... import train
 from ..action_binding import compute as action_binding
@@ -108,5 +108,6 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "retrieval_horizons": list(blind_rollout.RETRIEVAL_HORIZONS),
                        "conditions": list(action_binding.CONDITIONS),
                        "n_train": n_tr, "n_eval": n_ev, "n_eval_rollout": prof.n_eval,
-                       "n_candidates": prof.n_candidates},
+                       "n_candidates": prof.n_candidates,
+                       "probe": probes.settings()["regression"], "readout": probes.settings()["classification"]},
             "models": list(MODELS), "seeds": seeds, "rows": rows, "indicator": indicator}
