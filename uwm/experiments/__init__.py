@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import statistics
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -127,7 +128,8 @@ REGISTRY = {e.name: e for e in [
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 EVAL_THREADS = 1
-"""torch threads of every experiment's evaluation (`run_experiment`), as of its training."""
+"""torch threads of every experiment's evaluation (`run_experiment`); the runs train at
+`TrainConfig.threads`, also 1."""
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""
 
@@ -288,23 +290,22 @@ def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict
     if runs_file.exists():
         for r in json.loads(runs_file.read_text(encoding="utf-8")).get("rows", []):
             times.setdefault((r["model"], r["target"], r["steps"]), []).append(r["wall_time_s"])
-    median = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+    median = {k: statistics.median(v) for k, v in times.items()}
+
+    def summary(cfgs) -> dict:
+        missing = [c for c in cfgs if not train.is_cached(c)]
+        guesses = [median.get((c.model, c.target, c.steps)) for c in missing]
+        return {"runs": len(cfgs), "cached": len(cfgs) - len(missing), "to_train": len(missing),
+                "estimate_s": None if None in guesses else sum(guesses)}
+
     rows, union = [], {}
     with protocols.data_dir(data_dir):
         for name in names:
-            cfgs = (validation_configs(name, prof.name, data_dir) if name in VALIDATION
-                    else planned_runs(name, prof.name, seeds))
-            missing = [c for c in dict.fromkeys(cfgs) if not train.is_cached(c)]
-            guesses = [median.get((c.model, c.target, c.steps)) for c in missing]
-            rows.append({"experiment": name, "runs": len(set(cfgs)), "cached": len(set(cfgs)) - len(missing),
-                         "to_train": len(missing),
-                         "estimate_s": None if None in guesses else sum(guesses)})
-            union.update({train.run_key(c): (c in missing, g) for c, g in zip(missing, guesses)})
-            union.update({train.run_key(c): (False, 0.0) for c in cfgs if c not in missing})
-    todo = [g for m, g in union.values() if m]
-    total = {"runs": len(union), "to_train": len(todo), "cached": len(union) - len(todo),
-             "estimate_s": None if None in todo else sum(todo)}
-    return {"profile": prof.name, "rows": rows, "total": total}
+            cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if name in VALIDATION
+                                      else planned_runs(name, prof.name, seeds)))
+            rows.append({"experiment": name, **summary(cfgs)})
+            union.update(dict.fromkeys(cfgs))  # a run two experiments share is trained once
+    return {"profile": prof.name, "rows": rows, "total": summary(list(union))}
 
 
 def validation_configs(name: str, profile: str, data_dir) -> list:
