@@ -181,3 +181,13 @@ def test_check_all_and_main(repo):
     out = io.StringIO()
     assert check_main(repo, stream=out) == 2
     assert out.getvalue().splitlines() == problems
+
+
+def test_no_schema_uses_a_format_check():
+    """uwm.schemas keeps jsonschema's "iri" format checker out (it costs a second per process);
+    that is safe only while no schema asks for a "format"."""
+    import json
+
+    from uwm import schemas
+
+    assert '"format"' not in json.dumps(schemas.SCHEMAS)

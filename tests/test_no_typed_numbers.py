@@ -82,6 +82,7 @@ def config_constants() -> set[float]:
                         blind_rollout.RETRIEVAL_HORIZONS, invariants.N_STEPS, probes.RIDGE_ALPHA, probes.LOGISTIC_C,
                         collapse.R2_MIN, collapse.RANK_MIN]))
     out |= {100 * belief.NOMINAL}  # the belief test's nominal interval, in percent
+    out |= {float(g.nx) for g in belief.GRIDS.values()} | {float(g.nv) for g in belief.GRIDS.values()}  # its grids
     out |= set(_leaves(lstm_tuning.N_TRIALS))  # the vector-protocol search's trials per profile
     out |= {float(sum(len(v) for v in lstm_tuning.UWM_SETTINGS_TRIED.values()))}  # the UWM settings it must exceed
     out |= {unumbers.SCI_ABOVE, unumbers.SCI_BELOW}  # where the number rule turns scientific

@@ -18,7 +18,13 @@ import inspect
 import math
 from collections.abc import Callable
 
-from jsonschema import Draft202012Validator
+import sys
+
+# jsonschema imports its optional "iri" format checker, whose grammar takes about a second to
+# build, in every process that loads a data file (each notebook kernel, each CLI call). Our
+# schemas use no "format", so the checker is kept out; a process that imported it first keeps it.
+sys.modules.setdefault("rfc3987_syntax", None)
+from jsonschema import Draft202012Validator  # noqa: E402
 
 NUM = {"type": "number"}
 INT = {"type": "integer"}
