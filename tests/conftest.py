@@ -19,6 +19,39 @@ def pytest_collection_modifyitems(items):
                                  item.get_closest_marker("slow") is None))
 
 
+@pytest.fixture(scope="session")
+def _smoke_validation_once(tmp_path_factory):
+    """The smoke profile's validation experiments (the search and the tying check), computed once
+    for the whole test session, xdist workers included (a file lock in their shared folder)."""
+    import os
+    import subprocess
+    import sys
+
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp().parent  # common to every xdist worker
+    done = shared / "smoke-validation"
+    with FileLock(str(shared / "smoke-validation.lock")):
+        if not (done / "ok").exists():
+            env = {**os.environ, "UWM_RUNS": str(done / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
+            for name in ("lstm_tuning", "protocol_validation"):
+                subprocess.run([sys.executable, "-m", "uwm", "-q", "run", name, "--profile", "smoke",
+                                "--out", str(done / "data")], env=env, check=True, timeout=600)
+            (done / "ok").write_text("")
+    return done
+
+
+@pytest.fixture
+def smoke_validation(_smoke_validation_once, tmp_path):
+    """A copy, for this test alone, of the smoke validation files (`data/`) and of the run cache
+    that holds their runs (`runs/`), under tmp_path."""
+    import shutil
+
+    for sub in ("data", "runs"):
+        shutil.copytree(_smoke_validation_once / sub, tmp_path / sub)
+    return tmp_path / "data", tmp_path / "runs"
+
+
 @pytest.fixture
 def tmp_data(tmp_path):
     """An empty data folder (write EXP.json files here instead of the repo's data/)."""

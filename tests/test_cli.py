@@ -169,11 +169,10 @@ def test_directory_in_place_of_a_data_file(tmp_path, capsys):
     assert "collapse.json is a directory, not a file" in line and "missing" not in line
 
 
-def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path):
+def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path, smoke_validation):
     """A killed atomic write leaves .NAME.XXXX.tmp; the next `run` removes old ones, not fresh ones."""
-    out, cache = tmp_path / "out", tmp_path / "runs"
+    out, cache = smoke_validation  # the validated defaults: the run need not make them first
     (cache / "some-run").mkdir(parents=True)
-    out.mkdir()
     old = [out / ".invariants.json.abc123.tmp", cache / "some-run" / ".model.pt.xyz.tmp"]
     fresh = out / ".invariants.json.fresh.tmp"  # may be another process's write in progress
     for p in (*old, fresh):
@@ -201,18 +200,17 @@ def test_check_data_profile_option(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_two_concurrent_runs_on_one_cache_train_each_run_once(tmp_path):
+def test_two_concurrent_runs_on_one_cache_train_each_run_once(tmp_path, smoke_validation):
     """Two `python -m uwm run collapse --profile smoke` at once, sharing one run cache: the file
     lock per run key lets each run train in one process only (the other waits, then loads it)."""
     import os
 
     import shutil
 
-    env = {**os.environ, "UWM_RUNS": str(tmp_path / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
-    for name in ("lstm_tuning", "protocol_validation"):  # the validated defaults, once, first
-        subprocess.run([sys.executable, "-m", "uwm", "run", name, "--profile", "smoke", "--out", str(tmp_path / "out0")],
-                       env=env, check=True, capture_output=True, timeout=600)
-    shutil.copytree(tmp_path / "out0", tmp_path / "out1")
+    data, runs = smoke_validation  # the validated defaults, with their runs in the shared cache
+    env = {**os.environ, "UWM_RUNS": str(runs), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
+    for i in (0, 1):
+        shutil.copytree(data, tmp_path / f"out{i}")
     cmd = [sys.executable, "-m", "uwm", "run", "collapse", "--profile", "smoke", "--seeds", "42", "123"]
     procs = [subprocess.Popen(cmd + ["--out", str(tmp_path / f"out{i}")], env=env, text=True,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]

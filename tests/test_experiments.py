@@ -6,10 +6,10 @@ from uwm import experiments as ex
 from uwm import train as T
 
 
-def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path):
+def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path, smoke_validation):
     from uwm import protocols
 
-    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
+    monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
     asked = []
     real = T.train_many
     monkeypatch.setattr(T, "train_many", lambda cfgs, *a, **k: asked.extend(cfgs) or real(cfgs, *a, **k))

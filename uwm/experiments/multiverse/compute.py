@@ -46,11 +46,13 @@ def universes(default: protocols.Universe) -> list[protocols.Universe]:
 
 SMOKE_UNIVERSES = 2
 """The smoke profile maps only the first universes: it proves the code runs, nothing more."""
+SMOKE_SEEDS = 1
+"""... and on the first seed only (each universe trains notebooks 03–05 again)."""
 
 
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     prof = ex.get_profile(profile)
-    seeds = list(seeds or ex.PAPER_SEEDS_3)
+    seeds = list(seeds or (ex.PAPER_SEEDS_3 if prof.name == "paper" else ex.PAPER_SEEDS_3[:SMOKE_SEEDS]))
     default = protocols.default(prof.name)
     worlds = universes(default)
     if prof.name == "smoke":
