@@ -25,8 +25,8 @@ def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path, smoke_v
     assert ex.planned_runs("theorem", "smoke") == []  # trains nothing, and is not even run
 
 
-def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path):
-    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
+def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path, smoke_validation):
+    monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))  # the validations' runs are there already
     from uwm import protocols
 
     keep = ("invariants", "blind_rollout", *ex.VALIDATION)
@@ -34,10 +34,12 @@ def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path):
     protocols.forget_defaults()
     first = json.loads(ex.run_all("smoke", out_dir=tmp_path / "a").read_text())
     n = first["summary"]["runs"]
-    assert first["summary"]["trained"] == n and n > 2 + 6
+    validated = [r for r in first["rows"] if set(r["used_by"]) & set(ex.VALIDATION)]
+    assert validated and all(r["cached"] for r in validated)
+    assert first["summary"]["trained"] == n - len(validated) and n - len(validated) >= 2 + 6
     used = {tuple(r["used_by"]) for r in first["rows"]}
     assert {("invariants",), ("blind_rollout",)} <= used and used <= {(k,) for k in keep}
-    assert all(not r["cached"] and r["wall_time_s"] > 0 for r in first["rows"])
+    assert all(not r["cached"] and r["wall_time_s"] > 0 for r in first["rows"] if r not in validated)
     protocols.forget_defaults()
     second = json.loads(ex.run_all("smoke", out_dir=tmp_path / "b").read_text())
     assert second["summary"]["trained"] == 0 and second["summary"]["cached"] == n
