@@ -11,7 +11,6 @@ notes, Markdown tables and the caption rule.
 from __future__ import annotations
 
 import functools
-import re
 
 from . import numbers, schemas
 from . import plots as P
@@ -94,12 +93,18 @@ def table(header, rows, caption: str = "") -> str:
     return "\n".join(out)
 
 
+def n_seeds(n: int) -> str:
+    """"1 seed", "10 seeds"."""
+    return f"{n} seed{'' if n == 1 else 's'}"
+
+
 def caption(template: str, data: dict, table=None) -> str:
     """A table's caption from its experiment's template, with the seed count (and rule, steps)
     from the data; `table` is the table's builder (a `plots.paper_vs_all` table says so)."""
-    text = template.format(n=len(_data_seeds(data)), rule=data.get("rule", "collapse rule not recorded"),
-                                          steps=(data.get("config") or {}).get("n_steps", "the"))
-    text = re.sub(r"\b1 seeds\b", "1 seed", text)  # a one-seed run (a smoke test) in the plural template
+    n = len(_data_seeds(data))
+    text = template.format(n=n, seeds=n_seeds(n),
+                           rule=data.get("rule", "collapse rule not recorded"),
+                           steps=(data.get("config") or {}).get("n_steps", "the"))
     if "mean ± std" in text:
         text += " In brackets: the 95 % bootstrap interval of the mean over seeds."
     if getattr(table, "paper_vs_all", False):

@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 
 from .. import datafile, experiments, paths, provenance
+from ..prose import n_seeds as _seeds
 from .. import stats as ustats
 from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
 from ..rules_ours import OURS_WORDS
@@ -54,10 +55,6 @@ def _common(counts) -> int | None:
     and a ten-seed claim is headed by the ten seeds, the check noted as one seed)."""
     counts = [n for n in counts if n]
     return max(set(counts), key=lambda n: (counts.count(n), n)) if counts else None
-
-
-def _seeds(n: int) -> str:
-    return f"{n} seed{'' if n == 1 else 's'}"
 
 
 def _n_note(n, common) -> str:

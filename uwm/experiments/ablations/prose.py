@@ -15,11 +15,11 @@ from . import plots
 
 CAPTIONS = {
     "table_s2_lstm_cf_tuning": "LSTM-CF tuning: indicator readout on target latents and after blind "
-                               "rollout per action condition, mean ± std over {n} seeds.",
+                               "rollout per action condition, mean ± std over {seeds}.",
     "table_s3_supervised_control": "Directly supervised recurrent control: indicator accuracy with correct "
-                                   "and wrong actions, mean ± std over {n} seeds.",
+                                   "and wrong actions, mean ± std over {seeds}.",
     "table_full_state": "Full-state linear probe of (x, v) at t+K: R² on target and blind latents, per "
-                        "component, and the blind velocity-sign accuracy, mean ± std over {n} seeds.",
+                        "component, and the blind velocity-sign accuracy, mean ± std over {seeds}.",
 }
 """The captions of this experiment's tables, by table name (`caption`)."""
 

@@ -15,9 +15,9 @@ from . import plots
 
 CAPTIONS = {
     "table1_action_controls": "Action perturbation controls: HS distance of the final predicted state to "
-                              "the correct counterfactual target, mean ± std over {n} seeds, and the "
+                              "the correct counterfactual target, mean ± std over {seeds}, and the "
                               "commutator ratio.",
-    "table2_indicator": "Hidden-velocity indicator accuracy, mean ± std over {n} seeds: the readout on "
+    "table2_indicator": "Hidden-velocity indicator accuracy, mean ± std over {seeds}: the readout on "
                         "target latents, then on blind rollouts under each action condition.",
     "table_indicator_all": "Indicator accuracy of every model and protocol variant in the data (variants "
                            "trained on fewer seeds say so in the seeds column), mean ± std over seeds.",
@@ -25,7 +25,7 @@ CAPTIONS = {
                                    "per seed, mean |logit margin|, mean latent distance predicted ↔ "
                                    "target, true class counts and majority accuracy.",
     "table_target_latents": "Is the encoder alive? Readout accuracy on each model's own target latents, "
-                            "their effective rank and spread, mean ± std over {n} seeds.",
+                            "their effective rank and spread, mean ± std over {seeds}.",
     "table_task_diagnostics": "The task with the simulator as oracle: share of indicator labels that "
                               "change sign under each action perturbation, class balance and the "
                               "last-observed-token baseline.",

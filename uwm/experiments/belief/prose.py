@@ -13,7 +13,7 @@ CAPTIONS = {
                          "itself; Spearman rank correlation of the latent's entropy (joint S(ρ), reduced S(ρ_S)) "
                          "with the entropy of the posterior's covariance; coverage of a Gaussian readout's 90 % "
                          "interval for v, overall and in the thirds of narrowest and widest posteriors; mean "
-                         "[95 % bootstrap interval] over {n} seeds.",
+                         "[95 % bootstrap interval] over {seeds}.",
     "ours_table_posterior": "The exact posterior (grid filter) on the held-out set, per blind-rollout step k: the "
                             "coverage of its own 90 % interval for v, overall and by third of its std (near 0.90 "
                             "when the filter is right), its mean std of v and entropy, and the R² of its mean as a "

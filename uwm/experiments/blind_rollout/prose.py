@@ -15,14 +15,14 @@ from . import plots
 
 CAPTIONS = {
     "table3_delta_r2": "Blind-rollout information loss ΔR² = R²(teacher) − R²(blind), mean ± std over "
-                       "{n} seeds; lower is better.",
-    "table_blind_diagnostics": "Why the blind R² is low, mean ± std over {n} seeds: the target-fitted probe on blind "
+                       "{seeds}; lower is better.",
+    "table_blind_diagnostics": "Why the blind R² is low, mean ± std over {seeds}: the target-fitted probe on blind "
                                "latents; a probe fitted on the blind latents themselves; for UWM-JEPA a probe fitted on "
                                "orbit-projected targets (σ's eigenvectors, ρ̂'s spectrum) on orbit targets and on blind "
                                "states, and the share of ‖ρ̂ − σ‖² that no unitary can remove (Theorem S1).",
     "table_blind_r2": "Teacher and blind R² of frozen (x, v) probes, ΔR², top-1 retrieval with its "
                       "no-predictor baseline and the mean blind↔target latent distance, mean ± std "
-                      "over {n} seeds.",
+                      "over {seeds}.",
 }
 """The captions of this experiment's tables, by table name (`caption`)."""
 

@@ -15,9 +15,9 @@ from . import plots
 
 CAPTIONS = {
     "table_collapse": "Collapse dashboard: held-out probe R² on v_t, covariance effective rank and mean "
-                      "pairwise latent distance, mean ± std over {n} seeds; {rule}.",
+                      "pairwise latent distance, mean ± std over {seeds}; {rule}.",
     "table_s1_anticollapse": "Anti-collapse sweep on UWM-JEPA: held-out probe R² on v_t, mean ± std and "
-                             "minimum over {n} seeds per regulariser; {rule}.",
+                             "minimum over {seeds} per regulariser; {rule}.",
 }
 """The captions of this experiment's tables, by table name (`caption`)."""
 

@@ -15,8 +15,8 @@ from . import plots
 
 CAPTIONS = {
     "table_context_probe": "Held-out linear probe R² on the next-step hidden velocity, frozen encoders, "
-                           "mean ± std over {n} seeds, and parameter counts.",
-    "table_context_diagnostics": "Context-probe diagnostics, mean ± std over {n} seeds: linear-probe R² of the "
+                           "mean ± std over {seeds}, and parameter counts.",
+    "table_context_diagnostics": "Context-probe diagnostics, mean ± std over {seeds}: linear-probe R² of the "
                                  "trained and of the untrained (same seed, step 0) encoder on the next step's "
                                  "velocity, of the trained encoder on the current position and velocity, and of "
                                  "encoder-free one-hot codes of the last observed tokens (same examples).",

@@ -15,7 +15,7 @@ from . import plots
 
 CAPTIONS = {
     "table_s1_invariants": "Invariant drift of a trained UWM-JEPA-CF predictor over {steps} blind steps: "
-                           "max over {n} seeds, all states and steps, per dtype.",
+                           "max over {seeds}, all states and steps, per dtype.",
 }
 """The captions of this experiment's tables, by table name (`caption`)."""
 

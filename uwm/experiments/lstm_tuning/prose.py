@@ -1,17 +1,13 @@
 """Experiment 02 · the vector-protocol search (lstm_tuning): its generated prose and table captions (every number from the data)."""
 from __future__ import annotations
 
-from ... import numbers, schemas
+from ... import numbers, protocols, schemas
 from ... import plots as P
 from ...prose import _bullets
 from . import plots
 
 
 # ----------------------------------------------------------------------------- 02: the LSTM search
-
-PROTOCOLS = ("authors", "tuned")
-"""The two vector protocols the search decides between (the multiverse's `vector_protocol` axis)."""
-
 
 def lstm_tuning_summary(data: dict, in_multiverse: bool = False) -> str:
     """What the search tried, what it chose, and against what; `in_multiverse`: shown in the
@@ -39,7 +35,7 @@ def lstm_tuning_summary(data: dict, in_multiverse: bool = False) -> str:
 
 def _other(chosen: str, in_multiverse: bool) -> str:
     """Where the protocol not chosen is mapped: a universe of the multiverse (notebook 07)."""
-    others = [p for p in PROTOCOLS if p != chosen]
+    others = [p for p in protocols.AXES["vector_protocol"] if p != chosen]  # the multiverse's axis
     name = f" (`vector_protocol={others[0]}`)" if len(others) == 1 else ""
     where = "one of the universes mapped below" if in_multiverse else "a universe of the multiverse (notebook 07)"
     return f"The other protocol{name} is {where}."

@@ -10,9 +10,9 @@ CAPTIONS = {
     "ours_table_predictors": "Every predictor on the matched LSTM-JEPA encoder (MLP width 12), against UWM-JEPA: "
                              "trainable parameters, ΔR² = R²(teacher) − R²(blind) at k = 1, 3, 5 (action-free runs; "
                              "lower is better), top-1 retrieval at k = 1, and indicator accuracy with the correct, no "
-                             "and wrong actions (counterfactual runs); mean [95 % bootstrap interval] over {n} seeds.",
+                             "and wrong actions (counterfactual runs); mean [95 % bootstrap interval] over {seeds}.",
     "ours_table_orbit": "UWM-JEPA trained on the paper's target h⁺ and on Corollary S2's orbit-projected target; "
-                        "mean [95 % bootstrap interval] over {n} seeds. The no-unitary share is the part of "
+                        "mean [95 % bootstrap interval] over {seeds}. The no-unitary share is the part of "
                         "‖ρ̂ − σ‖² that no unitary can remove (Theorem S1), over the whole distance.",
 }
 
