@@ -40,7 +40,7 @@ data_03 := context_probe paper_reported multiverse
 data_04 := blind_rollout
 data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(filter-out predictors belief,$(EXPERIMENTS)) paper_reported
+data_07 := $(filter-out predictors belief regime,$(EXPERIMENTS)) paper_reported
 data_08 := predictors
 data_09 := belief predictors
 data_10 := $(EXPERIMENTS) paper_reported bench runs
@@ -145,7 +145,7 @@ $(BUILD)/smoke/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	$(QUIET_ENV) UWM_RUNS=$(CURDIR)/$(BUILD)/smoke/runs $(RUN_NOTEBOOK) $< $@ --figures $(BUILD)/smoke/figures $(SMOKE_PARAMS)
 
 # The multiverse (07) and the audit (10) read the smoke data of 00-06, plus the committed paper
-# numbers; the audit also reads the multiverse and ours (08, 09); 09 reuses 08's runs.
+# numbers; the audit also reads the multiverse and ours (08, 09, 11); 09 reuses 08's runs.
 SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_% $(BUILD)/smoke/executed/10_%,$(SMOKE))
 $(SMOKE_AUDIT): $(filter-out $(SMOKE_AUDIT),$(SMOKE)) $(BUILD)/smoke/data/paper_reported.json
 $(filter %/10_claim_audit.ipynb,$(SMOKE)): $(filter %/07_multiverse.ipynb %/08_predictors.ipynb %/09_belief.ipynb,$(SMOKE))

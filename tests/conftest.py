@@ -29,7 +29,11 @@ def _smoke_validation_once(tmp_path_factory):
 
     from filelock import FileLock
 
-    shared = tmp_path_factory.getbasetemp().parent  # common to every xdist worker
+    # this session's own folder, common to its xdist workers (each has basetemp/popen-gwN; without
+    # xdist, basetemp's parent is shared by every session of the user, and would hand this session
+    # the validation of an earlier one, made by other code or another smoke profile)
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
     done = shared / "smoke-validation"
     with FileLock(str(shared / "smoke-validation.lock")):
         if not (done / "ok").exists():
@@ -50,6 +54,18 @@ def smoke_validation(_smoke_validation_once, tmp_path):
     for sub in ("data", "runs"):
         shutil.copytree(_smoke_validation_once / sub, tmp_path / sub)
     return tmp_path / "data", tmp_path / "runs"
+
+
+@pytest.fixture
+def smoke_validation_runs(_smoke_validation_once, tmp_path):
+    """A copy, for this test alone, of the shared smoke validation's run cache only (its trained
+    runs and the search's study) as tmp_path/runs, without its data files: an experiment started
+    from an empty data folder still runs the validation experiments first (`protocols.default`),
+    and they find their runs trained and the search finished."""
+    import shutil
+
+    shutil.copytree(_smoke_validation_once / "runs", tmp_path / "runs")
+    return tmp_path / "runs"
 
 
 @pytest.fixture

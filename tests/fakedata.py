@@ -45,6 +45,15 @@ def minimal(name: str, seeds=SEEDS, profile: str = "smoke") -> dict:
                                 "rows": [{"filter_tying": "none", "seed": x, "probe_r2": 0.5} for x in s],
                                 "chosen": {"filter_tying": "none", "score": 0.5}},
         "multiverse": {"config": {}, "default": {}, "universes": []},
+        "predictors": {"config": {}, "models": ["lie"],
+                       "rows": [{"model": "lie", "seed": x, "parameters": 2048, "delta_r2": {"1": 0.1},
+                                 "teacher_r2": {"1": 0.6}, "blind_r2": {"1": 0.5}, "retrieval": {"1": 0.2}}
+                                for x in s],
+                       "indicator": [{"model": "lie", "seed": x, "parameters": 2048,
+                                      "conditions": {"correct": {"accuracy": 0.7}}} for x in s]},
+        "belief": {"config": {}, "posterior": {"0": {"coverage_90": {"all": 0.9}, "mean_std_v": 0.1}},
+                   "rows": [{"model": "uwm", "seed": x, "mean_v_r2": {"0": 0.9}, "std_v_r2": {"0": 0.5},
+                             "coverage": {"0": {"all": 0.9}}} for x in s]},
     }[name]
     out = {"experiment": name, "profile": profile, "seeds": s,
            "provenance": {"git_commit": "unknown", "profile": profile, "seeds": s}}

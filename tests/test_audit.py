@@ -7,13 +7,14 @@ the verdict that follows.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import re
 import tokenize
 
 import pytest
 
-from uwm import audit, cli, paths
+from uwm import audit, cli, datafile, paths, rules
 from uwm.env import ACTIONS
 from uwm.train import TrainConfig
 
@@ -46,6 +47,13 @@ def _indicator(acc: dict, i: int, one_class=False, target=0.9):
             "target": {"accuracy": target, "predicted_counts": [260, 240]},
             "conditions": {c: {"accuracy": a if one_class else _jitter(a, i), "predicted_counts": pred,
                                "mean_abs_margin": 1.0, "latent_distance_to_target": 0.1} for c, a in acc.items()}}
+
+
+def _rollout_row(model, seed, ks, blind, delta, **extra):
+    """A rollout row whose ΔR² is its teacher R² minus its blind R², as compute writes them."""
+    teacher = [b + d for b, d in zip(blind, delta)]
+    return {"model": model, "seed": seed, "blind_r2": dict(zip(ks, blind)), "teacher_r2": dict(zip(ks, teacher)),
+            "delta_r2": {k: t - b for k, t, b in zip(ks, teacher, blind)}, **extra}
 
 
 def paper_like() -> dict:
@@ -91,12 +99,9 @@ def paper_like() -> dict:
     ret = {"uwm": [0.5, 0.4, 0.3, 0.2], "lstm_mlp": [0.05, 0.04, 0.03, 0.02], "lstm_residual": [0.1, 0.05, 0.04, 0.03]}
     d["blind_rollout"] = _file(
         "blind_rollout", config={}, horizons=[1, 3, 5, 10, 20], retrieval_horizons=[1, 3, 5, 10],
-        rows=[{"model": m, "seed": s,
-               "delta_r2": {k: _jitter(v, i) for k, v in zip(ks, dr[m])},
-               "blind_r2": {k: _jitter(v, i) for k, v in zip(ks, blind[m])},
-               "teacher_r2": {k: _jitter(v, i) + w for k, v, w in zip(ks, blind[m], dr[m])},
-               "retrieval": {k: _jitter(v, i) for k, v in zip(ks, ret[m])},
-               "retrieval_no_predictor": {k: 0.01 for k in ks[:4]}}
+        rows=[_rollout_row(m, s, ks, [_jitter(v, i) for v in blind[m]], [_jitter(v, i) for v in dr[m]],
+                           retrieval={k: _jitter(v, i) for k, v in zip(ks, ret[m])},
+                           retrieval_no_predictor={k: 0.01 for k in ks[:4]})
               for m in dr for i, s in enumerate(S3)])
     ab_rows = []
     for i, s in enumerate(S3):
@@ -106,7 +111,7 @@ def paper_like() -> dict:
                      "commutator_ratio": 0.5},
                     {"model": "uwm", "protocol": "teacher_small_h1", "seed": s, "h1_h0_ratio": 0.01,
                      "commutator_ratio": 0.5}]
-    uwm_acc = {"correct": 0.77, "none": 0.73, "shuffled_batch": 0.685, "shuffled_time": 0.75, "wrong": 0.64}
+    uwm_acc = {"correct": 0.77, "none": 0.73, "shuffled_batch": 0.686, "shuffled_time": 0.75, "wrong": 0.64}
     lstm_acc = {c: 0.53 for c in uwm_acc}
     hs = {"correct": 0.0082, "reversed": 0.0090, "base": 0.0096, "wrong": 0.0114, "shuffled_batch": 0.0115,
           "shuffled_time": 0.0091, "negated": 0.0132}
@@ -120,12 +125,13 @@ def paper_like() -> dict:
         battery=[{"model": "uwm_cf", "seed": s, "commutator_ratio": 0.68,
                   "hs_distance": {c: _jitter(v, i, 0.0001) for c, v in hs.items()}} for i, s in enumerate(S3)],
         task={"oracle_flip_share": {"wrong": 0.1}, "class_counts": [1060, 940]})
-    tuning = {(12, 3e-4): (0.65, 0.531), (32, 1e-4): (0.62, 0.527), (63, 1e-3): (0.87, 0.48), (255, 1e-3): (0.57, 0.47)}
+    # accuracies are whole numbers of the N examples, as the readout's counts allow
+    tuning = {(12, 3e-4): (0.65, 0.532), (32, 1e-4): (0.62, 0.526), (63, 1e-3): (0.87, 0.48), (255, 1e-3): (0.57, 0.47)}
     d["ablations"] = _file(
         "ablations", config={"n_eval": N, "n_train": 1000},
         rows=[{"hidden": h, "lr": lr, "seed": s, "n_eval": N, "class_counts": [265, 235], "majority_accuracy": 0.53,
                "target": {"accuracy": tgt},
-               "conditions": {c: {"accuracy": blind_acc, "predicted_counts": [N, 0]}
+               "conditions": {c: {"accuracy": blind_acc, "predicted_counts": [250, 250]}
                               for c in ("correct", "wrong", "none", "shuffled_batch")}}
               for (h, lr), (tgt, blind_acc) in tuning.items() for s in S3],
         supervised=[{"hidden": h, "seed": s, "correct": _jitter(0.95, i), "wrong": _jitter(0.85, i)}
@@ -141,9 +147,8 @@ def paper_like() -> dict:
     d["predictors"] = _file(
         "predictors", config={"models": {m: {} for m in delta}, "n_eval": N, "n_train": 1000},
         models=list(delta),
-        rows=[{"model": m, "seed": s, "parameters": 2048, "final_loss": 1.0, "action_ratio": None,
-               "delta_r2": {k: _jitter(v, i, 0.01) for k, v in zip(("1", "3", "5"), dr)},
-               "retrieval": {"1": 0.5}, "teacher_r2": {"1": 0.9}, "blind_r2": {"1": 0.8},
+        rows=[{**_rollout_row(m, s, ("1", "3", "5"), [0.5, 0.3, 0.6], [_jitter(v, i, 0.01) for v in dr]),
+               "parameters": 2048, "final_loss": 1.0, "action_ratio": None, "retrieval": {"1": 0.5},
                **({"spectrum_gap": {"5": _jitter(share[m], i, 0.01)}, "hs_sq": {"5": 1.0}} if share[m] else {})}
               for m, dr in delta.items() for i, s in enumerate(S3)],
         indicator=[{"model": m, "seed": s, "parameters": 2048, "action_ratio": None,
@@ -243,7 +248,8 @@ def _mutate(files, fn):
 def _lstm_k1_below_uwm(f):
     for r in f["blind_rollout"]["rows"]:
         if r["model"] == "lstm_mlp":
-            r["delta_r2"]["1"] = 0.001
+            r["teacher_r2"]["1"] = r["blind_r2"]["1"] + 0.001
+            r["delta_r2"]["1"] = r["teacher_r2"]["1"] - r["blind_r2"]["1"]
 
 
 def _teacher_not_inert(f):
@@ -347,7 +353,8 @@ def _sign_lost(f):
 
 
 def _lstm_cf_solves(f):  # on one seed of three: seed-fragile, protocol §8
-    next(r for r in f["action_binding"]["indicator"] if r["model"] == "lstm_cf")["conditions"]["correct"]["accuracy"] = 0.8
+    correct = next(r for r in f["action_binding"]["indicator"] if r["model"] == "lstm_cf")["conditions"]["correct"]
+    correct["accuracy"], correct["predicted_counts"] = 0.8, [265, 235]  # no longer all in one class
 
 
 @pytest.mark.parametrize("break_it, expected", [
@@ -423,28 +430,40 @@ def test_unknown_profile_is_no_data(tmp_path):
     assert c["verdict"] == "no data" and c["rule_says"] == "reproduced" and "exploratory" in c["reason"]
 
 
-def test_malformed_file_is_a_no_data_row_with_the_one_sentence_reason(tmp_path):
+def test_malformed_file_is_an_error_with_the_one_sentence_reason(tmp_path, capsys):
+    """A file that exists but is refused is an error (one sentence, exit 2), never `no data`."""
     folder = write(tmp_path / "data", paper_like())
     (folder / "action_binding.json").write_text('{"experiment": "action_binding", ', encoding="utf-8")
-    cl = {c["id"]: c for c in audit.claims(folder)}
-    c = cl["indicator-uwm-cf"]
-    assert c["verdict"] == "no data"
-    assert "action_binding.json is not valid JSON" in c["reason"] and "make data-action_binding" in c["reason"]
-    assert cl["ladder-7"]["verdict"] == "no data" and cl["delta-r2"]["verdict"] == "reproduced"
+    with pytest.raises(datafile.DataFileError) as e:
+        audit.claims(folder)
+    msg = str(e.value)
+    assert "action_binding.json is not valid JSON" in msg and "make data-action_binding" in msg
+    assert not e.value.absent and "\n" not in msg and msg.endswith(".")
+    assert cli.main(["audit", "--data", str(folder)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err.strip().splitlines() == [msg]  # nothing printed but the sentence
 
 
-def test_absent_optional_keys_and_extra_protocols_never_crash(tmp_path):
+def test_an_absent_file_is_no_data_but_an_absent_experiment_too(tmp_path):
+    """`no data` is kept for what was never produced: a file, or an experiment's rows in one."""
     files = paper_like()
-    for r in files["action_binding"]["indicator"]:  # optional keys, absent on every seed alike
-        r.pop("majority_accuracy")
-        r.pop("class_counts")
+    del files["action_binding"]
+    files["ablations"]["full_state"] = [r for r in files["ablations"]["full_state"] if r["model"] == "uwm_cf"]
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", files))}
+    assert cl["indicator-uwm-cf"]["verdict"] == "no data"
+    assert "action_binding.json is missing" in cl["indicator-uwm-cf"]["reason"]
+    assert cl["full-state-probe"]["verdict"] == "no data" and "lstm_cf variant" in cl["full-state-probe"]["reason"]
+    assert cl["delta-r2"]["verdict"] == "reproduced"
+
+
+def test_extra_protocols_never_crash(tmp_path):
+    files = paper_like()
     for s in S3:
         files["action_binding"]["rows"].append({"model": "uwm", "protocol": "teacher_online_future", "seed": s,
                                                 "h1_h0_ratio": 0.02, "commutator_ratio": 0.5})
         files["action_binding"]["rows"].append({"model": "uwm", "protocol": "replay", "seed": s,
                                                 "h1_h0_ratio": 5.0, "commutator_ratio": 0.5})
     cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", files))}
-    assert cl["indicator-uwm-cf"]["verdict"] == "no data" and "majority" in cl["indicator-uwm-cf"]["reason"]
     assert cl["teacher-forced-inert"]["verdict"] == "reproduced"
     assert "replay" in cl["teacher-forced-inert"]["reason"]
     assert "teacher_online_future" in cl["teacher-forced-inert"]["ours"]["text"]
@@ -468,16 +487,89 @@ def _full_state_not_a_list(f):
     f["ablations"]["full_state"] = "not a list"
 
 
+def _impossible_accuracy(f):
+    f["action_binding"]["indicator"][0]["conditions"]["correct"]["accuracy"] = 1.7
+
+
+def _majority_unrecorded(f):  # optional keys, absent on every seed alike: the rule needs one of them
+    for r in f["action_binding"]["indicator"]:
+        r.pop("majority_accuracy")
+        r.pop("class_counts")
+
+
+def _no_reduced_purity(f):
+    for r in f["invariants"]["rows"]:
+        del r["per_step"]["reduced_purity"]
+
+
+def _theorem_without_s2(f):
+    for r in f["theorem"]["rows"]:
+        del r["s2_numerical_min"]
+
+
 @pytest.mark.parametrize("break_it, claim, reason", [
     (_drop_battery, "action-controls", "action_binding.json lacks the required key `battery`"),
     (_drop_one_retrieval, "retrieval", "blind_rollout.json lacks `rows[0].retrieval`, which the other seeds"),
     (_protocol_on_one_seed, "teacher-forced-inert", "has no `rows` row for uwm replay with seed 123"),
     (_full_state_not_a_list, "full-state-probe", "has the string 'not a list' at `full_state` where a list"),
+    (_impossible_accuracy, "indicator-uwm-cf", "has 1.7 at `indicator[0].conditions.correct.accuracy`, outside [0, 1]"),
+    (_majority_unrecorded, "indicator-uwm-cf", "the rule of claim `indicator-uwm-cf` cannot judge it "
+                                               "(action_binding.json indicator rows have no majority_accuracy"),
+    (_no_reduced_purity, "reduced-state", "the rule of claim `reduced-state` cannot judge it "
+                                          "(invariants.json rows have no `per_step.reduced_purity`)"),
+    (_theorem_without_s2, "theorem", "the rule of claim `theorem` cannot judge it (theorem.json rows lack one of"),
 ], ids=lambda x: x.__name__.strip("_") if callable(x) else "")
-def test_incomplete_files_are_no_data_never_a_silent_drop(tmp_path, break_it, claim, reason):
-    """Before schemas, the rules averaged whatever rows had the key; now the file is refused."""
-    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "data", _mutate(paper_like(), break_it)))}
-    assert cl[claim]["verdict"] == "no data" and reason in cl[claim]["reason"], cl[claim]["reason"]
+def test_incomplete_or_impossible_files_are_errors_never_no_data(tmp_path, break_it, claim, reason):
+    """Before schemas, the rules averaged whatever rows had the key; then the file was refused
+    as `no data`. A file that exists is judged or refused with its sentence: never `no data`."""
+    folder = write(tmp_path / "data", _mutate(paper_like(), break_it))
+    with pytest.raises(datafile.DataFileError) as e:
+        audit.claims(folder, ids=[claim])
+    msg = str(e.value)
+    assert reason in msg and "\n" not in msg and msg.endswith(".") and not e.value.absent, msg
+
+
+_RULE_CLAIMS = [cid for cid in audit.ORDERED if audit.REGISTRY[cid].rule is not None]
+_EVIDENCE_CLAIMS = [cid for cid in audit.ORDERED if audit.REGISTRY[cid].evidence]
+
+
+@pytest.mark.parametrize("cid", _EVIDENCE_CLAIMS)
+def test_each_claim_absent_file_is_no_data_corrupt_file_is_an_error(tmp_path, cid):
+    c = audit.REGISTRY[cid]
+    files = paper_like()
+    assert set(c.evidence) <= set(files), f"paper_like() lacks evidence of {cid}"
+    first = c.evidence[0]
+    absent = {k: v for k, v in files.items() if k != first}
+    got = {x["id"]: x for x in audit.claims(write(tmp_path / "absent", absent), ids=[cid])}[cid]
+    assert got["verdict"] == "no data" and f"{first}.json is missing" in got["reason"], got["reason"]
+
+    folder = write(tmp_path / "corrupt", files)
+    (folder / f"{first}.json").write_text(json.dumps(files[first])[:-40], encoding="utf-8")
+    with pytest.raises(datafile.DataFileError, match=rf"{first}\.json is not valid JSON"):
+        audit.claims(folder, ids=[cid])
+
+
+@pytest.mark.parametrize("cid", _RULE_CLAIMS)
+def test_each_rule_stopped_by_its_data_is_an_error(tmp_path, monkeypatch, paper_dir, cid):
+    """Whatever stops a rule on files that exist (here a TypeError) is an error naming the
+    claim, not `no data`; only `Missing` (an experiment never run) is `no data`."""
+    c = audit.REGISTRY[cid]
+
+    def broken(D, P):
+        raise TypeError("unsupported operand type(s) for -: 'str' and 'float'")
+
+    def absent(D, P):
+        raise audit.Missing("no rows of model xyz")
+
+    monkeypatch.setitem(audit.REGISTRY, cid, dataclasses.replace(c, rule=broken))
+    with pytest.raises(rules.AuditError) as e:
+        audit.claims(paper_dir, ids=[cid])
+    msg = str(e.value)
+    assert f"the rule of claim `{cid}` cannot judge" in msg and "TypeError: unsupported operand" in msg, msg
+    assert "\n" not in msg and msg.endswith(".")
+    monkeypatch.setitem(audit.REGISTRY, cid, dataclasses.replace(c, rule=absent))
+    got = {x["id"]: x for x in audit.claims(paper_dir, ids=[cid])}[cid]
+    assert got["verdict"] == "no data" and "no rows of model xyz" in got["reason"]
 
 
 # ------------------------------------------------------------------ strict, outputs, README
@@ -653,21 +745,34 @@ def test_paper_internal_checks():
 
 def test_cost_markdown_reads_runs_and_bench(tmp_path):
     assert "No `runs.json` here" in audit.cost_markdown(tmp_path)
-    (tmp_path / "runs.json").write_text(json.dumps({
-        "provenance": {"command": "python -m uwm run all", "git_commit": "abc1234"},
-        "summary": {"runs": 3, "trained": 2, "cached": 1, "wall_time_s": 600.0, "cpu_count": 2,
-                    "training_wall_time_s": 540.0, "training_time_s_summed": 1000.0,
-                    "experiment_wall_time_s": {"collapse": 12.0}}}), encoding="utf-8")
+    runs = {"provenance": {"command": "python -m uwm run all", "git_commit": "abc1234"},
+            "summary": {"runs": 3, "trained": 2, "cached": 1, "wall_time_s": 600.0, "cpu_count": 2,
+                        "training_wall_time_s": 540.0, "training_time_s_summed": 1000.0,
+                        "experiment_wall_time_s": {"collapse": 12.0}},
+            "rows": [{"key": f"run-{i}", "wall_time_s": t} for i, t in enumerate((500.0, 300.0, 200.0))]}
+    (tmp_path / "runs.json").write_text(json.dumps(runs), encoding="utf-8")
     text = audit.cost_markdown(tmp_path)
     assert "3 training runs, 2 trained and 1 found in the run cache, on a machine with 2 CPUs" in text
     assert "**10.0 min** wall" in text and "collapse 12 s" in text and "No `bench.json` here" in text
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("{\"summary\": ", "runs.json is not valid JSON"),
+    (json.dumps({"summary": {"runs": 3, "trained": 2, "cached": 5}, "rows": []}),
+     "runs.json has 2 trained and 5 cached runs in `summary`, not the 3 of `summary.runs`"),
+])
+def test_cost_markdown_refuses_a_broken_cost_file(tmp_path, content, fragment):
+    """A cost file that exists but is broken is an error, not "No `runs.json` here"."""
+    (tmp_path / "runs.json").write_text(content, encoding="utf-8")
+    with pytest.raises(datafile.DataFileError, match=re.escape(fragment)):
+        audit.cost_markdown(tmp_path)
 
 
 # ------------------------------------------------------------------ verdicts on seed subsets
 
 def _ten_seed_commutator(files):
     """The commutator claim on the ten reporting seeds: the paper's three at 0 (commuting), the
-    other seven at 0.6 (the paper's order). All ten: mean 0.42, reproduced; a 3-seed subset is
+    other seven at 1.2 (0.6 in the authors' convention, the paper's order). All ten: mean 0.42, reproduced; a 3-seed subset is
     reproduced iff it holds at most one of the three zeros (mean ≥ 0.4 > 0.68 / √10)."""
     from uwm import experiments
 
@@ -684,7 +789,7 @@ def _ten_seed_commutator(files):
     rows = [r for r in ab["rows"] if r["protocol"] != "counterfactual"]
     for s in experiments.REPORTING_SEEDS:
         rows.append({"model": "uwm", "protocol": "counterfactual", "seed": s, "h1_h0_ratio": 1.0,
-                     "commutator_ratio": 0.0 if s in experiments.PAPER_SEEDS_3 else 0.6})
+                     "commutator_ratio": 0.0 if s in experiments.PAPER_SEEDS_3 else 1.2})
     ab["rows"] = rows
     return f
 
@@ -835,10 +940,10 @@ def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_
     shutil.copytree(paper_dir, data)
     pred = json.loads((data / "predictors.json").read_text())
     for r in pred["rows"]:
-        if r["model"] == "lie":
-            r["delta_r2"] = {k: v + 1.0 for k, v in r["delta_r2"].items()}
+        if r["model"] in ("lie", "uwm_orbit"):  # one more point of R² lost blind: ΔR² + 1
+            r["blind_r2"] = {k: v - 1.0 for k, v in r["blind_r2"].items()}
+            r["delta_r2"] = {k: r["teacher_r2"][k] - b for k, b in r["blind_r2"].items()}
         if r["model"] == "uwm_orbit":
-            r["delta_r2"] = {k: v + 1.0 for k, v in r["delta_r2"].items()}
             r["spectrum_gap"] = {"5": r["spectrum_gap"]["5"] + 0.5}
     for r in pred["indicator"]:
         c = r["conditions"]

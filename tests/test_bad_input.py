@@ -174,6 +174,127 @@ CASES = [
 ]
 
 
+def _counts_sum_1145(obj):
+    obj["indicator"][0]["conditions"]["correct"]["predicted_counts"] = [645, 500]
+
+
+def _add(path, delta):
+    def fn(obj):
+        *head, last = path
+        node = obj
+        for p in head:
+            node = node[p]
+        node[last] += delta
+    return fn
+
+
+def _reversed_range(path):
+    def fn(obj):
+        node = obj
+        for p in path:
+            node = node[p]
+        node.reverse()
+    return fn
+
+
+def _trial_value(obj):
+    obj["trials"][3]["value"] = 0.9
+
+
+def _universe_accuracy(obj):
+    obj["universes"][0]["data"]["action_binding"]["indicator"][0]["conditions"]["correct"]["accuracy"] = 1.7
+
+
+ACC = "indicator[0].conditions.correct.accuracy"
+VALUE_CASES = [
+    # issue 24: well-typed values that cannot be true, each passed check-data before
+    ("accuracy 1.7", edit("action_binding", _set(["indicator", 0, "conditions", "correct", "accuracy"], 1.7)),
+     f"{AB} has 1.7 at `{ACC}`, outside [0, 1], the range of an accuracy"),
+    ("predicted class counts summing to 1145 of 500 examples", edit("action_binding", _counts_sum_1145),
+     f"{AB} has predicted class counts summing to 1145 at `indicator[0].conditions.correct.predicted_counts`, "
+     "not the 500 examples of `indicator[0].n_eval`"),
+    ("a negative HS distance", edit("action_binding", _set(["battery", 0, "hs_distance", "correct"], -0.3)),
+     f"{AB} has -0.3 at `battery[0].hs_distance.correct`, outside [0, √2], the range of the HS distance"),
+    ("an HS distance of 1e308", edit("action_binding", _set(["battery", 0, "hs_distance", "correct"], 1e308)),
+     f"{AB} has 1e+308 at `battery[0].hs_distance.correct`, outside [0, √2], the range of the HS distance"),
+    ("purity 3.0", edit("invariants", _set(["rows", 0, "per_step", "purity", 0], 3.0)),
+     "data/invariants.json has 3.0 at `rows[0].per_step.purity[0]`, outside [1/16, 1], the range of the purity "
+     "of a 16-dimensional density matrix"),
+    ("a negative effective rank", edit("collapse", _set(["rows", 0, "effective_rank"], -2.0)),
+     "data/collapse.json has -2.0 at `rows[0].effective_rank`, outside {0} ∪ [1, 63], the range of an effective "
+     "rank of a 63-dimensional latent (`rows[0].latent_dim`)"),
+    ("held-out R² 1.5", edit("context_probe", _set(["rows", 0, "probe_r2"], 1.5)),
+     "data/context_probe.json has 1.5 at `rows[0].probe_r2`, outside (-∞, 1], the range of an R²"),
+    # our own: what a types-only schema misses
+    ("class counts summing to 519 of 500", edit("action_binding", _set(["indicator", 0, "class_counts"], [300, 219])),
+     f"{AB} has class counts summing to 519 at `indicator[0].class_counts`, not the 500 examples"),
+    ("a share of 1.2", edit("action_binding", _set(["task", "oracle_flip_share", "wrong"], 1.2)),
+     f"{AB} has 1.2 at `task.oracle_flip_share.wrong`, outside [0, 1], the range of a share"),
+    ("a negative norm ratio", edit("action_binding", _set(["rows", 0, "h1_h0_ratio"], -0.5)),
+     f"{AB} has -0.5 at `rows[0].h1_h0_ratio`, outside [0, 3.4e38], the range of a norm"),
+    ("a commutator ratio above √2", edit("action_binding", _set(["battery", 0, "commutator_ratio"], 1.5)),
+     f"{AB} has 1.5 at `battery[0].commutator_ratio`, outside [0, √2], the range of a normalised commutator"),
+    ("purity below 1/16", edit("invariants", _set(["rows", 1, "per_step", "purity", 5], 0.05)),
+     "data/invariants.json has 0.05 at `rows[1].per_step.purity[5]`, outside [1/16, 1]"),
+    ("reduced purity below 1/8", edit("invariants", _set(["rows", 0, "per_step", "reduced_purity", 2], 0.1)),
+     "data/invariants.json has 0.1 at `rows[0].per_step.reduced_purity[2]`, outside [1/8, 1], the range of the "
+     "purity of the 8-dimensional reduced state"),
+    ("entropy above log 16", edit("invariants", _set(["rows", 0, "per_step", "entropy", 2], 2.9)),
+     "data/invariants.json has 2.9 at `rows[0].per_step.entropy[2]`, outside [0, log 16]"),
+    ("a rank above 16 for d = 16", edit("theorem", _set(["rows", 400, "rank_rho"], 17)),
+     "data/theorem.json has 17 at `rows[400].rank_rho`, outside [1, 16], the range of the rank of a 16 × 16 matrix"),
+    ("an effective rank above the latent's 63 dimensions", edit("collapse", _set(["rows", 0, "effective_rank"], 70.0)),
+     "data/collapse.json has 70.0 at `rows[0].effective_rank`, outside {0} ∪ [1, 63]"),
+    ("a p-value of 1.2", edit("context_probe", _set(["welch", "uwm_vs_lstm", "p"], 1.2)),
+     "data/context_probe.json has 1.2 at `welch.uwm_vs_lstm.p`, outside [0, 1], the range of a p-value"),
+    ("an interval whose low end is above its high end",
+     edit("theorem", _reversed_range(["summary", 0, "closed_form_range"])),
+     "data/theorem.json has the interval [0.3343219935753637, 5.009483727535057e-09] at "
+     "`summary[0].closed_form_range`, whose low end is above its high end"),
+    ("the paper's range reversed", edit("paper_reported", _set(["rows", 89, "range"], [5, 3])),
+     "data/paper_reported.json has the interval [5, 3] at `rows[89].range`, whose low end is above its high end"),
+    ("a teacher R² of 1.3", edit("blind_rollout", _set(["rows", 0, "teacher_r2", "1"], 1.3)),
+     "data/blind_rollout.json has 1.3 at `rows[0].teacher_r2.1`, outside (-∞, 1], the range of an R²"),
+    ("a retrieval accuracy of -0.1", edit("blind_rollout", _set(["rows", 0, "retrieval", "1"], -0.1)),
+     "data/blind_rollout.json has -0.1 at `rows[0].retrieval.1`, outside [0, 1], the range of a share"),
+    ("ΔR² that is not teacher R² − blind R²", edit("blind_rollout", _add(["rows", 0, "delta_r2", "3"], 0.1)),
+     "data/blind_rollout.json has ΔR² "),
+    ("an accuracy that is no whole number of 500 examples",
+     edit("action_binding", _set(["indicator", 0, "conditions", "correct", "accuracy"], 0.6911)),
+     f"{AB} has the accuracy 0.6911 at `{ACC}`, which is no whole number of the 500 examples"),
+    ("an accuracy its one-class predictions cannot give",
+     edit("action_binding", _set(["indicator", 21, "conditions", "correct", "accuracy"], 0.6)),
+     f"{AB} has the accuracy 0.6 at `indicator[21].conditions.correct.accuracy` (300 of 500 correct), which its "
+     "predicted and true class counts allow only from 0.488 to 0.488"),
+    ("a majority share that is not the largest class's",
+     edit("ablations", _set(["rows", 0, "majority_accuracy"], 0.6)),
+     "data/ablations.json has the majority-class share 0.6 at `rows[0].majority_accuracy`, not max(class_counts)/n"),
+    ("a negative class count", edit("ablations", _set(["rows", 0, "class_counts", 0], -3)),
+     "data/ablations.json has -3 at `rows[0].class_counts[0]`, outside [0, ∞), the range of a count"),
+    ("a supervised accuracy of 1.01", edit("ablations", _set(["supervised", 0, "correct"], 1.01)),
+     "data/ablations.json has 1.01 at `supervised[0].correct`, outside [0, 1], the range of an accuracy"),
+    ("a rank correlation of 1.5 (belief)", edit("belief", _set(["rows", 0, "entropy_spearman_reduced", "0"], 1.5)),
+     "data/belief.json has 1.5 at `rows[0].entropy_spearman_reduced.0`, outside [-1, 1], the range of a rank correlation"),
+    ("a coverage of 1.1 (belief)", edit("belief", _set(["rows", 0, "coverage", "0", "all"], 1.1)),
+     "data/belief.json has 1.1 at `rows[0].coverage.0.all`, outside [0, 1], the range of a share"),
+    ("a trial objective that is not its seeds' mean", edit("lstm_tuning", _trial_value),
+     "data/lstm_tuning.json has the objective 0.9 at `trials[3].value`, not the mean over its seeds"),
+    ("a chosen score that is not its reading's", edit("protocol_validation", _set(["chosen", "score"], 0.5)),
+     "data/protocol_validation.json has the score 0.5 at `chosen.score`, not that of `scores.none`"),
+    ("abs_err that is not |numerical − closed form|", edit("theorem", _set(["rows", 0, "abs_err"], 0.1)),
+     "data/theorem.json has abs_err 0.1 at `rows[0].abs_err`, not |numerical_min − closed_form|"),
+    ("an impossible value inside one universe", edit("multiverse", _universe_accuracy),
+     "data/multiverse.json in `universes[0].data.action_binding` (obs_phase=2): has 1.7 at "
+     f"`{ACC}`, outside [0, 1]"),
+    ("a negative parameter count", edit("predictors", _set(["rows", 0, "parameters"], -5)),
+     "data/predictors.json has -5 at `rows[0].parameters`, outside [1, ∞)"),
+    ("runs that do not add up (cost file)", edit("runs", _set(["summary", "cached"], 5)),
+     "data/runs.json has 0 trained and 5 cached runs in `summary`, not the 555 of `summary.runs`"),
+    ("a timing ratio that is not the medians' (cost file)", edit("bench", _set(["median", "ratio_uwm_over_lstm"], 3.0)),
+     "data/bench.json has the ratio 3.0 at `median.ratio_uwm_over_lstm`, not uwm_ms_per_step / lstm_ms_per_step"),
+]
+
+
 @pytest.fixture
 def data(tmp_path, monkeypatch):
     """A copy of the committed data/, standing in for it (messages say data/NAME.json)."""
@@ -205,6 +326,29 @@ def test_bad_file_is_one_sentence_exit_2(data, capsys, what, breaks, message):
     assert len(lines) == 1, lines
     assert lines[0].startswith(message), lines[0]
     assert lines[0].endswith(".") and "Traceback" not in lines[0]
+
+
+@pytest.mark.parametrize("what, breaks, message", VALUE_CASES, ids=[c[0] for c in VALUE_CASES])
+def test_impossible_value_is_one_sentence_exit_2(data, capsys, what, breaks, message):
+    """Issue 24: a value outside the range its definition allows, or fields that contradict each
+    other, are refused like a structural error: the file, the JSON path, the value and the range."""
+    breaks(data)
+    code, lines = check(data, capsys)
+    assert code == 2
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(message), lines[0]
+    assert lines[0].endswith(".") and "Traceback" not in lines[0]
+
+
+def test_audit_refuses_an_impossible_value_instead_of_no_data(data, capsys):
+    """Issue 24: the audit on an accuracy of 1.7 exited 0 with indicator-uwm-cf at "no data"."""
+    edit("action_binding", _set(["indicator", 0, "conditions", "correct", "accuracy"], 1.7))(data)
+    code = cli.main(["audit", "--data", str(data)])
+    out = capsys.readouterr()
+    assert code == 2 and out.out == "" and "no data" not in out.err
+    assert out.err.strip().splitlines() == [
+        f"{AB} has 1.7 at `{ACC}`, outside [0, 1], the range of an accuracy (a share of the examples); "
+        "regenerate it with `make data-action_binding`."]
 
 
 def test_smoke_file_is_accepted_with_profile_smoke(data, capsys, monkeypatch):
@@ -264,7 +408,7 @@ if __name__ == "__main__":  # the table of the closing note: case | exit status 
     import tempfile
 
     print("| case | exit | message |\n|---|---|---|")
-    for what, breaks, _ in CASES:
+    for what, breaks, _ in CASES + VALUE_CASES:
         with tempfile.TemporaryDirectory() as t:
             root = paths.ROOT
             paths.ROOT, paths.DATA = __import__("pathlib").Path(t), __import__("pathlib").Path(t) / "data"

@@ -191,3 +191,136 @@ def test_no_schema_uses_a_format_check():
     from uwm import schemas
 
     assert '"format"' not in json.dumps(schemas.SCHEMAS)
+
+
+# ------------------------------------------------------------------ ranges and internal consistency (issue 24)
+
+def _with(name, fn):
+    obj = minimal(name)
+    fn(obj)
+    return obj
+
+
+def _set_in(path, value):
+    def fn(obj):
+        node = obj
+        for p in path[:-1]:
+            node = node[p]
+        node[path[-1]] = value
+    return fn
+
+
+@pytest.mark.parametrize("name, fn, fragment", [
+    ("collapse", _set_in(["rows", 0, "probe_r2"], 1.2), "has 1.2 at `rows[0].probe_r2`, outside (-∞, 1], the range of an R²"),
+    ("collapse", _set_in(["sweep", 1, "effective_rank"], 0.5),
+     "has 0.5 at `sweep[1].effective_rank`, outside {0} ∪ [1, ∞), the range of an effective rank"),
+    ("action_binding", _set_in(["indicator", 1, "conditions", "correct", "accuracy"], -0.1),
+     "has -0.1 at `indicator[1].conditions.correct.accuracy`, outside [0, 1], the range of an accuracy"),
+    ("ablations", _set_in(["supervised", 0, "wrong"], 2), "has 2 at `supervised[0].wrong`, outside [0, 1]"),
+    ("blind_rollout", _set_in(["rows", 0, "delta_r2", "1"], 0.3),
+     "has ΔR² 0.3 at `rows[0].delta_r2.1`, not teacher_r2 − blind_r2 = 0.09999999999999998"),
+    ("invariants", _set_in(["steps", 1], -1), "has -1 at `steps[1]`, outside [0, ∞), the range of a count"),
+    ("lstm_tuning", _set_in(["chosen", "objective"], 1.5), "has 1.5 at `chosen.objective`, outside (-∞, 1]"),
+    ("protocol_validation", _set_in(["scores", "none"], 0.9),
+     "has the score 0.9 at `scores.none`, not the mean over its rows of the probe R²"),
+    ("theorem", _set_in(["rows", 0, "abs_err"], -1.0), "has -1.0 at `rows[0].abs_err`, outside [0, 2]"),
+    ("context_probe", _set_in(["welch"], {"uwm_vs_lstm": {"t": 1.0, "p": -0.5}}),
+     "has -0.5 at `welch.uwm_vs_lstm.p`, outside [0, 1], the range of a p-value"),
+    ("context_probe", _set_in(["welch"], {"uwm_vs_lstm": {"t": 1.0, "p": None}}),
+     "has only one of t and p at `welch.uwm_vs_lstm`"),
+    ("predictors", _set_in(["indicator", 0, "conditions", "correct", "accuracy"], 1.1),
+     "has 1.1 at `indicator[0].conditions.correct.accuracy`, outside [0, 1]"),
+    ("predictors", _set_in(["rows", 1, "blind_r2", "1"], 0.2), "has ΔR² 0.1 at `rows[1].delta_r2.1`"),
+    ("belief", _set_in(["posterior", "0", "coverage_90", "all"], 1.5), "has 1.5 at `posterior.0.coverage_90.all`"),
+    ("belief", _set_in(["posterior", "0", "mean_std_v"], -0.1), "has -0.1 at `posterior.0.mean_std_v`, outside [0, ∞)"),
+])
+def test_impossible_values_are_refused_with_path_value_and_range(repo, name, fn, fragment):
+    write(repo, name, _with(name, fn))
+    with pytest.raises(DataFileError) as e:
+        load(name, repo)
+    msg = str(e.value)
+    assert msg.startswith(f"data/{name}.json {fragment}"), msg
+    assert not e.value.absent
+    one_sentence(msg)
+
+
+def _invariants(per_step, d=(8, 2)):
+    obj = minimal("invariants")
+    obj["config"] = {"train": {"uwm": {"d_sys": d[0], "d_env": d[1]}}, "n_steps": 1}
+    obj["steps"] = list(range(len(next(iter(per_step.values())))))
+    for r in obj["rows"]:
+        r["per_step"] = {k: list(v) for k, v in per_step.items()}
+    return obj
+
+
+def test_float32_slack_is_the_documented_one(repo):
+    """Bounds on float32 density quantities allow ROUNDING_CHAIN · d · eps32 (relative) and no
+    more; exact quantities (accuracies, R²) allow nothing."""
+    slack = schemas.ROUNDING_CHAIN * schemas.D_MODEL * 2.0 ** -23
+    assert schemas.F32 == slack and 1e-4 < slack < 2e-4
+    write(repo, "invariants", _invariants({"purity": [1 / 16 - slack / 2, 1 + slack / 2]}))
+    load("invariants", repo)
+    write(repo, "invariants", _invariants({"purity": [1 / 16 - 2 * slack, 1.0]}))
+    with pytest.raises(DataFileError, match=re.escape("outside [1/16, 1], the range of the purity")):
+        load("invariants", repo)
+    write(repo, "collapse", _with("collapse", _set_in(["rows", 0, "probe_r2"], 1.0)))
+    load("collapse", repo)
+    write(repo, "collapse", _with("collapse", _set_in(["rows", 0, "probe_r2"], 1.0 + 2.0 ** -52)))
+    with pytest.raises(DataFileError, match="the range of an R²"):
+        load("collapse", repo)
+
+
+def test_the_recorded_dimension_sets_the_range(repo):
+    """Purity of the joint state in [1/16, 1], of the reduced state in [1/8, 1]; entropy in [0, log d]."""
+    import math
+
+    write(repo, "invariants", _invariants({"purity": [0.07], "reduced_purity": [0.13],
+                                           "entropy": [math.log(16)], "reduced_entropy": [math.log(8)]}))
+    load("invariants", repo)
+    for per, fragment in (({"reduced_purity": [0.07]}, "outside [1/8, 1]"),
+                          ({"reduced_entropy": [2.5]}, "outside [0, log 8]"),
+                          ({"entropy": [2.9]}, "outside [0, log 16]")):
+        write(repo, "invariants", _invariants(per))
+        with pytest.raises(DataFileError, match=re.escape(fragment)):
+            load("invariants", repo)
+    write(repo, "invariants", _invariants({"purity": [0.07]}, d=(4, 2)))  # d = 8: 0.07 < 1/8
+    with pytest.raises(DataFileError, match=re.escape("outside [1/8, 1], the range of the purity of a 8-dimensional")):
+        load("invariants", repo)
+
+
+def test_only_a_file_that_does_not_exist_is_absent(repo):
+    """The audit's `no data` is for absent files only: anything present but refused is an error."""
+    import os
+
+    with pytest.raises(DataFileError) as e:
+        load("collapse", repo)
+    assert e.value.absent
+    os.symlink("nowhere.json", repo / "collapse.json")
+    with pytest.raises(DataFileError) as e:
+        load("collapse", repo)
+    assert not e.value.absent and "symlink to a missing file" in str(e.value)
+    (repo / "collapse.json").unlink()
+    write(repo, "collapse", "")
+    with pytest.raises(DataFileError) as e:
+        load("collapse", repo)
+    assert not e.value.absent
+
+
+def test_every_data_file_has_ranges_and_a_bounds_check():
+    """Every file the package reads gets definitional bounds, not types only."""
+    names = {p.stem for p in paths.DATA.glob("*.json")}
+    names -= {n for n in names if n not in schemas.SCHEMAS}  # a file another change adds has its own
+    assert {"theorem", "invariants", "collapse", "context_probe", "blind_rollout", "action_binding", "ablations",
+            "lstm_tuning", "protocol_validation", "multiverse", "predictors", "belief", "bench", "runs",
+            "paper_reported"} <= names
+    for name in names:
+        assert name in schemas.BOUNDS, name
+        if name != "multiverse":  # its universes are checked as their experiments' own files
+            assert '"x-range"' in json.dumps(schemas.SCHEMAS[name]), name
+
+
+@pytest.mark.parametrize("name", [*datafile.EXPERIMENTS, "predictors", "belief"])
+def test_minimal_files_pass_the_bounds(repo, name):
+    write(repo, name, minimal(name))
+    assert load(name, repo)["experiment"] == name
+    assert schemas.bounds_problem(name, minimal(name)) is None

@@ -1,18 +1,29 @@
-"""The ensemble engine: a member trains as it would alone, and independently of the others."""
+"""The ensemble engine: a member trains as it would alone, and independently of the others.
+
+What is exact and what is within rounding (docs/protocol.md §12): a member never depends on
+who else is in its ensemble, bit for bit on any machine (each kernel computes a batch entry
+from that entry alone). It equals the run trained alone by `train.train` within the training
+tolerance of `tests/tolerances.py` (the stacked kernels may sum in another order than the lone
+ones); bit for bit for UWM-JEPA without a batch-statistics regulariser on the code paths where
+the stacked and the lone kernels coincide, which `tests/test_cpu_paths.py` checks on the
+portable path (`MKL_CBWR=COMPATIBLE`, `ATEN_CPU_CAPABILITY=default`, the same on every x86-64
+CPU). A member reading another member's batch exceeds the tolerance by orders of magnitude
+(`test_a_member_reading_another_batch_is_caught`)."""
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
 
+import tolerances as tol
 from uwm import ensemble as E
+from uwm import provenance
 from uwm import train as T
 
 STEPS = 24
-VECTOR_TOL = 1e-5
-"""Largest |Δ| (relative for losses above 1) allowed between a vector-model member and the same run by `train.train` (loss
-curve and every parameter): the engine's stacked LSTM/GRU cell and batched matmuls round
-differently from `nn.LSTM`/`nn.GRU`; measured ≤ 1.2e-7 over 60 steps."""
+"""Steps of the equivalence runs: long enough for Adam's moments to matter, short enough for the
+first-order training tolerance (`tolerances.FIRST_ORDER_STEPS` bounds the ill-conditioned runs,
+which use 6)."""
 
 
 def _cfg(model, **kw):
@@ -21,12 +32,30 @@ def _cfg(model, **kw):
     return T.TrainConfig(model=model, target=target, steps=kw.pop("steps", STEPS), log_every=4, **kw)
 
 
-def _max_dev(a, b) -> float:
+def _tol(cfg) -> tuple[float, float]:
+    """(parameter, loss) tolerance of `cfg` (`tolerances.for_run`, on its freshly built model)."""
+    provenance.set_determinism(cfg.seed, cfg.threads)
+    return tol.for_run(cfg, T.build_model(cfg))
+
+
+def _devs(a, b) -> tuple[float, float]:
+    """(largest |Δθ| over every parameter, largest loss-curve deviation, relative above a loss
+    of 1) between two trained (model, record) pairs."""
     (ma, ra), (mb, rb) = a, b
     ca, cb = np.array(ra["loss_curve"]), np.array(rb["loss_curve"])
-    curve = (np.abs(ca - cb) / np.maximum(1.0, np.abs(cb))).max()  # relative above a loss of 1
+    curve = float((np.abs(ca - cb) / np.maximum(1.0, np.abs(cb))).max())
     sa, sb = ma.state_dict(), mb.state_dict()
-    return max(float(curve), *(float((sa[k] - sb[k]).abs().max()) for k in sa))
+    return max(float((sa[k] - sb[k]).abs().max()) for k in sa), curve
+
+
+def _max_dev(a, b) -> float:
+    return max(_devs(a, b))
+
+
+def _within(a, b, cfg) -> None:
+    (dp, dl), (tp, tl) = _devs(a, b), _tol(cfg)
+    assert dp <= tp, f"parameters deviate by {dp:.3g}, tolerance {tp:.3g}"
+    assert dl <= tl, f"loss curve deviates by {dl:.3g}, tolerance {tl:.3g}"
 
 
 @pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "mlp", "supervised"])
@@ -34,11 +63,7 @@ def test_member_equals_the_run_trained_alone(model):
     cfgs = [_cfg(model, seed=s) for s in (42, 7, 8, 9)]
     member = E.train_ensemble(cfgs)[0]
     alone = T.train(cfgs[0], quiet=True)
-    dev = _max_dev(member, alone)
-    if model == "uwm":  # the same operations as `UWMJEPA`, so the same bits
-        assert dev == 0.0
-    else:
-        assert dev <= VECTOR_TOL
+    _within(member, alone, cfgs[0])  # bit for bit for UWM on the portable path: test_cpu_paths
     assert member[1]["loss_curve"][0][0] == 0 and len(member[1]["loss_curve"]) == len(alone[1]["loss_curve"])
 
 
@@ -47,20 +72,46 @@ def test_member_does_not_depend_on_the_others(model):
     a = E.train_ensemble([_cfg(model, seed=s) for s in (42, 7, 8)])[0]
     b = E.train_ensemble([_cfg(model, seed=s) for s in (42, 99, 8)])[0]
     c = E.train_ensemble([_cfg(model, seed=42)])[0]  # an ensemble of one
-    assert _max_dev(a, b) == 0.0  # who else is in the ensemble: bit for bit
-    # its size: UWM bit for bit; the vector models' batched matmuls take another kernel at
-    # S = 1, so a resumed `make data` that regroups runs may differ from a fresh one by rounding
-    assert _max_dev(a, c) == 0.0 if model == "uwm" else _max_dev(a, c) <= VECTOR_TOL
+    assert _max_dev(a, b) == 0.0  # who else is in the ensemble: bit for bit, on any machine
+    # its size: a batched matmul may take another kernel at S = 1 (the vector models' do here),
+    # so a resumed `make data` that regroups runs may differ from a fresh one by rounding
+    _within(a, c, _cfg(model, seed=42))
 
 
 @pytest.mark.parametrize("target,reg", [("teacher", "ema_vicreg"), ("teacher", "ema_barlow"),
                                         ("teacher", "ema_logdet"), ("teacher", "contrastive"),
                                         ("teacher", "none"), ("passive", "ema_only")])
 def test_regularisers_use_each_members_own_batch(target, reg):
+    """The batch statistics (VICReg's variance, the covariances of Barlow and log-det) are each
+    member's own. Not bit for bit: their covariance is a batched matmul whose backward sums in
+    another order than the lone run's (here and on every emulated code path), and log-det's
+    gradient C⁻¹ amplifies that by κ(C) (`tolerances.logdet_condition`): on an AMD EPYC this
+    test once failed against a fixed 1e-5, at 2.46e-5, rounding, not a bug."""
     cfgs = [_cfg("uwm", target=target, regulariser=reg, seed=s, steps=6) for s in (42, 7)]
     member = E.train_ensemble(cfgs)[0]
     alone = T.train(cfgs[0], quiet=True)
-    assert _max_dev(member, alone) <= 1e-5
+    _within(member, alone, cfgs[0])
+
+
+def _reading_the_next_members_batch(real):
+    def stacked(cfgs, rngs):
+        for parts in real(cfgs, rngs):
+            yield tuple(parts[(i + 1) % len(parts)] for i in range(len(parts)))
+    return stacked
+
+
+@pytest.mark.parametrize("kw,margin", [({}, 1000.0), ({"target": "teacher", "regulariser": "ema_logdet"}, 100.0)])
+def test_a_member_reading_another_batch_is_caught(monkeypatch, kw, margin):
+    """The tolerance is not a loosening: a member trained on its neighbour's batches (its own
+    seed, init and optimiser) deviates from its lone run by `margin` × the tolerance or more,
+    for the best-conditioned run and for the worst (log-det, κ(C) ≈ 7e3: its separation is
+    what the conditioning allows, 1/(G·κ·eps))."""
+    cfgs = [_cfg("uwm", seed=s, steps=6, **kw) for s in (42, 7)]
+    alone = T.train(cfgs[0], quiet=True)
+    monkeypatch.setattr(E, "_stacked_batches", _reading_the_next_members_batch(E._stacked_batches))
+    wrong = E.train_ensemble(cfgs)[0]
+    (dp, _), (tp, _) = _devs(wrong, alone), _tol(cfgs[0])
+    assert dp > margin * tp, (dp, tp)
 
 
 def _uwm_with(**kw):
@@ -89,7 +140,7 @@ def test_protocol_axes_train_alike_in_the_engine(model, kw):
     cfgs = [_cfg(model, seed=s, **kw) for s in (42, 7)]
     member = E.train_ensemble(cfgs)[0]
     alone = T.train(cfgs[0], quiet=True)
-    assert _max_dev(member, alone) <= (0.0 if model == "uwm" and "grad_clip" not in kw else VECTOR_TOL)
+    _within(member, alone, cfgs[0])
 
 
 def test_a_diverging_member_is_dropped_and_the_others_go_on(monkeypatch, caplog):
@@ -108,7 +159,7 @@ def test_a_diverging_member_is_dropped_and_the_others_go_on(monkeypatch, caplog)
     assert out[1] is None and "seed 7 diverged" in caplog.text
     monkeypatch.setattr(T, "build_model", real)
     for i in (0, 2):
-        assert _max_dev(out[i], T.train(cfgs[i], quiet=True)) <= VECTOR_TOL
+        _within(out[i], T.train(cfgs[i], quiet=True), cfgs[i])
 
 
 @pytest.mark.parametrize("kind", ["lstm", "gru"])
@@ -119,10 +170,13 @@ def test_stacked_cells_match_torch(kind):
          for n, _ in mods[0].named_parameters()}
     x = torch.randn(3, 4, 6, 5)
     got = (E.lstm if kind == "lstm" else E.gru)(P, "c", x)
+    # the final h after 6 steps, each a gate sum over input 5 + hidden 7 (|h| ≤ 1, weights
+    # ≤ 1/√7): 6 chained sums of 12 terms; a wrong gate order errs by O(0.1)
+    atol = tol.rounding(torch.float32, n=6 * 12)
     for i, m in enumerate(mods):
         h = m(x[i])[1]
         h = h[0] if kind == "lstm" else h
-        torch.testing.assert_close(got[i], h[0], rtol=0, atol=1e-6)
+        torch.testing.assert_close(got[i], h[0], rtol=0, atol=atol)
 
 
 def test_plan_groups_runs_equal_up_to_the_seed(monkeypatch):

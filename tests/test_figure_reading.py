@@ -1,5 +1,6 @@
-"""What a reader sees in the figures: the paper's values as references, legends off the data,
-one panel-label style, linear axes with clipped outliers, no matplotlib warnings."""
+"""What a reader sees in the figures: the paper's values as grey diamonds, one legend under the
+panels, one panel-label style, unbounded ΔR² on a symlog axis with nothing clipped, no matplotlib
+warnings. (Sizes, fonts, overlaps and colours of every committed figure: tests/test_figure_style.py.)"""
 from __future__ import annotations
 
 import json
@@ -8,7 +9,8 @@ import warnings
 
 import numpy as np
 import pytest
-from matplotlib.collections import PathCollection
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.lines import Line2D
 
 from uwm import diagrams, model, style
 from uwm import plots
@@ -26,12 +28,16 @@ def _style():
 
 
 def _diamonds_at(ax, value, tol=1e-9):
-    """Paper markers (open diamonds) drawn at `value` on either axis."""
+    """Paper markers (grey diamonds, `style.PAPER`) drawn at `value` on either axis."""
     out = []
-    for c in ax.collections:
-        if isinstance(c, PathCollection) and len(c.get_offsets()) and len(c.get_facecolors()) == 0:
-            out += [xy for xy in np.asarray(c.get_offsets()) if np.isclose(xy, value, atol=tol).any()]
+    for line in ax.lines:
+        if isinstance(line, Line2D) and line.get_marker() == style.PAPER_MARKER:
+            out += [xy for xy in np.asarray(line.get_xydata()) if np.isclose(xy, value, atol=tol).any()]
     return out
+
+
+def _legend_texts(fig):
+    return [t.get_text() for leg in fig.legends for t in leg.texts]
 
 
 def test_paper_numbers_come_from_the_committed_file(tmp_path):
@@ -49,7 +55,22 @@ def test_fig4_marks_the_paper_values():
     fig = context_probe_plots.fig4_context_probe(context_probe(), paper=paper)
     ax = fig.axes[0]
     assert _diamonds_at(ax, 0.123) and _diamonds_at(ax, 0.789)
-    assert context_probe_plots.fig4_context_probe(context_probe()).axes[0].get_legend() is None  # no paper, no key
+    assert style.PAPER_LABEL in _legend_texts(fig) and style.MEAN_LABEL in _legend_texts(fig)
+    none = context_probe_plots.fig4_context_probe(context_probe(), paper={})  # no paper, no diamond, no key
+    assert not _diamonds_at(none.axes[0], 0.123) and style.PAPER_LABEL not in _legend_texts(none)
+    default = context_probe_plots.fig4_context_probe(context_probe())  # the committed numbers
+    assert _diamonds_at(default.axes[0], plots.paper_numbers()["context_probe.uwm"][0])
+
+
+def test_paper_values_where_the_paper_gives_them():
+    """Fig. 2B/C, Fig. 3B and the ablations draw the committed paper numbers by default."""
+    p = plots.paper_numbers()
+    fig = action_binding_plots.fig2_action_binding(action_binding())
+    assert _diamonds_at(fig.axes[1], p["hs.correct"][0]) and _diamonds_at(fig.axes[2], p["indicator.uwm_cf.correct"][0])
+    fig = blind_rollout_plots.fig3_blind_rollout(blind_rollout())
+    assert _diamonds_at(fig.axes[1], p["delta_r2.lstm.k3"][0])
+    fig = ablations_plots.fig_s3_ablations(ablations())
+    assert _diamonds_at(fig.axes[1], p["supervised.h63.wrong"][0])
 
 
 def test_fig2_marks_the_paper_values_and_keeps_legends_off_the_data():
@@ -61,53 +82,56 @@ def test_fig2_marks_the_paper_values_and_keeps_legends_off_the_data():
     assert fig.legends, "B and C share one legend outside the axes"
 
 
-def _legend_overlaps_axes(fig, ax):
-    fig.canvas.draw()
-    leg = ax.get_legend()
-    if leg is None:
-        return False
-    lb, ab = leg.get_window_extent(), ax.get_window_extent()
-    return lb.overlaps(ab)
+def test_one_legend_under_the_panels():
+    for fig in (action_binding_plots.fig_ratio_curves(action_binding()),
+                action_binding_plots.fig2_action_binding(action_binding()),
+                blind_rollout_plots.fig3_blind_rollout(blind_rollout())):
+        renderer = FigureCanvasAgg(fig).get_renderer()
+        fig.draw(renderer)
+        assert len(fig.legends) == 1 and all(ax.get_legend() is None for ax in fig.axes)
+        leg = fig.legends[0].get_window_extent(renderer)
+        assert all(leg.y1 <= ax.get_window_extent().y0 + 1 for ax in fig.axes), "the legend sits under the panels"
 
 
-def test_ratio_curves_legends_outside_the_axes():
-    fig = action_binding_plots.fig_ratio_curves(action_binding())
-    assert all(not _legend_overlaps_axes(fig, ax) for ax in fig.axes)
+def _seed_offsets(ax):
+    return np.concatenate([np.asarray(c.get_offsets(), float).reshape(-1, 2) for c in ax.collections
+                           if len(c.get_offsets())])
 
 
-def test_wide_delta_r2_stays_linear_with_clipped_points_marked():
+def test_wide_delta_r2_on_a_symlog_axis_nothing_clipped():
     data = blind_rollout()
     for r in data["rows"]:
         if r["model"] != "uwm":
             r["delta_r2"] = {k: v * 1e30 for k, v in r["delta_r2"].items()}
     fig = blind_rollout_plots.fig3_blind_rollout(data)
     b = fig.axes[1]
-    assert b.get_yscale() == "linear"
+    assert b.get_yscale() == "symlog" and b.yaxis.get_transform().linthresh == 1.0
     lo, hi = b.get_ylim()
-    assert -10 < lo < hi < 10
-    notes = [t.get_text() for t in b.texts]
-    assert any(re.search(r"\d+× to .*e\+", t) for t in notes), notes
-    assert "beyond the axis" in b.get_ylabel()
+    ys = _seed_offsets(b)[:, 1]
+    assert lo <= ys.min() and ys.max() <= hi, "every seed within the axis"
+    assert style.MEDIAN_LABEL in _legend_texts(fig)
 
 
-def test_full_state_probe_linear_too():
+def test_full_state_probe_symlog_too():
     data = ablations()
     for r in data.get("full_state", []):
         if r["model"] != "uwm_cf":
             r["blind_mean_r2"] = -6.9e36
     fig = ablations_plots.fig_s3_ablations(data)
     c = fig.axes[2]
-    assert c.get_yscale() == "linear" and c.get_ylim()[0] > -10
+    assert c.get_yscale() == "symlog" and c.get_ylim()[0] <= -6.9e36
 
 
-def test_rank_zero_gives_no_log_axis_warning():
+def test_rank_zero_sits_at_zero_on_a_linear_axis():
     data = collapse()
     data["rows"][0]["effective_rank"] = 0.0
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fig = collapse_plots.fig_s2_collapse(data)
         fig.canvas.draw()
-    assert "rank 0" in fig.axes[0].get_xlabel()
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "linear" and ax.get_xlim()[0] == 0
+    assert (_seed_offsets(ax)[:, 0] == 0).any()
 
 
 def _titles(fig):

@@ -85,11 +85,33 @@ def test_report_is_self_contained_with_offline_mathjax(tmp_path):
     assert (rep / "mathjax" / "MathJax.js").exists()
     page = (rep / "00_t.html").read_text()
     head = page.split("<body")[0]
-    assert 'src="mathjax/MathJax.js?config=' in head and not re.search(r"(src|href)=\"https?:", page)
+    assert 'src="mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe,local/uwm"' in head and not re.search(r"(src|href)=\"https?:", page)
     assert 'href="index.html"' in page  # back to the index
     text = index.read_text()
     assert 'src="figures/fig1.png"' in text and 'href="notebooks/00_t.ipynb"' in text
     assert (rep / "figures" / "fig1.png").exists() and (rep / "notebooks" / "00_t.ipynb").exists()
+
+
+def test_mathjax_asks_only_for_files_the_copy_ships(tmp_path):
+    # Every config the URL names is in the copy, and the fonts it is set up for are there: the
+    # copy ships STIX-Web only, and MathJax's defaults (TeX fonts, image fonts) fail to load
+    # offline (tests/test_report_browser.py sees the requests in a browser).
+    url = htmlreport.copy_mathjax(tmp_path)
+    mj = tmp_path / htmlreport.MATHJAX_DIR
+    configs = url.split("?config=")[1].split(",")
+    assert "local/uwm" in configs
+    for name in configs:
+        assert (mj / "config" / f"{name}.js").exists(), name
+    local = (mj / "config/local/uwm.js").read_text()
+    assert local.rstrip().endswith('MathJax.Ajax.loadComplete("[MathJax]/config/local/uwm.js");')
+    font = re.search(r'webFont: "([\w-]+)"', local).group(1)
+    assert font == htmlreport.MATHJAX_FONT
+    assert (mj / "jax/output/HTML-CSS/fonts" / font / "fontdata.js").exists()
+    assert list((mj / "fonts/HTML-CSS" / font).rglob("*.woff"))
+    assert "imageFont: null" in local and "availableFonts: []" in local and "about:blank" not in local.split("*/")[-1]
+    assert not (mj / "jax/output/HTML-CSS/fonts/TeX").exists()  # why it has to say so
+    htmlreport.copy_mathjax(tmp_path)  # a second build rewrites the config, keeps the copy
+    assert (mj / "config/local/uwm.js").read_text() == local
 
 
 def test_index_when_empty(tmp_path):

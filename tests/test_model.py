@@ -5,11 +5,27 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import tolerances as tol
 from uwm import density as dm
 from uwm.env import EnvConfig, N_ACTIONS
 from uwm.model import UWMConfig, UWMJEPA, _chain
 
 ENV = EnvConfig()
+C64 = torch.complex64
+D = 16
+"""d_sys × d_env: every product below is of 16 × 16 complex64 matrices of norm ≤ 1."""
+PRODUCT = tol.rounding(C64, n=D)
+"""One 16 × 16 complex64 product of factors of norm ≤ 1 (unitaries, K(o), states), entrywise."""
+
+
+def _step(model) -> float:
+    """One filter step of the fast path against the step-by-step reference: U(a) by the
+    eigendecomposition (fast) or by Padé in complex128 rounded to complex64 (reference), whose
+    error enters ρ from both sides, and the products of both paths (the fast one's factor and
+    tree, the reference's sandwich, symmetrisation and conjugation: 6)."""
+    H = model.encoder.dyn.hamiltonians().detach() * model.cfg.dt
+    norm = float(torch.linalg.matrix_norm(H, ord=2).max())
+    return 2 * tol.expm(C64, D, norm, method="eigh") + 6 * PRODUCT
 
 
 @pytest.fixture(scope="module")
@@ -45,12 +61,19 @@ def test_encoder_state_is_a_density_matrix(model, seq, all_masked):
     actions = torch.tensor([act], dtype=torch.long).reshape(1, len(act))
     with torch.no_grad():
         rho = model.encode(tokens, actions)
-    v = dm.is_density(rho, atol=1e-6)
-    assert v["hermiticity_error"] <= 1e-6
-    assert v["min_eigenvalue"] >= -1e-6
-    assert v["trace_error"] <= 1e-6
+    # ρ = A A†/tr(A A†): entries (i, j) and (j, i) are two length-16 inner products and a
+    # division, each within γ of tr(A A†) (Cauchy–Schwarz); A A† itself is PSD whatever A's
+    # error, so the smallest eigenvalue errs by that rounding and the eigensolver's
+    herm = 2 * tol.rounding(C64, n=D + 1)
+    v = dm.is_density(rho, atol=herm)
+    assert v["hermiticity_error"] <= herm
+    assert v["min_eigenvalue"] >= -(herm + tol.eigh(C64, D))
+    assert v["trace_error"] <= tol.rounding(torch.float32, n=D + 1)  # 16 diagonal entries / tr
     if all_masked:  # no measurement: the maximally mixed state is a fixed point of U·U†
-        assert torch.allclose(rho, dm.maximally_mixed((1,)), atol=1e-6)
+        # A is a product of len(tok) − 1 unitaries, each unitary to its exponential's error
+        # and each product rounding: A A† = I + E, and ρ = I/16 + O(E/16)
+        atol = len(tok) * _step(model) / D
+        assert torch.allclose(rho, dm.maximally_mixed((1,)), rtol=0, atol=atol)
 
 
 @settings(max_examples=50, deadline=None)
@@ -61,7 +84,7 @@ def test_fast_filter_equals_reference(model, seq):
     with torch.no_grad():
         fast = model.encode(tokens, actions)
         ref = _reference_filter(model, tokens, actions)
-    assert (fast - ref).abs().max() < 2e-5
+    assert (fast - ref).abs().max() <= len(tok) * _step(model)
 
 
 def test_prefix_scan_matches_encoder(model):
@@ -71,22 +94,27 @@ def test_prefix_scan_matches_encoder(model):
     with torch.no_grad():
         states = model.encoder.prefixes(tokens, actions, [0, 7, 19])
         for s, rho in zip([0, 7, 19], states):
-            assert (rho - model.encode(tokens[:, : s + 1], actions[:, :s])).abs().max() < 2e-5
+            # the scan's U(a) are Padé's, the encoder's eigh's; the scan renormalises each step
+            assert (rho - model.encode(tokens[:, : s + 1], actions[:, :s])).abs().max() <= (s + 1) * _step(model)
 
 
 def test_chain_orders_products():
     G = torch.randn(3, 5, 4, 4, dtype=torch.complex128)
-    ref = G[:, 0]
+    ref, bound = G[:, 0], G[:, 0].abs()
     for j in range(1, 5):
-        ref = G[:, j] @ ref
-    assert torch.allclose(_chain(G), ref)
+        ref, bound = G[:, j] @ ref, G[:, j].abs() @ bound
+    # either order of 4 chained length-4 products is within γ_16 |G4|⋯|G0| of the exact one
+    # (Higham §3.5, entrywise); a wrong order errs by O(|G|⁵)
+    atol = tol.rounding(torch.complex128, n=4 * 4, scale=float(bound.max()))
+    assert torch.allclose(_chain(G), ref, rtol=0, atol=atol)
 
 
 def test_predictor_gathers_per_action_unitaries(model):
     H = model.predictor.hamiltonians()
     for i, a in enumerate([-2, -1, 0, 1, 2]):
         Ha = model.predictor.H0() + a * model.predictor.H1()
-        assert torch.allclose(H[i], Ha, atol=1e-6)
+        # a·H1 is exact (|a| ≤ 2), the sum one rounding either way
+        assert torch.allclose(H[i], Ha, rtol=0, atol=tol.rounding(C64, n=1, scale=float(Ha.detach().abs().max())))
     rho = dm.maximally_mixed((2,))
     rho = dm.measure(rho, model.encoder.measurement_ops()[3])
     acts = torch.tensor([[0, 4, 2], [1, 1, 3]])
@@ -96,21 +124,30 @@ def test_predictor_gathers_per_action_unitaries(model):
         slow = rho
         for j in range(3):
             slow = dm.conjugate(slow, U[acts[:, j]])
-    assert (fast - slow).abs().max() < 1e-5
+    # the same three U(a), multiplied in two orders: W's two products and W ρ W† (4) against
+    # three sandwiches (6)
+    assert (fast - slow).abs().max() <= (4 + 6) * PRODUCT
 
 
-@pytest.mark.parametrize("dtype,tol", [(torch.complex64, 1e-6), (torch.complex128, 1e-12)])
-def test_thirty_step_rollout_preserves_spectrum(model, dtype, tol):
+@pytest.mark.parametrize("dtype", [torch.complex64, torch.complex128])
+def test_thirty_step_rollout_preserves_spectrum(model, dtype):
+    """Within the invariants claim's own bound (`tolerances.rollout`); a predictor that is not
+    unitary drifts by about ‖U†U − I‖ a step, orders of magnitude above it in complex128."""
     H = model.predictor.hamiltonians().detach().to(dtype)
     U = dm.unitary(H, 1.0)
     rng = np.random.default_rng(2)
     tokens = torch.from_numpy(rng.integers(0, ENV.n_bins, (8, 15)))
     with torch.no_grad():
         rho = model.encode(tokens, torch.from_numpy(rng.integers(0, N_ACTIONS, (8, 14)))).to(dtype)
-    lam0 = dm.spectrum(rho)
+    # the encoder's ρ is Hermitian to complex64 rounding only (exactly so on some BLAS paths,
+    # not on MKL's COMPATIBLE branch); eigh reads one triangle, so symmetrise first: the
+    # invariant is the conjugation's, not the encoder's
+    rho = dm.hermitian(rho)
+    lam0 = dm.spectrum(rho.to(torch.complex128))  # in double: the rollout's rounding, not eigh's
     for a in rng.integers(0, N_ACTIONS, (30, 8)):
         rho = dm.conjugate(rho, U[torch.from_numpy(a)])
-    assert (dm.spectrum(rho) - lam0).abs().max() < tol
+    drift = (dm.spectrum(rho.to(torch.complex128)) - lam0).abs().max()
+    assert drift <= tol.rollout(dtype, steps=30, d=D)
 
 
 def test_parameter_counts():
@@ -143,7 +180,7 @@ def test_fast_filter_skips_batch_masked_steps_exactly(model):
     tokens[rng.random((6, 20)) < 0.2] = ENV.mask_token  # and some only in a few
     tokens, actions = torch.from_numpy(tokens), torch.from_numpy(rng.integers(0, N_ACTIONS, (6, 19)))
     with torch.no_grad():
-        assert (model.encode(tokens, actions) - _reference_filter(model, tokens, actions)).abs().max() < 2e-5
+        assert (model.encode(tokens, actions) - _reference_filter(model, tokens, actions)).abs().max() <= 20 * _step(model)
 
 
 @pytest.mark.parametrize("dtype", [torch.complex64, torch.complex128])
@@ -151,9 +188,11 @@ def test_readout_map_equals_partial_trace_features(model, dtype):
     torch.manual_seed(0)
     rho = dm.random_density((5,), 16, dtype=dtype)
     ref = model.cfg.feature_scale * dm.features(dm.partial_trace_env(rho))
-    tol = 1e-6 if dtype == torch.complex64 else 1e-12
-    assert torch.allclose(model.latent(rho), ref, atol=tol)
-    assert torch.allclose(model.latent(rho.mH.mH), ref, atol=tol)  # conj views are resolved
+    # the map is a (512 × 63) matmul whose columns have at most 2 nonzeros (the partial trace's
+    # two terms, one per feature) against the reference's 2-term sum: 2 roundings, then × scale
+    atol = tol.rounding(dtype, n=2 + 1, scale=model.cfg.feature_scale * float(rho.abs().max()))
+    assert torch.allclose(model.latent(rho), ref, rtol=0, atol=atol)
+    assert torch.allclose(model.latent(rho.mH.mH), ref, rtol=0, atol=atol)  # conj views are resolved
 
 
 def test_step_operators_match_the_modules(model):
@@ -165,8 +204,12 @@ def test_step_operators_match_the_modules(model):
                  (ops["predictor"], model.predictor(exact=False)),
                  (ops["target"][0], model.target_encoder.measurement_ops()),
                  (ops["target"][1], model.target_encoder.dyn(exact=False))]
-    for fast, ref in pairs:
-        assert torch.allclose(fast, ref, atol=1e-6)
+    for fast, ref in pairs:  # the same eigh-based exponentials, batched against one module's
+        assert torch.allclose(fast, ref, rtol=0, atol=tol.expm(C64, D, norm=_norm(ref), method="eigh"))
+
+
+def _norm(M) -> float:
+    return float(torch.linalg.matrix_norm(M.to(torch.complex128), ord=2).max())
 
 
 def test_commutator_ratio_is_zero_without_action_term():

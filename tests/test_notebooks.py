@@ -1,7 +1,10 @@
 """Notebook checks: static rules for every notebook, then one smoke run of the whole sequence.
 
 The smoke run is a single test (so pytest-xdist keeps it on one worker): 07 audits the smoke
-data that 00-06 write, so the notebooks run once, in order, into a tmp dir.
+data that 00-06 write, so the notebooks run once, in order, into a tmp dir. It starts from an
+empty data folder, so the first notebook still runs the validation experiments (the search and
+the tying check) before its own; their trained runs and the search's study come from the run
+cache the whole test session shares (conftest's smoke validation), not from a second training.
 """
 
 from __future__ import annotations
@@ -111,13 +114,15 @@ def _snapshot():
 @pytest.mark.notebook
 @pytest.mark.slow
 @pytest.mark.timeout(3600)
-def test_notebooks_smoke(tmp_path, monkeypatch):
+def test_notebooks_smoke(tmp_path, monkeypatch, smoke_validation_runs):
     if not NOTEBOOKS:
         pytest.skip("no notebooks/NN_*.ipynb yet")
     import papermill as pm
 
+    from uwm import papermill_runner
+
     monkeypatch.setenv("TQDM_DISABLE", "1")  # the kernels inherit the environment
-    monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))  # never the paper-profile run cache
+    monkeypatch.setenv("UWM_RUNS", str(smoke_validation_runs))  # never the paper-profile run cache
     data, figures, executed = tmp_path / "data", tmp_path / "figures", tmp_path / "executed"
     for d in (data, figures, executed):
         d.mkdir()
@@ -128,13 +133,10 @@ def test_notebooks_smoke(tmp_path, monkeypatch):
 
     failures = []
     for nb in NOTEBOOKS:  # sorted: 07 runs last and reads the others' smoke data
-        try:
-            pm.execute_notebook(
-                str(nb), str(executed / nb.name), kernel_name="python3", cwd=str(paths.NOTEBOOKS),
-                parameters={"PROFILE": "smoke", "RETRAIN": True,
-                            "DATA_DIR": str(data), "FIGURES_DIR": str(figures)},
-                log_output=False, progress_bar=False, execution_timeout=CELL_TIMEOUT_S,
-            )
+        try:  # the Makefile's runner: the kernel over IPC, the executed copy written once
+            papermill_runner.run(nb, executed / nb.name, {"PROFILE": "smoke", "RETRAIN": True,
+                                                          "DATA_DIR": str(data), "FIGURES_DIR": str(figures)},
+                                 cwd=str(paths.NOTEBOOKS), execution_timeout=CELL_TIMEOUT_S)
         except pm.PapermillExecutionError as e:
             failures.append(f"{nb.name}: cell {e.cell_index}: {e.ename}: {e.evalue}")
         except Exception as e:  # kernel death, timeout, bad notebook JSON
@@ -144,6 +146,8 @@ def test_notebooks_smoke(tmp_path, monkeypatch):
     assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
     written = sorted(p.name for p in data.glob("*.json"))
     assert written, "the smoke run wrote no data files"
+    # the folder started empty: the first notebook ran the validation experiments itself
+    assert {"lstm_tuning.json", "protocol_validation.json"} <= set(written), written
     for name in ("collapse", "action_binding"):  # the implementation check is made where the runs are
         check = json.loads((data / f"{name}.json").read_text(encoding="utf-8"))["checks"]["stop_gradient"]
         assert check["ok"] is True and check["n_models"] >= 1, (name, check)

@@ -103,15 +103,33 @@ def test_paper_matched_tables_show_the_papers_seeds_beside_all_seeds():
     assert "k = 1 (paper's 3 seeds)" in h3 and "k = 1 (all 10 seeds)" in h3
 
 
-def test_error_bars_are_the_bootstrap_interval():
+def test_error_bars_are_the_bootstrap_interval_or_the_iqr():
     from matplotlib.figure import Figure as F
 
-    ax = F().subplots()
     v = [0.1, 0.5, 0.3, 0.9]
-    plots._errorbar_points(ax, 0, v, "black")
+    ax = F().subplots()
+    plots.points(ax, 0, v, "uwm")
     seg = ax.collections[-1].get_segments()[0]  # the error bar's vertical line
     iv = ustats.interval(v)
     assert sorted(seg[:, 1]) == pytest.approx([iv["low"], iv["high"]])
+    ax = F().subplots()
+    plots.points(ax, 0, v, "uwm", how="median")
+    seg = ax.collections[-1].get_segments()[0]
+    assert sorted(seg[:, 1]) == pytest.approx(list(np.percentile(v, [25, 75])))
+    assert all(a.get_gid() == "model:uwm" for a in [*ax.lines, *ax.collections])
+
+
+def test_a_model_is_drawn_from_the_style_table():
+    from matplotlib.figure import Figure as F
+
+    ax = F().subplots()
+    plots.points(ax, 0, [0.1, 0.2, 0.3], "uwm_teacher")
+    plots.points(ax, 1, [0.1, 0.2, 0.3], "lstm_cf_h63")
+    teacher, lstm = (ln for ln in ax.lines if ln.get_marker() not in ("_", "|"))
+    assert teacher.get_marker() == style.MODEL_STYLES["uwm"].marker and teacher.get_markerfacecolor() == "white"
+    assert teacher.get_color() == style.MODEL_STYLES["uwm"].color
+    assert lstm.get_marker() == style.MODEL_STYLES["lstm"].marker
+    assert lstm.get_markerfacecolor() == style.MODEL_STYLES["lstm"].color
 
 
 def test_one_seed_has_no_std():

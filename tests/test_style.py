@@ -12,7 +12,8 @@ import pytest
 
 from uwm import paths, style
 
-MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "lstm_residual", "supervised")
+MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "lstm_residual", "supervised", "uwm_orbit", "lstm_matched", "lie",
+          "transformer", "ssm", "ode")
 
 # A script run in fresh interpreters (different hash seeds) to compare bytes across processes.
 SCRIPT = """
@@ -116,7 +117,8 @@ def test_save_figure_freezes_the_layout(tmp_path):
     style.save_figure(fig, "f", tmp_path)
     plt.close(fig)
     assert fig.get_layout_engine() is None or type(fig.get_layout_engine()).__name__ == "PlaceHolderLayoutEngine"
-    assert all(round(v, style._LAYOUT_DECIMALS) == v for v in ax.get_position().bounds)
+    # rounded to the last bit that x1 - x0 can hold (the box stores corners, bounds subtract them)
+    assert all(abs(round(v, style._LAYOUT_DECIMALS) - v) < 1e-15 for v in ax.get_position().bounds)
 
 
 def test_bad_names_rejected(tmp_path):

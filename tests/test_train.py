@@ -1,4 +1,8 @@
-"""The training loop: determinism, records, checkpoints, the run cache, divergence."""
+"""The training loop: determinism, records, checkpoints, the run cache, divergence.
+
+Determinism is bit for bit here: the same seed on one machine and CPU code path, with any
+number of jobs (docs/protocol.md §12 (b)); across code paths it is within the tolerances of
+`tests/tolerances.py`, which `tests/test_cpu_paths.py` checks."""
 import json
 import math
 from dataclasses import replace

@@ -200,10 +200,14 @@ def _cmd_check_data(args) -> int:
 
 
 def _cmd_audit(args) -> int:
-    from . import audit
+    from . import audit, datafile
 
-    return audit.main(data_dir=args.data, as_json=args.json, strict=args.strict,
-                      figures_dir=args.figures)
+    try:
+        return audit.main(data_dir=args.data, as_json=args.json, strict=args.strict,
+                          figures_dir=args.figures)
+    except datafile.DataFileError as e:  # a refused file or a rule it stops: its sentence, as check-data
+        log.error("%s", e)
+        return 2
 
 
 def _cmd_bench(args) -> int:

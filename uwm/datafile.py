@@ -39,11 +39,16 @@ MAX_BYTES = 100 * 2**20
 class DataFileError(Exception):
     """A data file is missing or malformed; the message is one sentence with the fix."""
 
-    def __init__(self, message: str, path: Path | None = None, name: str | None = None):
+    def __init__(self, message: str, path: Path | None = None, name: str | None = None,
+                 absent: bool = False):
         super().__init__(message)
         self.message = message
         self.path = path
         self.name = name
+        self.absent = absent
+        """True only when the file does not exist (nothing at its path, not even a dangling
+        symlink): the one case the audit reports as `no data`. A file that exists and is refused
+        for anything else is an error."""
 
     def __str__(self) -> str:
         return self.message
@@ -66,6 +71,11 @@ def display_path(path: Path) -> str:
         return (p.parent.resolve() / p.name).relative_to(paths.ROOT.resolve()).as_posix()
     except (ValueError, OSError, RuntimeError):
         return str(path)
+
+
+def fix(name: str) -> str:
+    """How to repair data file `name`: the command that regenerates it, or where it comes from."""
+    return _fix(name)
 
 
 def _fix(name: str) -> str:
@@ -181,8 +191,10 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
 
     Every number must be finite and no key repeated. Experiment files must carry
     `experiment == name`, a `provenance` block and a non-empty list `rows`, conform to
-    `schemas.SCHEMAS[name]`, have consistent seeds (`schemas.consistency_problem`) and the
-    profile the folder is used as (`profile`, default `expected_profile(data_dir)`).
+    `schemas.SCHEMAS[name]` (types and the range each quantity's definition allows), have
+    consistent seeds (`schemas.consistency_problem`), values within the bounds that depend on
+    the file's own records and fields that agree with each other (`schemas.bounds_problem`), and
+    the profile the folder is used as (`profile`, default `expected_profile(data_dir)`).
     Reference files are checked against their schema when they have one. `required` adds keys
     ("config.steps", "rows[].x") the caller needs beyond the schema.
     """
@@ -190,12 +202,12 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
     shown = display_path(path)
     fix = _fix(name)
 
-    def fail(problem: str) -> NoReturn:
-        raise DataFileError(f"{shown} {problem}; {fix}.", path=path, name=name)
+    def fail(problem: str, absent: bool = False) -> NoReturn:
+        raise DataFileError(f"{shown} {problem}; {fix}.", path=path, name=name, absent=absent)
 
     problem = _file_problem(path)
     if problem:
-        fail(problem)
+        fail(problem, absent=problem == "is missing")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
@@ -233,6 +245,7 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
         if not _lookup(obj, key):
             fail(f"lacks the required key `{key}`")
     problem = (schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
+               or schemas.bounds_problem(name, obj)
                or schemas.profile_problem(obj, expected_profile(data_dir) if profile is None else profile))
     if problem:
         fail(problem)

@@ -33,7 +33,7 @@ from . import density as dm
 from . import provenance
 from . import train as T
 from .env import A0, ACTIONS
-from .model import _chain, filter_state
+from .model import _chain, filter_state, measurement_generators
 
 log = logging.getLogger(__name__)
 
@@ -193,7 +193,8 @@ class UWMStack(_Stack):
         H = H01[:, :, :1] + a * H01[:, :, 1:]  # (S, 3, 5, d, d): H0 + a·H1
         U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * cfg.dt).reshape(S, 3, len(ACTIONS), d, d)
         A = torch.cat([P["encoder.A.theta"], P["target_encoder.A.theta"]], 1)  # (S, 2·bins, 64)
-        K = dm.expm_hermitian(dm.hermitian_from_vector(A, cfg.d_sys), shift=True)
+        K = dm.expm_hermitian(measurement_generators(dm.hermitian_from_vector(A, cfg.d_sys), cfg),
+                              shift=True)
         bins = P["encoder.A.theta"].shape[1]
         # K(o) ⊗ I_env for each bin, and the identity for the mask token (`lift_measurements`)
         eye = torch.eye(cfg.d_sys, dtype=K.dtype).expand(S, 1, cfg.d_sys, cfg.d_sys)

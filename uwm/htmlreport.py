@@ -29,9 +29,13 @@ log = logging.getLogger(__name__)
 
 TEMPLATES = Path(__file__).with_name("templates")
 MATHJAX_DIR = "mathjax"
-# The configs jupyter-server-mathjax ships (the classic notebook's trimmed MathJax 2: HTML-CSS
-# and SVG output, no CommonHTML), so not nbconvert's default TeX-AMS_CHTML-full.
-MATHJAX_QUERY = "?config=TeX-AMS-MML_HTMLorMML-full,Safe"
+# jupyter-server-mathjax ships the classic notebook's trimmed MathJax 2: the HTML-CSS output inside
+# the combined config below (no CommonHTML, so not nbconvert's default TeX-AMS_CHTML-full, and no
+# SVG jax) and a single web font, STIX-Web. Its defaults ask for the TeX fonts it lacks, so
+# `local/uwm` (templates/mathjax_local.js.j2, written into the copy) points it at STIX-Web.
+MATHJAX_FONT = "STIX-Web"
+MATHJAX_LOCAL_CONFIG = "config/local/uwm.js"
+MATHJAX_QUERY = "?config=TeX-AMS-MML_HTMLorMML-full,Safe,local/uwm"
 _FIGURE_EXT = (".png", ".pdf", ".svg")
 _WRITES = re.compile(r"""(?:save_figure\(\s*\w+\s*,|write_table\()\s*["']([\w.-]+)["']""")
 _HEADING = re.compile(r"^#{1,3}\s+(.+?)\s*$", re.M)
@@ -102,16 +106,25 @@ def written_files(nb: dict) -> dict[str, str]:
 
 
 def copy_mathjax(report_dir: Path) -> str:
-    """Copy MathJax (from the jupyter-server-mathjax package) into the report; its URL."""
+    """Copy MathJax (from the jupyter-server-mathjax package) into the report, set up for the one
+    font it ships (`local/uwm`); its URL."""
     try:
         import jupyter_server_mathjax
     except ImportError:
         raise ReportError("MathJax is not installed (package jupyter-server-mathjax); "
                           "run `make setup` to install requirements.lock")
     src = Path(jupyter_server_mathjax.__file__).with_name("static")
+    font = [src / "jax/output/HTML-CSS/fonts" / MATHJAX_FONT / "fontdata.js", src / "fonts/HTML-CSS" / MATHJAX_FONT]
+    if not all(f.exists() for f in font):
+        raise ReportError(f"the MathJax of jupyter-server-mathjax ({src}) lacks its {MATHJAX_FONT} font, the only "
+                          "one the report is set up for; reinstall requirements.lock with `make setup`")
     dst = Path(report_dir) / MATHJAX_DIR
     if not (dst / "MathJax.js").exists():
         shutil.copytree(src, dst, dirs_exist_ok=True)
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=False,
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    (dst / MATHJAX_LOCAL_CONFIG).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(dst / MATHJAX_LOCAL_CONFIG, env.get_template("mathjax_local.js.j2").render(web_font=MATHJAX_FONT))
     return f"{MATHJAX_DIR}/MathJax.js{MATHJAX_QUERY}"
 
 

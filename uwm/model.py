@@ -42,6 +42,13 @@ class UWMConfig:
     """Δt in U = exp(−iHΔt); only H·Δt matters, so Δt = 1 (choose)"""
     k_init_scale: float = 0.5
     """std of the entries of A_o, K(o) = exp(A_o) (choose; protocol §8: 0.5 keeps the filter alive)"""
+    k_form: str = "exp"
+    """how K(o) is parametrised (choose; the regime search of protocol §11 maps it). exp: K(o) =
+    exp(A_o), a measurement of any strength | weak: K(o) = exp(κ·A_o/√(1 + ‖A_o‖_F²)) with
+    κ = `k_strength`, a weak measurement whose log-spectrum spans less than 2κ, so a single
+    observation can purify the state only boundedly"""
+    k_strength: float = 1.0
+    """κ of the weak form (unused by exp)"""
     h0_init_scale: float = 0.01
     """std of the entries of H0 and of the encoder's generators (choose). Near-identity
     unitaries at initialisation: at 0.1 a random 16×16 generator turns the state by most of a
@@ -76,6 +83,17 @@ class UWMConfig:
     branch uses an EMA copy of g_φ, BYOL-style (choose)"""
     dtype: str = "complex64"
     """complex dtype of the density matrices"""
+
+
+def measurement_generators(A: torch.Tensor, cfg: UWMConfig) -> torch.Tensor:
+    """log K(o) from the learned Hermitian A_o (…, 8, 8), per `UWMConfig.k_form`. The weak form
+    divides by √(1 + ‖A_o‖²), which keeps the generator's norm below κ whatever A_o is."""
+    if cfg.k_form == "exp":
+        return A
+    if cfg.k_form == "weak":
+        norm = torch.linalg.matrix_norm(A)[..., None, None].to(A.real.dtype)
+        return (cfg.k_strength / torch.sqrt(1 + norm.square())) * A
+    raise ValueError(f"unknown k_form {cfg.k_form!r}; choose exp or weak")
 
 
 def _trace(rho: torch.Tensor) -> torch.Tensor:
@@ -209,7 +227,8 @@ class UWMEncoder(nn.Module):
 
         K(o) = exp(A_o − λ_max(A_o)): the filter is invariant to the scale of K, so the shift
         (detached) changes nothing but bounds every product by 1."""
-        return self.lift_measurements(dm.expm_hermitian(self.A(), shift=True))
+        return self.lift_measurements(dm.expm_hermitian(measurement_generators(self.A(), self.cfg),
+                                                        shift=True))
 
     def lift_measurements(self, K: torch.Tensor) -> torch.Tensor:
         """(bins, 8, 8) K(o) → (vocab, 16, 16) K(o) ⊗ I_env, with the mask token's identity."""
@@ -308,7 +327,7 @@ class UWMJEPA(nn.Module):
         H = H01[:, :1] + a * H01[:, 1:]  # (3, 5, d, d): H0 + a·H1
         U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * self.cfg.dt).split(len(ACTIONS))
         A = dm.hermitian_from_vector(torch.cat([enc.A.theta, tgt.A.theta], 0), enc.A.d)
-        K = dm.expm_hermitian(A, shift=True).chunk(2)  # 2 × (bins, 8, 8)
+        K = dm.expm_hermitian(measurement_generators(A, self.cfg), shift=True).chunk(2)  # 2 × (bins, 8, 8)
         return {"encoder": (enc.lift_measurements(K[0]), U[0]), "predictor": U[1],
                 "target": (tgt.lift_measurements(K[1].detach()), U[2].detach())}
 

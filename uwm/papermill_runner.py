@@ -5,7 +5,8 @@ kernel talks over IPC sockets in a private temporary folder (no "Kernel is runni
 without encryption" line, and no port race between parallel kernels), cell output stays in
 the executed notebook instead of the make log, and each notebook gets one line with its wall
 time. A failed notebook gets one sentence naming the cell and the error, and exit status 1;
-papermill still writes the executed copy, with the error in it.
+papermill still writes the executed copy, with the error in it (the copy is written once, at the
+end or at the failing cell: a kernel that dies or a cell that times out leaves none).
 """
 from __future__ import annotations
 
@@ -34,8 +35,15 @@ def _value(text: str):
     return text
 
 
-def run(input_path, output_path, parameters: dict, kernel: str = "python3", cwd=None) -> float:
-    """Execute `input_path` into `output_path`; the wall time in seconds."""
+def run(input_path, output_path, parameters: dict, kernel: str = "python3", cwd=None,
+        execution_timeout: float | None = None) -> float:
+    """Execute `input_path` into `output_path`; the wall time in seconds. `execution_timeout`:
+    seconds a cell may run (None: no limit).
+
+    The executed copy is written once, when the notebook has run or a cell has failed (the
+    copy then shows the error), not before and after every cell as papermill does by default:
+    each of those writes serialises and validates the whole notebook, every figure so far
+    included (about half a second of the parent's time per notebook)."""
     import papermill as pm
     from traitlets.config import Config
 
@@ -44,7 +52,8 @@ def run(input_path, output_path, parameters: dict, kernel: str = "python3", cwd=
         # IPC wants an absolute socket path prefix.
         config = Config({"KernelManager": {"transport": "ipc", "ip": str(Path(tmp).resolve() / "kernel")}})
         pm.execute_notebook(str(input_path), str(output_path), parameters=parameters, kernel_name=kernel,
-                            cwd=cwd, log_output=False, progress_bar=False, config=config)
+                            cwd=cwd, log_output=False, progress_bar=False, config=config,
+                            execution_timeout=execution_timeout, request_save_on_cell_execute=False)
     return time.perf_counter() - t0
 
 

@@ -5,13 +5,16 @@ function takes the loaded data dict of one experiment (``experiments.load``) and
 ``matplotlib.figure.Figure`` built without pyplot: no global state, nothing shown, nothing
 saved (notebooks save through ``uwm.style.save_figure``). Each ``table_*`` function returns
 ``(header, rows)`` of strings for ``uwm.style.write_table``. This module holds what they share:
-display names and colours, the paper's reference markers, the error bars and bands, the
-clipped linear and the log axes, the best cells of the paper's tables.
+display names, the drawing of a model (`uwm.style`'s table: colour, marker, fill), the seeds
+and their summary, the paper's values, the one legend per figure, the axes of unbounded
+quantities (`style.UNBOUNDED_RULE`), the best cells of the paper's tables.
 
 Rows in the data files are per seed (and per model / variant / condition); every mean ± std
 is computed from them (sample std, ddof = 1), never read from a pre-averaged field. Table
 cells give the 95 % bootstrap interval of the mean over seeds in brackets (`uwm.stats.interval`),
-and the error bars of every plot are that interval; plots also show every seed's point. The
+and the error bars of a plot are that interval (`style.MEAN_LABEL`), except on the unbounded
+ΔR² and blind-rollout R², where they are the interquartile range around the median
+(`style.MEDIAN_LABEL`); plots also show every seed's point. The
 tables that match one of the paper's give each value column twice: on the paper's seeds and on
 all seeds of the data.
 A metric absent from every row shows as "—" in a table and is skipped in a plot; one
@@ -23,6 +26,7 @@ from __future__ import annotations
 import functools
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -185,9 +189,7 @@ def label(key) -> str:
 PREDICTOR_LABELS = {"uwm": "UWM-JEPA", "uwm_orbit": "UWM-JEPA, orbit target", "lstm_matched": "MLP (LSTM-JEPA)",
                     "lie": "Lie-algebra", "transformer": "Transformer", "ssm": "diagonal SSM", "ode": "neural ODE"}
 """The models of notebooks 08 and 09 by predictor (every vector one is the matched LSTM-JEPA encoder)."""
-PREDICTOR_COLORS = {"uwm": style.COLORS["uwm"], "uwm_orbit": style.COLORS["mlp"], "lstm_matched": style.COLORS["lstm"],
-                    "lie": style.COLORS["gru"], "transformer": style.COLORS["ortho"],
-                    "ssm": style.COLORS["lstm_residual"], "ode": style.COLORS["supervised"]}
+PREDICTOR_COLORS = {k: style.model_style(k)["color"] for k in PREDICTOR_LABELS}
 
 
 def predictor_label(key) -> str:
@@ -207,18 +209,11 @@ def cond_label(key) -> str:
 
 
 def color(key) -> str:
-    """The model colour of `key` (uwm_cf → uwm, lstm_cf_h63 → lstm, …)."""
-    key = str(key)
-    if key in style.COLORS:
-        return style.COLORS[key]
-    for base in ("lstm_residual", "uwm", "lstm", "gru", "ortho", "mlp", "supervised"):
-        if key.startswith(base):
-            return style.COLORS[base]
-    return style.COLORS["baseline"]
+    """The model colour of `key` (uwm_cf → uwm, lstm_cf_h63 → lstm, …; grey for no model)."""
+    return style.model_style(key)["color"]
 
 
-def _is_teacher(key) -> bool:
-    return "teacher" in str(key)
+_is_teacher = style.is_teacher
 
 
 def _fmt_lr(lr) -> str:
@@ -234,10 +229,20 @@ def _fmt_p(p) -> str:
 
 def paper_numbers(ref_dir=None) -> dict:
     """{id: (value or mean, std or None)} of the paper's numbers, read from the committed
-    `data/paper_reported.json` (never typed here); figures draw them as faint references."""
-    from . import datafile, paths
+    `data/paper_reported.json` (never typed here); figures draw them as grey diamonds."""
+    from . import paths
 
-    rows = datafile.load("paper_reported", paths.DATA if ref_dir is None else ref_dir).get("rows") or []
+    path = (paths.DATA if ref_dir is None else Path(ref_dir)) / "paper_reported.json"
+    stamp = path.stat().st_mtime_ns if path.exists() else None
+    return dict(_paper_numbers(str(path.parent), stamp))
+
+
+@functools.lru_cache(maxsize=8)
+def _paper_numbers(ref_dir: str, _stamp) -> dict:
+    """The file read once per version (its modification time): every figure asks for it."""
+    from . import datafile
+
+    rows = datafile.load("paper_reported", ref_dir).get("rows") or []
     out = {}
     for r in rows:
         v = r.get("mean", r.get("value")) if isinstance(r, dict) else None
@@ -247,8 +252,10 @@ def paper_numbers(ref_dir=None) -> dict:
     return out
 
 
-PAPER_STYLE = dict(marker="D", s=14, facecolors="none", edgecolors="#555555", linewidths=0.7, alpha=0.6, zorder=5)
-"""The paper's value: a faint open grey diamond, the same in every figure."""
+def committed_paper(paper):
+    """`paper` as given, or the committed paper numbers when it is None (`paper_numbers`): every
+    figure draws the paper's values unless told otherwise (an empty dict draws none)."""
+    return paper_numbers() if paper is None else paper
 
 
 TABLE_BEST = {
@@ -300,82 +307,270 @@ def _offsets(n: int, width: float) -> np.ndarray:
     return (np.arange(n) - (n - 1) / 2) * (width / max(n, 1))
 
 
-def _errorbar_points(ax, x, values, col, width=0.5, bar=False, marker="o", hatch=None,
-                     label=None, mean_size=4.5, lines_to=None):
-    """Per-seed points (small, spread over `width`) and the mean with its 95 % bootstrap interval at x.
+def summary(values, how: str = "mean") -> tuple[float, float, float]:
+    """(centre, low, high) of the seeds: the mean and its 95 % bootstrap interval (`uwm.stats`),
+    or the median and the interquartile range (how="median", the unbounded quantities)."""
+    v = _finite(values)
+    if v.size == 0:
+        return math.nan, math.nan, math.nan
+    if how == "median":
+        q1, med, q3 = np.percentile(v, [25, 50, 75])
+        return float(med), float(q1), float(q3)
+    m = mean_std(v)[0]
+    iv = ustats.interval(v)
+    if iv["low"] is None:
+        return m, m, m
+    return m, min(iv["low"], m), max(iv["high"], m)
 
-    bar: draw a light bar to the mean as well. Returns the mean (nan when no data)."""
+
+def _seed_kw(key, size=7.0):
+    st = style.model_style(key)
+    return dict(s=size, marker=st["marker"], facecolors=st["face"], edgecolors=st["color"],
+                linewidths=0.5 if not st["filled"] else 0.0, alpha=0.55, zorder=3)
+
+
+def _summary_kw(key, size=4.5):
+    st = style.model_style(key)
+    return dict(fmt=st["marker"], ms=size, color=st["color"], mfc=st["face"], mec=st["color"],
+                mew=0.8, capsize=1.5, elinewidth=0.8, capthick=0.8, zorder=4)
+
+
+def points(ax, x, values, key, width=0.5, how="mean", size=4.5, seeds=True, horizontal=False):
+    """Model `key` at x: every seed (small, spread over `width`) and the summary with its bar
+    (`summary`): its colour, marker and fill from the style table, every artist tagged as the
+    model's. horizontal: values along x at position y = x. Returns the centre (nan: no data)."""
     v = _finite(values)
     if v.size == 0:
         return math.nan
-    m, s = mean_std(v)
-    if bar:
-        ax.bar(x, m, width=width, color=col, alpha=0.25 if hatch is None else 0.12,
-               edgecolor=col, hatch=hatch, linewidth=0.6, label=label, zorder=1)
-        label = None
-    jit = _offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
-    ax.scatter(x + jit, v, s=6, color=col, alpha=0.75, linewidths=0, zorder=3)
-    face = "white" if hatch else col
-    lo, hi = _ci_err(v, m)
-    ax.errorbar([x], [m], yerr=[[lo], [hi]], fmt=marker, ms=mean_size, color=col,
-                mfc=face, mec=col, capsize=2, elinewidth=0.8, capthick=0.8, label=label, zorder=4)
-    return m
+    c, lo, hi = summary(v, how)
+    if seeds:
+        jit = _offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
+        xy = (v, x + jit) if horizontal else (x + jit, v)
+        style.tag(ax.scatter(*xy, **_seed_kw(key)), key)
+    err = [[c - lo], [hi - c]]
+    kw = dict(xerr=err) if horizontal else dict(yerr=err)
+    style.tag(ax.errorbar(*(([c], [x]) if horizontal else ([x], [c])), **kw, **_summary_kw(key, size)), key)
+    return c
 
 
-def _line_band(ax, ks, per_seed, col, label=None, ls="-", marker="o", offset=0.0, points=True):
-    """Mean and 95 % bootstrap interval over seeds along k (per_seed: list of per-seed lists aligned with ks).
-    points=False: a plain reference line of the means (no error bars, no seeds)."""
+def series(ax, ks, per_seed, key, how="mean", ls="-", offset=0.0, seeds=True, summary_bars=True, lw=1.0):
+    """Model `key` along k: its summary per k joined by a line (style `ls`), with bars, and every
+    seed (per_seed: one list per seed aligned with ks). Returns the (seeds × ks) array."""
     arr = np.asarray([[_num(v) for v in row] for row in per_seed], float).reshape(-1, len(ks))
     if arr.size == 0:
         return arr
     x = np.asarray(ks, float) + offset
-    means = np.array([mean_std(arr[:, j])[0] for j in range(len(ks))])
-    err = np.array([_ci_err(_finite(arr[:, j]), means[j]) for j in range(len(ks))]).reshape(-1, 2).T
-    if not points:
-        ax.plot(x, means, color=col, ls=ls, marker=marker, ms=2.5, lw=0.8, alpha=0.8, label=label, zorder=2)
+    stats = np.array([summary(arr[:, j], how) for j in range(len(ks))]).reshape(-1, 3)
+    kw = _summary_kw(key, 3.5)
+    if not summary_bars:
+        st = style.model_style(key)
+        style.tag(ax.plot(x, stats[:, 0], color=st["color"], ls=ls, lw=0.8, marker=st["marker"], ms=2.5,
+                          mfc=st["face"], mec=st["color"], zorder=2), key)
         return arr
-    ax.errorbar(x, means, yerr=err, color=col, ls=ls, marker=marker, ms=3, capsize=2,
-                elinewidth=0.7, label=label, zorder=3)
-    for row in arr:
-        ax.scatter(x, row, s=4, color=col, alpha=0.45, linewidths=0, zorder=2)
+    style.tag(ax.errorbar(x, stats[:, 0], yerr=[stats[:, 0] - stats[:, 1], stats[:, 2] - stats[:, 0]],
+                          ls=ls, lw=lw, **kw), key)
+    if seeds:
+        for row in arr:
+            style.tag(ax.scatter(x, row, **_seed_kw(key, 5.0)), key)
     return arr
 
 
-def _clip_linear(ax, values, limit=3.0, hi_min=None) -> int:
-    """Keep a linear y axis readable when some |values| exceed `limit` (a blind R² far below
-    zero would flatten every other curve): the axis spans the values within ±limit, and the
-    points beyond it are marked ▲/▼ on the edge, with their count and the extreme value per
-    x position. Call after drawing. Returns the number of clipped points."""
-    v = _finite(np.ravel(values))
-    if not v.size or np.abs(v).max() <= limit:
-        return 0
-    inside = v[np.abs(v) <= limit]
-    lo = min(0.0, inside.min()) if inside.size else -limit
-    hi = max(hi_min if hi_min is not None else 0.0, inside.max()) if inside.size else limit
-    pad = 0.12 * (hi - lo or 1.0)
-    lo, hi = lo - pad, hi + pad
-    ax.set_ylim(lo, hi)
-    out: dict = {}
-    for coll in ax.collections:
-        offs = np.asarray(coll.get_offsets(), float).reshape(-1, 2)
-        col = coll.get_facecolor()
-        for x, y in offs:
-            if np.isfinite(y) and not lo <= y <= hi:
-                key = (round(float(x)), y > hi)
-                out.setdefault(key, {"x": [], "y": [], "color": col[0] if len(col) else "black"})
-                out[key]["x"].append(x)
-                out[key]["y"].append(y)
-    n = 0
-    for (xk, up), g in sorted(out.items()):
-        edge = hi if up else lo
-        ax.scatter(g["x"], [edge] * len(g["x"]), marker="^" if up else "v", s=10, color="black",
-                   clip_on=False, zorder=6, linewidths=0)
-        extreme = max(g["y"]) if up else min(g["y"])
-        ax.annotate(f"{len(g['y'])}× to {numbers.fmt(extreme)}", (xk, edge), xytext=(2.5, -4 if up else 4),
-                    textcoords="offset points", ha="left", va="top" if up else "bottom", rotation=90,
-                    fontsize=4.5, color="#444444", annotation_clip=False)
-        n += len(g["y"])
-    return n
+def paper_point(ax, x, ref, horizontal=False, offset=0.0):
+    """The paper's value `ref` = (mean, sd or None) at x (+ offset): the grey diamond with its
+    sd as a bar, the same in every figure (`style.PAPER`). Nothing when ref is None."""
+    if not ref:
+        return False
+    m, sd = ref
+    err = None if not sd else [[sd], [sd]]
+    pos = x + offset
+    if horizontal:
+        ax.errorbar([m], [pos], xerr=err, **style.PAPER)
+    else:
+        ax.errorbar([pos], [m], yerr=err, **style.PAPER)
+    return True
+
+
+# --------------------------------------------------------------------------- the legend
+
+def model_handle(key, size=4.5):
+    from matplotlib.lines import Line2D
+
+    st = style.model_style(key)
+    return Line2D([], [], ls="none", marker=st["marker"], ms=size, color=st["color"], mfc=st["face"],
+                  mec=st["color"], mew=0.8, gid=style.gid(key))
+
+
+def line_handle(key, ls="-", marker=True):
+    """A model's line (style `ls`): a curve of model `key` (with its marker, unless marker=False)."""
+    from matplotlib.lines import Line2D
+
+    st = style.model_style(key)
+    return Line2D([], [], color=st["color"], ls=ls, lw=1.0, marker=st["marker"] if marker else "None", ms=3,
+                  mfc=st["face"], mec=st["color"], gid=style.gid(key))
+
+
+def reference_handle(kind):
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], **style.REFERENCE[kind])
+
+
+def condition_handle(ls, color=None):
+    """A condition of a model told apart by line style (drawn grey in the legend)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color=color or style.GREYS["dark"], ls=ls, lw=1.0)
+
+
+def band_handle():
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=style.BAND["color"], edgecolor="none")
+
+
+def paper_handle():
+    from matplotlib.lines import Line2D
+
+    kw = {k: v for k, v in style.PAPER.items() if k in ("marker", "ms", "mfc", "mec", "mew", "color")}
+    bar = Line2D([], [], ls="none", marker="|", ms=8, mew=0.8, color=style.GREYS["mid"])
+    return (bar, Line2D([], [], ls="none", **kw))
+
+
+def summary_handle(how="mean"):
+    """Our error bar, grey: the mean with its 95 % BCa interval, or the median with its IQR."""
+    from matplotlib.lines import Line2D
+
+    g = style.GREYS["dark"]
+    return (Line2D([], [], ls="none", marker="|", ms=8, mew=0.8, color=g),
+            Line2D([], [], ls="none", marker="o", ms=4, color=g))
+
+
+def seed_handle():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="o", ms=2.5, color=style.GREYS["mid"], alpha=0.7)
+
+
+def summary_entries(*hows) -> list:
+    """Legend entries saying what the seeds and the error bars are."""
+    out = [(seed_handle(), style.SEED_LABEL)]
+    for how in hows:
+        out.append((summary_handle(how), style.MEAN_LABEL if how == "mean" else style.MEDIAN_LABEL))
+    return out
+
+
+def in_style_order(keys) -> list:
+    """Model keys in the style table's order (the legend order of every figure), filled before open."""
+    rank = {m: i for i, m in enumerate(style.MODEL_ORDER)}
+    return sorted(dict.fromkeys(keys), key=lambda k: (rank.get(style.model_base(k), len(rank)), style.is_teacher(k)))
+
+
+def model_entries(keys, name=None) -> list:
+    """(handle, label) of each model key, in the style table's order (filled before open);
+    name: key -> label (`label` by default), or a dict."""
+    name = name or label
+    get = name.get if isinstance(name, dict) else name
+    return [(model_handle(k), get(k)) for k in in_style_order(keys)]
+
+
+def figure_legend(fig, entries, ncols=None):
+    """The figure's one legend, always in the same place: under the panels, centred. `entries`:
+    (handle, label) pairs, models first (`model_entries`), then references and error bars."""
+    from matplotlib.legend_handler import HandlerTuple
+
+    seen, handles, labels = set(), [], []
+    for h, lab in entries:
+        if lab not in seen:
+            seen.add(lab)
+            handles.append(h)
+            labels.append(lab)
+    if not handles:
+        return None
+    return fig.legend(handles, labels, loc="outside lower center", ncols=ncols or min(len(handles), 4),
+                      handler_map={tuple: HandlerTuple(ndivide=1, pad=0)}, borderaxespad=0.2,
+                      handletextpad=0.5)
+
+
+# --------------------------------------------------------------------------- axes
+
+def symlog_axis(ax, values, which="y", include=(0.0,)):
+    """The axis of an unbounded quantity (`style.UNBOUNDED_RULE`): symmetric log, linear within
+    ±1, spanning every value (nothing clipped); ticks at plain numbers within ±1, at decades
+    (10², 10⁴, … when there are many) beyond."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
+
+    v = np.concatenate([_finite(np.ravel(values)), np.asarray(include, float)])
+    lo, hi = float(v.min()), float(v.max())
+    # the linear part (±1, where the paper's values and most seeds lie) keeps about a third of the
+    # axis however many decades the outliers add
+    decades = sum(math.log10(abs(x)) for x in (lo, hi) if abs(x) > 1)
+    lin = max(1.0, decades / 2) / (1 - 0.1)  # matplotlib's linscale, in display decades
+    getattr(ax, f"set_{which}scale")("symlog", linthresh=1.0, linscale=lin * 0.9)
+
+    def t(x):  # the symlog transform, in display decades
+        return np.sign(x) * (np.log10(np.maximum(np.abs(x), 1.0)) + lin * np.minimum(np.abs(x), 1.0))
+
+    def inv(y):
+        return float(np.sign(y) * (abs(y) / lin if abs(y) <= lin else 10 ** (abs(y) - lin)))
+
+    tlo, thi = float(t(lo)), float(t(hi))
+    pad = 0.06 * max(thi - tlo, 0.2)
+    lims = inv(tlo - pad), inv(thi + pad)
+    getattr(ax, f"set_{which}lim")(*lims)
+    beyond = lims[0] < -1 or lims[1] > 1
+    if beyond:
+        ticks = [x for x in (-1.0, -0.5, 0.0, 0.5, 1.0) if lims[0] <= x <= lims[1]]
+        decades = 0
+        for sign, edge in ((1, lims[1]), (-1, lims[0])):
+            top = int(math.floor(math.log10(abs(edge)))) if abs(edge) >= 10 else 0
+            decades += top
+            step = max(1, math.ceil(top / 4))
+            ticks += [sign * 10.0 ** e for e in range(step, top + 1, step)]
+        if lin < 2:  # a thin linear part: ±0.5 would crowd 0 and ±1
+            ticks = [x for x in ticks if abs(x) != 0.5]
+    else:
+        ticks = [x for x in MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10]).tick_values(*lims)
+                 if lims[0] <= x <= lims[1]]
+
+    def fmt(x, _pos):
+        if abs(x) <= 1:
+            return "0" if x == 0 else f"{x:g}".replace("-", "−")
+        return decade_label(x)
+
+    axis = getattr(ax, f"{which}axis")
+    axis.set_major_locator(FixedLocator(sorted(set(ticks))))
+    axis.set_major_formatter(FuncFormatter(fmt))
+    axis.set_minor_locator(NullLocator())
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def decade_label(x, _pos=None) -> str:
+    """"10⁶", "−10³", "1": a power of ten as a tick label (superscript digits, no mathtext to parse)."""
+    if x == 0:
+        return "0"
+    e = int(round(math.log10(abs(x))))
+    text = "1" if e == 0 else "10" if e == 1 else "10" + str(e).translate(_SUPERSCRIPT)
+    return ("−" if x < 0 else "") + text
+
+
+def decade_axis(ax, which="y", every=None, lo=None, hi=None, anchor="top"):
+    """A log axis labelled at decades ($10^{n}$, every `every`-th one when the span is wide, about
+    five labels) and no minor ticks (hundreds of them cost a render and say nothing)."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
+
+    getattr(ax, f"set_{which}scale")("log")
+    if lo is not None:
+        getattr(ax, f"set_{which}lim")(lo, hi)
+    a, b = getattr(ax, f"get_{which}lim")()
+    e0, e1 = math.ceil(math.log10(min(a, b)) - 1e-9), math.floor(math.log10(max(a, b)) + 1e-9)
+    step = every or max(1, math.ceil((e1 - e0 + 1) / 5))
+    axis = getattr(ax, f"{which}axis")
+    first = e0 if anchor == "bottom" else e1 - (e1 - e0) // step * step  # the labelled end: a decade
+    axis.set_major_locator(FixedLocator([10.0 ** e for e in range(first, e1 + 1, step)]))
+    axis.set_major_formatter(FuncFormatter(decade_label))
+    axis.set_minor_locator(NullLocator())
 
 
 def _log_axis(ax, which, lo, hi):
@@ -384,11 +579,48 @@ def _log_axis(ax, which, lo, hi):
 
     getattr(ax, f"set_{which}scale")("log")
     getattr(ax, f"set_{which}lim")(lo, hi)
-    ticks = [m * 10 ** e for e in range(-2, 5) for m in (1, 2, 5) if lo <= m * 10 ** e <= hi]
+    ticks = [m * 10 ** e for e in range(-4, 5) for m in (1, 2, 5) if lo <= m * 10 ** e <= hi]
     axis = getattr(ax, f"{which}axis")
     axis.set_major_locator(FixedLocator(ticks))
     axis.set_major_formatter(ScalarFormatter())
     axis.set_minor_formatter(NullFormatter())
+
+
+def log_axis(ax, values, which="y", pad=1.6, marks=(1, 2, 5)):
+    """A log axis spanning `values` (times / divided by `pad`), ticks at plain numbers."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+
+    v = _finite(np.ravel(values))
+    v = v[v > 0]
+    lo, hi = float(v.min()) / pad, float(v.max()) * pad
+    getattr(ax, f"set_{which}scale")("log")
+    getattr(ax, f"set_{which}lim")(lo, hi)
+    ticks = [m * 10.0 ** e for e in range(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 1)
+             for m in marks if lo <= m * 10.0 ** e <= hi]
+    axis = getattr(ax, f"{which}axis")
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_major_formatter(FuncFormatter(lambda x, _p: f"{x:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def grouped_axis(ax, groups, members, width, member_labels=None, rotation=90, group_pad=None):
+    """A categorical x axis of `groups` (tick labels below), each holding `members` at
+    `_offsets(len(members), width)`; member_labels: also name each member under its position
+    (small, rotated), the group names then below them."""
+    offs = _offsets(len(members), width)
+    if not member_labels:
+        _categorical(ax, groups)
+        return offs
+    xs = [i + o for i in range(len(groups)) for o in offs]
+    ax.set_xticks(xs)
+    ax.set_xticklabels([member_labels[j] for _ in groups for j in range(len(members))], rotation=rotation,
+                       fontsize=style.FONT["note"], ha="center" if rotation in (0, 90) else "right")
+    ax.tick_params(axis="x", length=1.5, pad=1.5)
+    pad = group_pad if group_pad is not None else 6 + 3.4 * max(len(m) for m in member_labels)
+    for i, g in enumerate(groups):
+        ax.annotate(g, (i, 0), xycoords=("data", "axes fraction"), xytext=(0, -pad), textcoords="offset points",
+                    ha="center", va="top", fontsize=style.FONT["tick"], annotation_clip=False)
+    return offs
 
 
 def _plain_log_labels(axis):
@@ -412,7 +644,21 @@ def _categorical(ax, labels, rotation=0):
 
 def _horizon_axis(ax, ks):
     ax.set_xticks(list(ks))
-    ax.set_xlabel("rollout horizon k")
+    ax.set_xlabel("rollout horizon $k$")
+
+
+def indicator_label(K="K") -> str:
+    """The one label of the hidden-velocity indicator's accuracy (every figure), K its horizon."""
+    return f"indicator accuracy on $v_{{t+{K}}} > 0$"
+
+
+def _indicator_horizon(data, *sections) -> object:
+    """The indicator horizon K of a data file: `config.SECTION.env.horizon` of the first section that has it."""
+    for sec in sections:
+        k = _get(data, "config", sec, "env", "horizon")
+        if k is not None:
+            return k
+    return "K"
 
 
 def _indicator_acc(r, c):

@@ -36,7 +36,27 @@ SHUFFLED = ("shuffled_batch", "shuffled")
 
 
 class Missing(Exception):
-    """A file, key or model the rule needs is absent: the claim gets `no data`, with this reason."""
+    """Evidence the rule needs was never produced: the rows of a model, protocol, horizon or
+    condition the claim is about, or seeds enough for its test. The claim gets `no data`, with
+    this reason (as it does when an evidence file is absent). Never for what a present file holds
+    wrongly: that is `Invalid`."""
+
+
+class Invalid(ValueError):
+    """A present data file holds something a rule cannot judge: a key the rule needs is absent,
+    a value is of the wrong kind or impossible. The audit stops with one sentence (`AuditError`,
+    exit status 2); it is never `no data`."""
+
+
+class MissingKey(Invalid, Missing):
+    """A key the rule needs is absent from a present file: `Invalid` for the audit. Also a
+    `Missing`, so that a helper reading an optional record (the ladder's recorded checks) can
+    still say "not recorded" when it catches it."""
+
+
+class AuditError(datafile.DataFileError):
+    """The audit cannot judge a claim on files that exist: one sentence naming the files, the
+    claim and what is wrong, with the fix; `python -m uwm audit` prints it and exits with 2."""
 
 
 @dataclass
@@ -109,7 +129,7 @@ class Paper:
 
     def row(self, pid: str) -> dict:
         if pid not in self.rows:
-            raise Missing(f"data/paper_reported.json has no entry `{pid}`")
+            raise MissingKey(f"data/paper_reported.json has no entry `{pid}`")
         return self.rows[pid]
 
     def num(self, pid: str) -> float:
@@ -117,7 +137,7 @@ class Paper:
         r = self.row(pid)
         v = r.get("mean", r.get("value"))
         if not isinstance(v, (int, float)):
-            raise Missing(f"data/paper_reported.json entry `{pid}` has no number")
+            raise Invalid(f"data/paper_reported.json entry `{pid}` has no number")
         return float(v)
 
     def text(self, pid: str) -> str:
@@ -153,7 +173,8 @@ class Validated(dict):
 
 
 class Data:
-    """The loaded evidence files of one claim; lookups raise `Missing` (→ `no data`)."""
+    """The loaded evidence files of one claim; a lookup of an absent key raises `MissingKey`
+    (an error, not `no data`)."""
 
     def __init__(self, files: dict):
         for name, obj in files.items():  # never judge around a NaN, a string or a seed's missing key
@@ -166,20 +187,20 @@ class Data:
 
     def get(self, name: str, path: str | None = None):
         if name not in self.files:
-            raise Missing(f"{name}.json is not among this claim's evidence")
+            raise Invalid(f"{name}.json is not among this claim's evidence")
         node = self.files[name]
         if path is None:
             return node
         for part in path.split("."):
             if not isinstance(node, dict) or part not in node:
-                raise Missing(f"{name}.json has no `{path}`")
+                raise MissingKey(f"{name}.json has no `{path}`")
             node = node[part]
         return node
 
     def rows(self, name: str, key: str = "rows", **match) -> list[dict]:
         rows = self.get(name, key)
         if not isinstance(rows, list):
-            raise Missing(f"{name}.json: `{key}` is not a list")
+            raise Invalid(f"{name}.json: `{key}` is not a list")
         return [r for r in rows if isinstance(r, dict) and all(r.get(k) == v for k, v in match.items())]
 
 
@@ -212,11 +233,11 @@ def _all_or_none(values: list, what: str) -> list:
 
 
 def _per_seed(rows: list[dict], path: str, what: str) -> dict:
-    """{seed: float} of `path` in each row; Missing when no row has it, ValueError when a row
-    lacks it or holds something other than a finite number."""
+    """{seed: float} of `path` in each row; MissingKey when no row has it, ValueError when a row
+    lacks it or holds something other than a finite number (both errors, never `no data`)."""
     vals = [(r.get("seed"), _dig(r, path)) for r in rows]
     if all(v is None for _, v in vals):
-        raise Missing(f"no {what} with `{path}` in the data")
+        raise MissingKey(f"no {what} with `{path}` in the data")
     return {seed: _value(v, f"`{path}` of {what} (seed {seed})") for seed, v in vals}
 
 
@@ -314,7 +335,7 @@ def _n_eval(r: dict, D: Data, name: str) -> int:
         counts = r.get("class_counts")
         n = sum(counts) if isinstance(counts, list) else None
     if not isinstance(n, int) or n <= 0:
-        raise Missing(f"{name}.json gives no evaluation-set size (n_eval) for the indicator")
+        raise MissingKey(f"{name}.json gives no evaluation-set size (n_eval) for the indicator")
     return n
 
 
@@ -324,5 +345,5 @@ def _majority(r: dict, name: str) -> float:
         counts = r.get("class_counts")
         if isinstance(counts, list) and sum(counts):
             return max(counts) / sum(counts)
-        raise Missing(f"{name}.json indicator rows have no majority_accuracy / class_counts")
+        raise MissingKey(f"{name}.json indicator rows have no majority_accuracy / class_counts")
     return float(m)

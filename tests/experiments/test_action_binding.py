@@ -1,6 +1,8 @@
 """Experiment `action_binding`: its plots and prose on synthetic data (`synthetic.py`)."""
 from __future__ import annotations
 
+import pytest
+
 from uwm import plots
 from uwm.experiments.action_binding import plots as action_binding_plots
 from uwm.experiments.action_binding import prose as action_binding_prose
@@ -56,3 +58,39 @@ def test_missing_optional_keys_show_as_dash():
 def test_lstm_one_class_collapse_is_reported():
     text = action_binding_prose.action_indicator(action_binding())
     assert "One-class predictions in 15 of 15" in text  # lstm_cf: 3 seeds × 5 conditions
+
+
+def _commutator_finding(ratio: float):
+    from uwm import rules
+    from uwm.experiments.action_binding import claims  # noqa: F401  (registers the rule)
+
+    data = action_binding()
+    for r in data["rows"]:
+        r["commutator_ratio"] = ratio
+    return rules.REGISTRY["commutator"].rule(rules.Data({"action_binding": data}), rules.Paper.load())
+
+
+def test_the_commutator_claim_compares_in_the_authors_convention():
+    """The paper's value is the authors' comm_relative, ‖[H0,H1]‖/(2‖H0‖‖H1‖) (protocol §4): our
+    ratio is divided by the factor their records imply before the comparison, and both
+    conventions are shown."""
+    from uwm import authors, rules
+
+    n = authors.commutator_scale()
+    f = _commutator_finding(0.6)
+    assert f.numbers == {"mean": pytest.approx(0.6 / n), "mean_without_factor": pytest.approx(0.6), "factor": n}
+    assert f.comparison[0]["values"] == pytest.approx([0.6 / n] * 3) and f.comparison[0]["paper_mean"] == 0.68
+    assert f"‖[H0,H1]‖/({n}‖H0‖‖H1‖) 0.300" in f.ours and "‖[H0,H1]‖/(‖H0‖‖H1‖) 0.600" in f.ours
+    assert f"({n}‖H0‖‖H1‖)" in rules.REGISTRY["commutator"].paper[0][0]  # the label states the factor it uses
+    assert f.verdict == rules.REPRODUCED
+    # 0.3 is within half a decade of the paper's 0.68, 0.15 is not: the convention decides the verdict
+    assert _commutator_finding(0.3).verdict == rules.PARTLY
+
+
+def test_the_battery_prose_shows_both_commutator_conventions():
+    from uwm import authors
+
+    text = action_binding_prose.action_battery(action_binding())
+    n = authors.commutator_scale()
+    assert "‖[H0,H1]‖/(‖H0‖‖H1‖) 0.60 ± 0.00" in text
+    assert f"‖[H0,H1]‖/({n}‖H0‖‖H1‖) 0.30 ± 0.00 in the authors' convention" in text

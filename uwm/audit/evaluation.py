@@ -13,8 +13,8 @@ from scipy import stats
 
 from .. import datafile, experiments
 from .. import stats as ustats
-from ..rules import (_dig, Claim, Data, Finding, Missing, NO_DATA, NOT_REPRODUCED, Paper, PARTLY,
-    REGISTRY, REPRODUCED, SMOKE, Validated)
+from ..rules import (_dig, AuditError, Claim, Data, Finding, Invalid, Missing, NO_DATA, NOT_REPRODUCED, Paper,
+    PARTLY, REGISTRY, REPRODUCED, SMOKE, Validated)
 from . import ladder  # noqa: F401  (registers the rungs)
 
 
@@ -92,38 +92,62 @@ def _clean(x):
 
 
 def _load_evidence(c: Claim, data_dir, cache: dict) -> tuple[dict, list[str], list[str]]:
-    """The claim's evidence files (each loaded once per audit), the load problems, their profiles."""
-    files, problems, profiles = {}, [], []
+    """The claim's evidence files (each loaded once per audit), the sentences of the absent ones
+    (→ `no data`), and their profiles. A file that exists but is refused (unreadable, malformed,
+    an impossible value) raises its `DataFileError`: it is an error, never `no data`."""
+    files, absent, profiles = {}, [], []
     for name in c.evidence:
         if name not in cache:
             try:
                 cache[name] = Validated(datafile.load(name, data_dir))
             except datafile.DataFileError as e:
                 cache[name] = e
-        if isinstance(cache[name], Exception):
-            problems.append(str(cache[name]))
+        got = cache[name]
+        if isinstance(got, datafile.DataFileError):
+            if not got.absent:
+                raise got
+            absent.append(str(got))
         else:
-            files[name] = cache[name]
-            profiles.append(_profile_of(cache[name]))
-    return files, problems, profiles
+            files[name] = got
+            profiles.append(_profile_of(got))
+    return files, absent, profiles
 
 
-def _apply_rule(c: Claim, files: dict, P: Paper) -> Finding:
-    """The claim's rule on loaded evidence files (all of them, or restricted to a seed subset); never raises."""
+def _rule_error(c: Claim, files: dict, data_dir, e: Exception, context: str = "") -> AuditError:
+    """One sentence for a rule stopped by what its present evidence holds, with the fix."""
+    names = list(files) or list(c.evidence)
+    shown = ", ".join(_show_file(n, data_dir) for n in names)
+    why = str(e) if isinstance(e, Invalid) else f"{type(e).__name__}: {e}"
+    why = " ".join(why.split()).rstrip(".")
+    fixes = (datafile.fix(names[0]) if len(names) == 1 else
+             "fix them (" + ", ".join(f"{n}.json: {datafile.fix(n)}" for n in names) + ")")
+    where = f" {context}" if context else ""
+    return AuditError(f"{shown}: the rule of claim `{c.id}` cannot judge {'it' if len(names) == 1 else 'them'}"
+                      f"{where} ({why}); {fixes}.", name=names[0] if names else None)
+
+
+def _apply_rule(c: Claim, files: dict, P: Paper, data_dir="data", context: str = "") -> Finding:
+    """The claim's rule on loaded evidence files (all of them, or restricted to a seed subset or
+    a universe). `no data` only when the rule finds the evidence it needs absent (`Missing`: no
+    rows of a model, protocol or horizon, too few seeds); anything else that stops it (a key it
+    needs is absent, a value is of the wrong kind, any exception) raises `AuditError`."""
     try:
         return c.rule(Data(files), P)
+    except Invalid as e:  # before Missing: a missing key (MissingKey) is both, and an error
+        raise _rule_error(c, files, data_dir, e, context) from e
     except Missing as e:
         return Finding(NO_DATA, "—", str(e))
-    except Exception as e:  # malformed content: a no-data row, never a crash
-        return Finding(NO_DATA, "—", f"could not evaluate the rule ({type(e).__name__}: {e})")
+    except Exception as e:
+        raise _rule_error(c, files, data_dir, e, context) from e
 
 
 def _run_rule(c: Claim, data_dir, P: Paper, cache: dict) -> tuple[Finding, list[str]]:
-    """Load the claim's evidence (once per audit) and apply its rule; never raises."""
-    files, problems, profiles = _load_evidence(c, data_dir, cache)
-    if problems:
-        return Finding(NO_DATA, "—", " ".join(problems)), profiles
-    return _apply_rule(c, files, P), profiles
+    """Load the claim's evidence (once per audit) and apply its rule: `no data` when an evidence
+    file is absent; a refused file or a rule stopped by its content raises."""
+    files, absent, profiles = _load_evidence(c, data_dir, cache)
+    if absent:
+        return Finding(NO_DATA, "—", " ".join(absent)), profiles
+    return _apply_rule(c, files, P, data_dir), profiles
 
 
 def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
@@ -193,7 +217,9 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     """Every claim (ladder rungs first, then the number claims) against the data in `data_dir`.
 
     **Arguments:**
-    - data_dir: folder holding some or all `EXP.json` files (missing ones give `no data` rows).
+    - data_dir: folder holding some or all `EXP.json` files (absent ones give `no data` rows; a
+      file that exists but is refused, or on which a rule stops, raises `DataFileError` /
+      `AuditError`, one sentence: an error is never shown as `no data`).
     - ids: only these claims (and what their rungs need); default every claim.
     - reference_dir: where `paper_reported.json` is read; default the committed `uwm.paths.DATA`.
 
@@ -208,6 +234,8 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     try:
         P = Paper.load(reference_dir)
     except datafile.DataFileError as e:
+        if not e.absent:
+            raise
         return [{"id": i, "claim": REGISTRY[i].claim, "kind": "rung" if REGISTRY[i].is_rung else "number",
                  "paper": {"text": "—", "numbers": {}}, "ours": _empty_ours(), "rule": _rule_text(REGISTRY[i]),
                  "verdict": NO_DATA, "reason": str(e), "profile": "—", "notebook": REGISTRY[i].notebook,
@@ -240,7 +268,9 @@ class Universes:
         self.data_dir, self.P, self.cache, self.seeds = data_dir, P, cache, seeds
         try:
             self.mv = datafile.load("multiverse", data_dir)
-        except datafile.DataFileError:
+        except datafile.DataFileError as e:
+            if not e.absent:
+                raise
             self.mv = None
         self._memo: dict = {}
 
@@ -256,8 +286,8 @@ class Universes:
         return bool(set(c.evidence) & redone)
 
     def _files(self, c: Claim, data: dict | None) -> dict | None:
-        files, problems, _ = _load_evidence(c, self.data_dir, self.cache)
-        if problems:
+        files, absent, _ = _load_evidence(c, self.data_dir, self.cache)
+        if absent:  # an evidence file does not exist: this claim has no data in any universe
             return None
         keep = frozenset(self.mv["seeds"])
         out = {}
@@ -283,7 +313,9 @@ class Universes:
                 self._memo[key] = Finding(v, "", "derived from " + ", ".join(c.supports))
             else:
                 files = self._files(c, data)
-                self._memo[key] = Finding(NO_DATA, "—", "no data") if files is None else _apply_rule(c, files, self.P)
+                label = self.worlds()[i][0]
+                self._memo[key] = (Finding(NO_DATA, "—", "no data") if files is None else
+                                   _apply_rule(c, files, self.P, self.data_dir, f"in the universe {label}"))
         return self._memo[key]
 
     def holds_in(self, cid: str) -> dict | None:
@@ -359,13 +391,15 @@ class SeedSubsets:
             parts = ([self._own_check(c)] if c.rule is not None else []) + [self.verdict(s, keep) for s in c.supports]
             v = NO_DATA if NO_DATA in parts else _combine(parts)
         else:
-            files, problems, _ = _load_evidence(c, self.data_dir, self.cache)
-            if problems:
+            files, absent, _ = _load_evidence(c, self.data_dir, self.cache)
+            if absent:
                 v = NO_DATA
             else:
+                seeds = ""
                 if keep is not None and self._resampled(cid):
                     files = {n: self._file(n, f, keep) for n, f in files.items()}
-                v = _apply_rule(c, files, self.P).verdict
+                    seeds = f"on the seeds {', '.join(map(str, sorted(keep, key=str)))}"
+                v = _apply_rule(c, files, self.P, self.data_dir, seeds).verdict
         self._verdicts[key] = v
         return v
 

@@ -306,7 +306,7 @@ def cost_markdown(data_dir) -> str:
     `bench.json` (`make bench`). Says so when either is missing."""
     data_dir = Path(data_dir)
     out = []
-    runs = _read_optional(data_dir / "runs.json")
+    runs = _read_optional(data_dir, "runs")
     if runs:
         sm, pv = runs["summary"], runs["provenance"]
         walls = sm.get("experiment_wall_time_s", {})
@@ -327,7 +327,7 @@ def cost_markdown(data_dir) -> str:
                    f"evaluation from the cache: {per}.")
     else:
         out.append("- No `runs.json` here: `make data` writes it (runs, cache hits, wall time).")
-    bench = _read_optional(data_dir / "bench.json")
+    bench = _read_optional(data_dir, "bench")
     if bench:
         m, cfg = bench["median"], bench["config"]
         out.append(f"- One training step (`make bench`, batch {cfg['batch']}, context {cfg['context']}, "
@@ -354,17 +354,24 @@ def cost_markdown(data_dir) -> str:
     return "\n".join(out) + "\n"
 
 
-def _read_optional(path: Path) -> dict | None:
+def _read_optional(data_dir: Path, name: str) -> dict | None:
+    """`name.json` of the cost section, validated like every data file (`datafile.load`); None
+    only when it does not exist (the section says so). A file that exists but is refused raises
+    its one-sentence `DataFileError`: a broken file is never reported as a missing one."""
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+        return datafile.load(name, data_dir)
+    except datafile.DataFileError as e:
+        if e.absent:
+            return None
+        raise
 
 
 def main(data_dir="data", as_json=False, strict=False, figures_dir=None) -> int:
     """`python -m uwm audit`: print the table (or JSON), optionally write claims.md/json.
 
-    Returns 1 under `strict` when any claim is `not reproduced`, else 0."""
+    Returns 1 under `strict` when any claim is `not reproduced`, else 0. An evidence file that
+    exists but is refused, or on which a rule stops, raises `DataFileError` / `AuditError` (one
+    sentence) before anything is printed or written; the CLI prints it and exits with 2."""
     cl = claims(data_dir)
     if as_json:
         print(json.dumps(published(cl), indent=1, ensure_ascii=False))

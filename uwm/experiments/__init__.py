@@ -62,7 +62,9 @@ class Profile:
 
 PROFILES = {
     "paper": Profile("paper", 5000, 3000, 1000, 1000, 500, REPORTING_SEEDS, REPORTING_SEEDS),
-    "smoke": Profile("smoke", 30, 30, 120, 100, 50, (42, 123), (42, 123)),
+    # smoke: only proves the code runs end to end; two seeds, the fewest that give every group
+    # of rows a spread and the seed-consistency checks something to compare
+    "smoke": Profile("smoke", 12, 12, 80, 60, 50, (42, 123), (42, 123)),
 }
 
 
@@ -132,6 +134,9 @@ EVAL_THREADS = 1
 `TrainConfig.threads`, also 1."""
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""
+SEARCHES = ("regime",)
+"""Experiments that search (Optuna, batch by batch) inside the default universe: `run_all` runs
+them after the union, and lists their runs from their data files (`all_configs`)."""
 
 
 def required(name: str) -> tuple:
@@ -229,9 +234,9 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     # 2. every other experiment's runs, planned in that universe, trained as one union
     rest = [n for n in REGISTRY if n not in VALIDATION]
     with protocols.data_dir(out_dir):
-        for name in rest:
+        for name in [n for n in rest if n not in SEARCHES]:
             plans[name] = planned_runs(name, profile, seeds)
-    todo = list(dict.fromkeys(c for n in rest for c in plans[n]))
+    todo = list(dict.fromkeys(c for n in rest if n not in SEARCHES for c in plans[n]))
     cached |= {train.run_key(c) for c in todo if train.is_cached(c)}
     t1 = time.perf_counter()
     train.train_many(todo, jobs=jobs, scheduler=scheduler)
@@ -242,6 +247,8 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
         t1 = time.perf_counter()
         run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
         walls[name] = time.perf_counter() - t1
+        if name in SEARCHES:
+            plans[name] = validation_configs(name, profile, out_dir)
     wall = time.perf_counter() - t0
     rows = []
     for c in union:
@@ -301,15 +308,16 @@ def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict
     rows, union = [], {}
     with protocols.data_dir(data_dir):
         for name in names:
-            cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if name in VALIDATION
-                                      else planned_runs(name, prof.name, seeds)))
+            recorded = name in VALIDATION or (name in SEARCHES and (Path(data_dir) / f"{name}.json").exists())
+            cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if recorded
+                                      else planned_runs(name, prof.name, seeds)))  # a search unrun: its first batch
             rows.append({"experiment": name, **summary(cfgs)})
             union.update(dict.fromkeys(cfgs))  # a run two experiments share is trained once
     return {"profile": prof.name, "rows": rows, "total": summary(list(union))}
 
 
 def validation_configs(name: str, profile: str, data_dir) -> list:
-    """Every run validation experiment `name` trained, rebuilt from its data file."""
+    """Every run validation (or search) experiment `name` trained, rebuilt from its data file."""
     data = datafile.load(name, data_dir)
     prof = get_profile(profile)
     module = REGISTRY[name].load_module()

@@ -5,7 +5,7 @@ import math
 
 from ...rules import (_above_rate, _acc, _all_or_none, _claim, _cmp, _dig,
     _indicator_rows, _majority, _ms, _n_eval, _opt, _per_seed, _pm, _seeds_text, _verdict_all_some,
-    Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED)
+    Data, Finding, Missing, MissingKey, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED)
 
 
 # ----------------------------------------------------------------------------- 06 ablations
@@ -85,7 +85,7 @@ def _supervised(D: Data, P: Paper) -> Finding:
         raise Missing("ablations.json has no `supervised` rows with hidden and correct")
     n = _dig(D.get("ablations"), "config.n_eval")
     if not isinstance(n, int):
-        raise Missing("ablations.json has no config.n_eval")
+        raise MissingKey("ablations.json has no config.n_eval")
     tuning = {r.get("seed"): _opt(r.get("majority_accuracy"), "majority_accuracy") for r in D.rows("ablations", "rows")
               if r.get("majority_accuracy") is not None}
     by = {}
@@ -97,7 +97,7 @@ def _supervised(D: Data, P: Paper) -> Finding:
         for r in rs:
             rate = r.get("majority_accuracy", tuning.get(r.get("seed")))
             if not isinstance(rate, (int, float)):
-                raise Missing("ablations.json gives no majority-class rate for the supervised control")
+                raise MissingKey("ablations.json gives no majority-class rate for the supervised control")
             sens = isinstance(r.get("wrong"), (int, float)) and r["correct"] > r["wrong"]
             good &= _above_rate(r["correct"], n, rate) and sens
         ok.append(good)

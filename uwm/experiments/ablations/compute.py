@@ -2,7 +2,7 @@
 (Tables S2–S3 and the supplement's full-state numbers).
 
 - LSTM-JEPA-CF at 5000 steps over (hidden, lr) ∈ {(12, 3e-4), (32, 1e-4), (63, 1e-3),
-  (255, 1e-3)} × 3 seeds: indicator readout on target latents and on blind rollouts under
+  (255, 1e-3)} × the reporting seeds: indicator readout on target latents and on blind rollouts under
   correct / wrong / no-action / shuffled actions (`evaluate.indicator`, as in notebook 05).
 - The supervised control (not a JEPA), hidden 12 / 63 / 255, 3000 steps, batch 64, lr 1e-3:
   accuracy with correct and with wrong actions.

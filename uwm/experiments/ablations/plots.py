@@ -4,12 +4,12 @@ from __future__ import annotations
 import math
 
 from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
 from ... import schemas, style
-from ...plots import (_categorical, _clip_linear, _count_cell, _errorbar_points, _figure,
-    _fmt_lr, _get, _groups, _indicator_acc, _num, _offsets, _order, _panel, _params, _pm, color,
-    cond_label, label, mean_std, paper_vs_all)
+from ...plots import (_count_cell, _figure, _finite, _fmt_lr, _get, _groups, _indicator_acc, _num, _order,
+    _indicator_horizon, _panel, _params, _pm, committed_paper, cond_label, figure_legend, grouped_axis,
+    indicator_label, label, mean_std, model_entries,
+    paper_handle, paper_point, paper_vs_all, points, reference_handle, summary_entries, symlog_axis)
 
 
 # ============================================================================ 06 ablations
@@ -77,58 +77,77 @@ def table_full_state(data: dict):
     return header, rows
 
 
-def fig_s3_ablations(data: dict) -> Figure:
-    """A, LSTM-CF tuning: target-latent and blind accuracies per (h, lr) with the majority line;
-    B, supervised control, correct vs wrong actions; C, full-state probe, target vs blind R²."""
-    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.5, 1, 3, width_ratios=[1.6, 0.9, 1.1])
+SHORT_CONDITIONS = {"target": "target", "correct": "correct", "none": "none", "shuffled_batch": "shuffled",
+                    "shuffled_time": "shuffled (t)", "wrong": "wrong", "reversed": "reversed", "negated": "negated"}
+"""Condition names short enough to stand under each point of a group."""
+PAPER_CONDITIONS = {"shuffled_batch": "shuffled"}
+"""Our condition -> the paper's (lstm_cf_tuning.hH.COND): its "shuffled" is our batch shuffle."""
+
+
+def fig_s3_ablations(data: dict, paper: dict | None = None) -> Figure:
+    """A, LSTM-CF tuning: target-latent and blind accuracies per (h, lr), with the majority line;
+    B, supervised control, correct vs wrong actions; C, full-state probe, target vs blind R² (an
+    unbounded blind R²: median, interquartile range, symlog axis, `style.UNBOUNDED_RULE`). Every
+    seed, and the paper's mean ± sd where it gives one (`paper` defaults to the committed numbers)."""
+    paper = committed_paper(paper)
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.9, 1, 3, width_ratios=[1.9, 0.85, 1.0])
+    drew_paper = False
     cfgs = _tuning_configs(data)
     groups = _groups(data["rows"], ("hidden", "lr"))
     cols = ["target"] + _tuning_conditions(data)
-    markers = "osvD^<>p"  # every model here is an LSTM-CF: conditions differ by marker
-    offs = _offsets(len(cols), 0.8)
-    for k, (cond, off) in enumerate(zip(cols, offs)):
-        for i, cfg in enumerate(cfgs):
-            _errorbar_points(a, i + off, [_indicator_acc(r, cond) for r in groups[cfg]],
-                             "black" if cond == "target" else style.COLORS["lstm"],
-                             width=0.8 / len(cols), marker=markers[k % len(markers)],
-                             label=cond_label(cond) if i == 0 else None, mean_size=3)
+    offs = grouped_axis(a, [tuning_label(*cfg).replace(", ", "\n") for cfg in cfgs], cols, 0.85,
+                        member_labels=[SHORT_CONDITIONS.get(k, cond_label(k)) for k in cols])
+    accs = []
+    for i, (h, lr) in enumerate(cfgs):
+        for k, off in zip(cols, offs):
+            v = [_indicator_acc(r, k) for r in groups[(h, lr)]]
+            accs += list(_finite(v))
+            points(a, i + off, v, "lstm_cf", width=0.12, size=3.5)
+            ref = paper.get(f"lstm_cf_tuning.h{h}.{PAPER_CONDITIONS.get(k, k)}")
+            drew_paper |= paper_point(a, i + off, ref, offset=0.085)
     maj = mean_std([r.get("majority_accuracy") for r in data["rows"]])[0]
+    entries = []
     if not math.isnan(maj):
-        a.axhline(maj, color=style.COLORS["baseline"], ls="--", lw=0.8, label="majority class")
-    _categorical(a, [tuning_label(*cfg).replace(", ", "\n") for cfg in cfgs])
-    a.set_ylabel("indicator accuracy")
-    a.legend(loc="upper left", ncols=3, fontsize=5.5)
-    a.set_ylim(min(0.3, a.get_ylim()[0]), 1.15)
+        a.axhline(maj, **style.REFERENCE["majority"])
+        entries.append((reference_handle("majority"), "majority class"))
+    a.set_ylabel(indicator_label(_indicator_horizon(data, "lstm", "supervised")))
+    a.set_xlim(-0.55, len(cfgs) - 0.45)
     _panel(a, "A", "LSTM-CF tuning")
 
     sup = _groups(data.get("supervised") or [], "hidden")
     hs = _order(sup, tuple(_get(data, "config", "supervised_hidden") or ()))
-    for k, (cond, off) in enumerate(zip(("correct", "wrong"), _offsets(2, 0.6))):
-        for i, h in enumerate(hs):
-            _errorbar_points(b, i + off, [r.get(cond) for r in sup[h]], style.COLORS["supervised"],
-                             width=0.3, bar=True, hatch=None if k == 0 else "///",
-                             label=f"{cond} actions" if i == 0 else None, mean_size=3)
-    _categorical(b, [f"h = {h}" for h in hs])
-    b.set_ylim(0, 1.15)
-    b.set_ylabel("accuracy")
-    b.legend(loc="upper left", ncols=2, fontsize=5.5)
+    offs = grouped_axis(b, [f"h = {h}" for h in hs], ("correct", "wrong"), 0.6, member_labels=("correct", "wrong"))
+    for i, h in enumerate(hs):
+        for cond, off in zip(("correct", "wrong"), offs):
+            points(b, i + off, [r.get(cond) for r in sup[h]], "supervised", width=0.2, size=3.5)
+            drew_paper |= paper_point(b, i + off, paper.get(f"supervised.h{h}.{cond}"), offset=0.13)
+    b.set_ylabel(indicator_label(_indicator_horizon(data, "supervised", "lstm")))
+    b.set_xlim(-0.55, len(hs) - 0.45)
     _panel(b, "B", "supervised control")
 
     fs = _groups(data.get("full_state") or [], "model")
     models = _order(fs)
     keys = ("target_mean_r2", "blind_mean_r2")
-    for k, (key, off) in enumerate(zip(keys, _offsets(2, 0.6))):
-        for i, m in enumerate(models):
-            _errorbar_points(c, i + off, [r.get(key) for r in fs[m]], color(m), width=0.3, bar=True,
-                             hatch=None if k == 0 else "///", mean_size=3)
-    c.axhline(0, color="black", lw=0.5)
-    _categorical(c, [label(m).replace(" h", "\nh") for m in models])
-    clipped = _clip_linear(c, [r.get(key) for rs in fs.values() for r in rs for key in keys], hi_min=1.0)
-    c.set_ylabel("full-state probe mean R²" + (f"\n(▲▼: {clipped} seed values beyond the axis)" if clipped else ""))
-    c.legend([Patch(facecolor="grey", alpha=0.4), Patch(facecolor="white", edgecolor="grey", hatch="///")],
-             ["target latents", "blind rollout"], loc="upper center", bbox_to_anchor=(0.5, -0.25), fontsize=5.5,
-             ncols=2)
+    offs = grouped_axis(c, [label(m).replace(" h", "\nh") for m in models], keys, 0.6,
+                        member_labels=("target", "blind"))
+    drawn = []
+    for i, m in enumerate(models):
+        for key, off in zip(keys, offs):
+            v = [r.get(key) for r in fs[m]]
+            drawn += v
+            points(c, i + off, v, m, width=0.2, how="median", size=3.5)
+            ref = paper.get(f"full_state.{m}.{key}")
+            drew_paper |= paper_point(c, i + off, ref, offset=0.13)
+            drawn += [ref[0]] if ref else []
+    c.axhline(0, **style.REFERENCE["zero"])
+    symlog_axis(c, drawn)
+    c.set_ylabel("full-state probe mean $R^2$")
+    c.set_xlim(-0.55, len(models) - 0.45)
     _panel(c, "C", "full-state probe")
+    entries = (model_entries(["lstm_cf", "supervised", *(m for m in models if style.model_base(m) != "lstm")])
+               + entries
+               + ([(paper_handle(), style.PAPER_LABEL)] if drew_paper else []) + summary_entries("mean", "median"))
+    figure_legend(fig, entries, ncols=5)
     return fig
 
 

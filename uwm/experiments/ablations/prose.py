@@ -5,6 +5,7 @@ import inspect
 
 from ... import plots as P
 from ... import prose as shared
+from ... import style
 from ... import schemas
 from ...prose import _bullets, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
@@ -20,8 +21,13 @@ CAPTIONS = {
                                    "and wrong actions, mean ± std over {seeds}.",
     "table_full_state": "Full-state linear probe of (x, v) at t+K: R² on target and blind latents, per "
                         "component, and the blind velocity-sign accuracy, mean ± std over {seeds}.",
+    "ours_fig_ablations": "The three ablations at a glance. A: LSTM-CF tuning, the target-latent readout and "
+                          "the blind accuracies per action condition (named under each point), dashed: the "
+                          "majority class; B: the supervised control, correct against wrong actions; C: the "
+                          "full-state probe on target latents and after blind rollout. " + style.CAPTION_MEAN
+                          + " " + style.CAPTION_MEDIAN + " " + style.CAPTION_PAPER,
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:

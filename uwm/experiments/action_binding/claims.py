@@ -1,6 +1,7 @@
 """Experiment 05 · action binding: its claims' rules, registered into the audit (`uwm.audit`)."""
 from __future__ import annotations
 
+from ... import authors
 from ...rules import (_above_rate, _acc, _claim, _cmp, _f, _first_key, _indicator_rows,
     _majority, _ms, _n_eval, _per_seed, _pm, _same_order, _seeds_text, _value, _welch_p, ALPHA,
     Data, Finding, Missing, NOT_REPRODUCED, ORDER, Paper, PARTLY, REPRODUCED, SHUFFLED)
@@ -80,20 +81,36 @@ def _teacher_inert(D: Data, P: Paper) -> Finding:
 
 
 @_claim("commutator", "H0 and H1 of the counterfactual-trained predictor do not commute", "05_action_binding",
-        evidence=("action_binding",), paper=(("‖[H0,H1]‖/(‖H0‖‖H1‖)", "commutator"),))
+        evidence=("action_binding",),
+        paper=(("‖[H0,H1]‖/(‖H0‖‖H1‖) as printed; in the authors' records ‖[H0,H1]‖/(2‖H0‖‖H1‖) (protocol §4):",
+                "commutator"),))
 def _commutator(D: Data, P: Paper) -> Finding:
-    """Reproduced when the mean commutator ratio ‖[H0,H1]‖/(‖H0‖‖H1‖) of the counterfactual-trained
-    UWM is of the paper's order of magnitude (within half a decade). Partly when it is below that
-    but above a tenth of the paper's value (clearly non-zero). Not reproduced when it is at most a
-    tenth of the paper's value (H0 and H1 effectively commute)."""
+    """Compared in the authors' convention: the paper's value is the mean of their records'
+    comm_relative, ‖[H0,H1]‖/(2‖H0‖‖H1‖) (the factor inferred from their records,
+    `uwm.authors.commutator_scale`), although it prints ‖[H0,H1]‖/(‖H0‖‖H1‖); our per-seed ratio
+    ‖[H0,H1]‖_F/(‖H0‖_F‖H1‖_F) of the counterfactual-trained UWM is divided by that factor first.
+    Reproduced when its mean is of the paper's order of magnitude (within half a decade). Partly
+    when it is below that but above a tenth of the paper's value (clearly non-zero). Not
+    reproduced when it is at most a tenth of the paper's value (H0 and H1 effectively commute)."""
     rows = D.rows("action_binding", protocol="counterfactual")
-    vals = _per_seed([r for r in rows if r.get("model", "uwm") == "uwm"], "commutator_ratio", "counterfactual UWM rows")
+    ours = _per_seed([r for r in rows if r.get("model", "uwm") == "uwm"], "commutator_ratio", "counterfactual UWM rows")
+    scale = _authors_commutator_scale()
+    vals = {s: v / scale for s, v in ours.items()}  # the authors' convention: what the paper's value is in
     m, paper = _ms(vals.values())[0], P.num("commutator")
     verdict = REPRODUCED if _same_order(m, paper) else PARTLY if m > paper / ORDER else NOT_REPRODUCED
     reason = {REPRODUCED: "of the paper's order", PARTLY: "non-zero but below the paper's order",
               NOT_REPRODUCED: "at most a tenth of the paper's value"}[verdict]
-    return Finding(verdict, f"{_pm(vals.values())} ({_seeds_text(vals)})", reason, {"mean": m}, sorted(vals),
-                   [_cmp(P, "commutator", vals)])
+    text = (f"‖[H0,H1]‖/({scale}‖H0‖‖H1‖) {_pm(vals.values())}, the authors' convention; "
+            f"‖[H0,H1]‖/(‖H0‖‖H1‖) {_pm(ours.values())} ({_seeds_text(vals)})")
+    return Finding(verdict, text, reason, {"mean": m, "mean_without_factor": _ms(ours.values())[0], "factor": scale},
+                   sorted(vals), [_cmp(P, "commutator", vals, f"‖[H0,H1]‖/({scale}‖H0‖‖H1‖), UWM-JEPA-CF "
+                                                          "(the authors' convention)")])
+
+
+def _authors_commutator_scale() -> int:
+    """The factor of the authors' commutator normalisation, inferred from their records. The
+    records ship with the package: one that cannot be read is an error, never "no data"."""
+    return authors.commutator_scale()
 
 
 @_claim("action-controls", "correct actions give the smallest HS distance to the counterfactual target; "

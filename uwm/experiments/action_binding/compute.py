@@ -1,6 +1,6 @@
 """Experiment 05: action binding (Fig. 2, Tables 1–2).
 
-(a) ‖H1‖/‖H0‖ at the end of training, teacher-forced vs counterfactual targets, 3 seeds each,
+(a) ‖H1‖/‖H0‖ at the end of training, teacher-forced vs counterfactual targets, each on the reporting seeds,
     both trained and measured here, with the ratio's curve over training and its
     initialisation; extra teacher-forced protocol variants that could explain the paper's 0.03
     (`TEACHER_VARIANTS`).

@@ -5,14 +5,15 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from ... import schemas, style
 from ...plots import best_cells, paper_numbers  # noqa: F401  (the notebook's shared cells)
-from ...plots import (_categorical, _ci_err, _count_cell, _errorbar_points, _figure, _finite,
-    _get, _groups, _indicator_acc, _is_teacher, _num, _offsets, _order, _panel, _params,
-    _plain_log_labels, _pm, _seeds, color, cond_label, label, mean_std, MISSING, PAPER_STYLE,
-    paper_vs_all)
+from ...plots import (_categorical, _count_cell, _figure, _finite, _get, _groups, _indicator_acc, _num,
+    _offsets, _order, _panel, _params, _pm, _seeds, committed_paper, condition_handle, cond_label, figure_legend,
+    _indicator_horizon, in_style_order, indicator_label, label, line_handle, log_axis, mean_std, MISSING,
+    model_entries, paper_handle, paper_point,
+    paper_vs_all, points, reference_handle, summary_entries)
+from ...rules import SHUFFLED
 
 
 # ============================================================================ 05 action binding
@@ -30,6 +31,10 @@ def _protocol_rank(p) -> tuple:
 
 def protocols(data: dict) -> list:
     """Training protocols in the rows: teacher, its variants, counterfactual, its variants, the rest."""
+    return _protocols(data)
+
+
+def _protocols(data: dict) -> list:  # unguarded: the figures call it on data already checked
     ps = list(dict.fromkeys(r.get("protocol") for r in data["rows"]))
     return sorted(ps, key=_protocol_rank)
 
@@ -52,6 +57,20 @@ def _overrides(data, p) -> dict:
 def protocol_label(data: dict, p, sep="\n") -> str:
     """'teacher-forced' / 'counterfactual', plus what a variant changes (from the config's
     variant overrides, else H1 init and weight decay from the rows) and its seed count."""
+    return _protocol_label(data, p, sep)
+
+
+def _short_protocol_label(data: dict, p) -> str:
+    """Fig. 2A's row label: the family for its main protocol, "+ what changes" for a variant (the
+    rows of a family follow its main protocol), the seed count on a line of its own."""
+    text = style.math(_protocol_label(data, p, sep="\n"))
+    if "\n" not in text:
+        return text
+    extra = "+ " + text.split("\n", 1)[1]
+    return extra.replace(" (", "\n(", 1) if " (" in extra and len(extra) > 20 else extra
+
+
+def _protocol_label(data: dict, p, sep="\n") -> str:
     rs = [r for r in data["rows"] if r.get("protocol") == p]
     fam = _family(p)
     base = "teacher-forced" if fam == "teacher" else label(fam)
@@ -63,14 +82,6 @@ def protocol_label(data: dict, p, sep="\n") -> str:
     extra = ", ".join(parts) or str(p).replace("_", " ")
     n = len({r.get("seed") for r in rs})
     return f"{base}{sep}{extra}" + (f" ({n} seed{'s' if n > 1 else ''})" if n < len(_seeds(data)) else "")
-
-
-_CYCLE = ("#000000", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#0072B2", "#999999")
-
-
-def _protocol_colors(ps) -> dict:
-    """Family colours for bar charts: teacher grey, counterfactual UWM blue."""
-    return {p: style.COLORS["uwm"] if _family(p) == "counterfactual" else style.COLORS["baseline"] for p in ps}
 
 
 FIG2_MODELS = ("uwm_cf", "lstm_cf", "lstm_cf_matched", "uwm_teacher")
@@ -101,127 +112,146 @@ def _battery_conditions(data) -> list:
         [c for r in data.get("battery", []) for c in (r.get("hs_distance") or {})], ()))
 
 
+PAPER_CONDITIONS = {SHUFFLED[0]: "shuffled"}
+"""Our condition -> the paper's (hs.COND, indicator.MODEL.COND): its "shuffled" is our batch shuffle."""
+
+
+def _paper_cond(k) -> str | None:
+    return None if k == "target" or (k.startswith("shuffled") and k not in PAPER_CONDITIONS) else PAPER_CONDITIONS.get(k, k)
+
+
+def protocol_model(p) -> str:
+    """The model key a protocol trains: UWM-JEPA, teacher-forced (open) or counterfactual (filled)."""
+    return "uwm_teacher" if _family(p) == "teacher" else "uwm_cf"
+
+
 def fig2_action_binding(data: dict, paper: dict | None = None) -> Figure:
-    """Fig. 2: A, ‖H1‖/‖H0‖ at the end of training per protocol (bars = mean, points = seeds);
-    B, HS distance of the final predicted state to the CF target per test-time condition
-    (seeds joined by thin lines); C, indicator accuracy per condition and model with the
-    majority-class line (the target-latent readout first, for reference).
-    paper: `paper_numbers()`; the paper's ‖H1‖/‖H0‖ of a protocol (id h1h0.PROTOCOL) is drawn
-    in A as a faint diamond."""
-    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 3.0, 1, 3, width_ratios=[1.05, 1.2, 1.55])
-    paper = paper or {}
-    drew_paper = False
-    ps = protocols(data)
-    cols = _protocol_colors(ps)
+    """Fig. 2: A, ‖H1‖/‖H0‖ at the end of training per protocol on a log axis (every seed, the
+    mean with its 95 % bootstrap interval, the paper's value of the protocol, id h1h0.PROTOCOL);
+    B, HS distance of the final predicted state to the CF target per test-time condition (seeds
+    joined by thin lines; log axis: the paper's distances are some thirty times smaller); C,
+    indicator accuracy per condition and model with the majority-class line (the target-latent
+    readout first, for reference). `paper` defaults to the committed `paper_numbers()`."""
+    paper = committed_paper(paper)
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 3.2, 1, 3, width_ratios=[1.05, 1.1, 1.45])
+    drew_paper, models = False, []
+    ps = _protocols(data)
     groups = _groups(data["rows"], "protocol")
+    along = []
     for i, p in enumerate(ps):  # horizontal: the protocol labels are long
         v = _finite([r.get("h1_h0_ratio") for r in groups[p]])
         if not v.size:
             continue
-        mu = mean_std(v)[0]
-        variant = p not in ("teacher", "counterfactual")
-        a.barh(i, mu, height=0.6, color=cols[p], alpha=0.15 if variant else 0.3, edgecolor=cols[p], lw=0.6,
-               hatch="///" if variant else None)
-        a.scatter(v, i + _offsets(v.size, 0.35), s=6, color=cols[p], linewidths=0, zorder=3)
-        lo, hi = _ci_err(v, mu)
-        a.errorbar([mu], [i], xerr=[[lo], [hi]], fmt="o", ms=4, color=cols[p],
-                   capsize=2, elinewidth=0.8, zorder=4)
+        m = protocol_model(p)
+        models.append(m)
+        points(a, i - 0.1, v, m, width=0.35, horizontal=True)
         ref = paper.get(f"h1h0.{p}")
-        if ref:
-            a.scatter([ref[0]], [i], **PAPER_STYLE)
-            drew_paper = True
-        a.annotate(f"{mu:.2f}", (max(mu + hi, v.max(), ref[0] if ref else 0.0), i), xytext=(3, 0),
-                   textcoords="offset points", va="center", fontsize=6)
+        drew_paper |= paper_point(a, i, ref, horizontal=True, offset=0.28)
+        along += list(v) + ([ref[0] - (ref[1] or 0), ref[0] + (ref[1] or 0)] if ref else [])
     a.set_yticks(range(len(ps)))
-    a.set_yticklabels([protocol_label(data, p) for p in ps], fontsize=5.5)
-    a.invert_yaxis()
-    a.set_xlabel("‖H₁‖ / ‖H₀‖ (end of training)")
-    a.set_xlim(0, a.get_xlim()[1] * 1.2)
-    if drew_paper:
-        a.legend([Line2D([], [], ls="", marker="D", mfc="none", mec="#555555", alpha=0.6, ms=3.5)], ["paper"],
-                 loc="lower right", fontsize=5.5)
+    a.set_yticklabels([_short_protocol_label(data, p) for p in ps], fontsize=style.FONT["note"],
+                      linespacing=1.0)
+    a.set_ylim(len(ps) - 0.5, -0.6)
+    log_axis(a, along, "x", marks=(1,))
+    a.set_xlabel(r"$\|H_1\| / \|H_0\|$ at the end of training")
     _panel(a, "A", "action term")
 
     conds = _battery_conditions(data)
     bgroups = _groups(data.get("battery", []), "model")
-    bmodels = _order(bgroups)
+    bmodels = in_style_order(bgroups)
     offs = _offsets(len(bmodels), 0.45)
+    spread = []
     for m, off in zip(bmodels, offs):
-        col, open_ = color(m), _is_teacher(m)
+        st = style.model_style(m)
+        models.append(m)
         for r in bgroups[m]:
             y = [_num(_get(r, "hs_distance", k)) for k in conds]
-            b.plot(np.arange(len(conds)) + off, y, color=col, lw=0.5, alpha=0.3 if open_ else 0.45,
-                   ls="--" if open_ else "-", zorder=1)
+            spread += y
+            style.tag(b.plot(np.arange(len(conds)) + off, y, color=st["color"], lw=0.5, alpha=0.35,
+                             ls="-" if st["filled"] else "--", zorder=1), m)
         for j, k in enumerate(conds):
-            _errorbar_points(b, j + off, [_get(r, "hs_distance", k) for r in bgroups[m]], col,
-                             width=0.2, hatch="x" if open_ else None,
-                             label=label(m) if j == 0 else None)
-    _categorical(b, [cond_label(k) for k in conds], rotation=35)
-    b.set_ylabel("HS distance to CF target")
+            points(b, j + off, [_get(r, "hs_distance", k) for r in bgroups[m]], m, width=0.2)
+            if m == "uwm_cf" and _paper_cond(k):
+                ref = paper.get(f"hs.{_paper_cond(k)}")
+                drew_paper |= paper_point(b, j, ref, offset=off + 0.2)
+                spread += [ref[0] - (ref[1] or 0)] if ref else []
+    _categorical(b, [style.math(cond_label(k)) for k in conds], rotation=40)
+    log_axis(b, spread, "y", marks=(1, 3))
+    b.set_ylabel("HS distance to the CF target")
     _panel(b, "B", "action-control battery")
 
     columns = _indicator_columns(data)
     igroups = _groups(data.get("indicator", []), "model")
-    imodels = _main_models(data)
+    imodels = in_style_order(_main_models(data))
     offs = _offsets(len(imodels), 0.8)
-    w = 0.8 / max(len(imodels), 1)
+    accs = []
     for m, off in zip(imodels, offs):
+        models.append(m)
         for j, k in enumerate(columns):
-            _errorbar_points(c, j + off, [_indicator_acc(r, k) for r in igroups[m]], color(m), width=w,
-                             bar=True, hatch="///" if _is_teacher(m) else "..." if m.endswith("matched") else None,
-                             label=label(m) if j == 0 else None, mean_size=3)
+            v = [_indicator_acc(r, k) for r in igroups[m]]
+            accs += list(_finite(v))
+            points(c, j + off, v, m, width=0.16, size=3.5)
+            pk = _paper_cond(k)
+            ref = paper.get(f"indicator.{m}.{pk}") if pk else None
+            drew_paper |= paper_point(c, j, ref, offset=off + 0.09)
+            accs += [ref[0]] if ref else []
     maj = mean_std([r.get("majority_accuracy") for r in data.get("indicator", [])])[0]
+    entries = []
     if not math.isnan(maj):
-        c.axhline(maj, color="black", ls="--", lw=0.8, label="majority class")
-    c.axvline(0.5, color=style.COLORS["baseline"], ls=":", lw=0.6)
-    _categorical(c, [cond_label(k) for k in columns], rotation=35)
-    c.set_ylim(0, 1.02)
-    c.set_yticks(np.linspace(0, 1, 6))
-    K = _get(data, "config", "counterfactual", "env", "horizon", default="K")
-    c.set_ylabel(f"accuracy on 1[v(t+{K}) > 0]")
+        c.axhline(maj, **style.REFERENCE["majority"])
+        entries.append((reference_handle("majority"), "majority class"))
+        accs.append(maj)
+    c.axvline(0.5, **style.REFERENCE["level"])
+    _categorical(c, [cond_label(k) for k in columns], rotation=40)
+    c.set_ylim(max(0.0, min(accs) - 0.04), min(1.0, max(accs) + 0.04) + 0.01)
+    c.set_ylabel(indicator_label(_indicator_horizon(data, "counterfactual", "lstm")))
     _panel(c, "C", "hidden-velocity indicator")
-    # One legend for B and C, below the axes: inside, it covered data.
-    handles, labels = {}, []
-    for ax in (b, c):
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            if l not in handles:
-                handles[l] = h
-                labels.append(l)
-    if labels:
-        fig.legend([handles[l] for l in labels], labels, loc="outside lower right", ncols=min(len(labels), 6),
-                   fontsize=5.5, handlelength=1.5, columnspacing=1.0)
+    entries = model_entries(models) + entries + ([(paper_handle(), style.PAPER_LABEL)] if drew_paper else [])
+    figure_legend(fig, entries + summary_entries("mean"), ncols=4)
     return fig
 
 
-def fig_ratio_curves(data: dict) -> Figure:
-    """‖H1‖/‖H0‖ over training, one panel per target family (teacher-forced | counterfactual),
-    one colour per protocol, one line style per seed (log axis)."""
-    ps = protocols(data)
+def fig_ratio_curves(data: dict, paper: dict | None = None) -> Figure:
+    """‖H1‖/‖H0‖ over training on a log axis (as in Fig. 2A), one panel per target family
+    (teacher-forced | counterfactual): the family's main protocol in UWM-JEPA's colour, its
+    variants grey, one thin line per seed, and the paper's value at the end of training."""
+    paper = committed_paper(paper)
+    ps = _protocols(data)
     fams = _order([_family(p) for p in ps], ("teacher", "counterfactual"))
-    fig, axes = _figure(style.TEXT_WIDTH * 0.75, 2.6, 1, len(fams), sharey=True)
-    styles = ("-", "--", ":", "-.")
-    seeds = _order([r.get("seed") for r in data["rows"]], ())
+    fig, axes = _figure(style.TEXT_WIDTH, 3.3, 1, len(fams), sharey=True)
+    entries, drew_paper, along, last = [], False, [], 0.0
     for j, (ax, fam) in enumerate(zip(axes, fams)):
         mine = [p for p in ps if _family(p) == fam]
-        handles = []
-        for p, col in zip(mine, _CYCLE):
+        variants = iter(zip(style.CONDITION_LINES[1:], (style.GREYS["dark"], style.GREYS["mid"])
+                            * len(style.CONDITION_LINES)))
+        for p in mine:
+            main = p in ("teacher", "counterfactual")
+            m = protocol_model(p)
+            ls, col = ("-", style.model_style(m)["color"]) if main else next(variants)
             for r in (r for r in data["rows"] if r.get("protocol") == p):
                 curve = np.asarray(r.get("ratio_curve") or [], float).reshape(-1, 2)
                 if len(curve):
-                    ls = styles[seeds.index(r.get("seed")) % len(styles)]
-                    ax.plot(curve[:, 0], curve[:, 1], color=col, ls=ls, marker="o", ms=2, lw=0.9, alpha=0.85)
-            handles.append(Line2D([], [], color=col, lw=1.2, marker="o", ms=2))
-        ax.set_yscale("log")
-        _plain_log_labels(ax.yaxis)
+                    line = ax.plot(curve[:, 0], curve[:, 1], color=col, ls=ls, lw=0.7, alpha=0.8,
+                                   zorder=3 if main else 2)
+                    if main:
+                        style.tag(line, m)
+                    along += list(curve[:, 1])
+                    last = max(last, float(curve[-1, 0]))
+            name = style.math(_protocol_label(data, p, sep=", "))
+            entries.append((line_handle(m), f"{label(m)} ({name})") if main else (condition_handle(ls, col), name))
         ax.set_xlabel("training step")
         if j == 0:
-            ax.set_ylabel("‖H₁‖ / ‖H₀‖")
+            ax.set_ylabel(r"$\|H_1\| / \|H_0\|$")
         _panel(ax, "ABCDEFGH"[j % 8] if len(fams) > 1 else "", "teacher-forced" if fam == "teacher" else label(fam))
-        # below the panel, not over the curves
-        ax.legend(handles, [protocol_label(data, p, sep=", ") for p in mine], loc="upper center",
-                  bbox_to_anchor=(0.5, -0.3), fontsize=5)
-    fig.legend([Line2D([], [], color="black", ls=styles[i % len(styles)], lw=0.9) for i in range(len(seeds))],
-               [f"seed {s}" for s in seeds], loc="outside lower center", ncols=len(seeds), fontsize=5.5)
+    for ax, fam in zip(axes, fams):
+        ref = paper.get(f"h1h0.{fam}")
+        if paper_point(ax, last * 1.04, ref):
+            drew_paper = True
+            along += [ref[0] - (ref[1] or 0), ref[0] + (ref[1] or 0)]
+        ax.set_xlim(-0.02 * last, last * 1.08)
+    log_axis(axes[0], along, "y", marks=(1,))
+    entries += [(paper_handle(), style.PAPER_LABEL + ", end of training")] if drew_paper else []
+    figure_legend(fig, entries, ncols=2)
     return fig
 
 

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import math
 
+from ... import authors
 from ... import plots as P
 from ... import prose as shared
+from ... import style
 from ... import schemas
 from ...prose import _bullets, _mean, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
@@ -29,8 +31,18 @@ CAPTIONS = {
     "table_task_diagnostics": "The task with the simulator as oracle: share of indicator labels that "
                               "change sign under each action perturbation, class balance and the "
                               "last-observed-token baseline.",
+    "fig2_action_binding": "Action-binding evidence. A: ‖H1‖/‖H0‖ at the end of training per protocol, on a "
+                           "log axis (the paper's teacher-forced value and ours both visible); B: HS distance "
+                           "of the final predicted state to the counterfactual target per test-time condition, "
+                           "log axis, seeds joined by thin lines; C: indicator accuracy on v(t+K) > 0 per "
+                           "condition, dashed: the majority class. " + style.CAPTION_MEAN + " "
+                           + style.CAPTION_PAPER + " " + style.CAPTION_MODELS,
+    "ours_fig_ratio_curves": "‖H1‖/‖H0‖ over training, log axis as in Fig. 2A: one thin line per seed, the main "
+                             "protocol of each family in UWM-JEPA's colour, its variants in greys and line styles; "
+                             + style.CAPTION_PAPER.lower()[0] + style.CAPTION_PAPER[1:] + " Drawn at the end "
+                             "of training.",
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:
@@ -65,9 +77,22 @@ def action_battery(data: dict) -> str:
         out.append(f"{P.label(m)}: conditions from nearest to farthest: "
                    + " < ".join(P.cond_label(c) for c in order)
                    + f"; correct actions {smallest} the nearest (correct {means.get('correct', math.nan):.4f}, "
-                   f"range {means[order[0]]:.4f}–{means[order[-1]]:.4f}); commutator ratio "
-                   f"{_pm([r.get('commutator_ratio') for r in groups[m]], 2)}.")
+                   f"range {means[order[0]]:.4f}–{means[order[-1]]:.4f}); " + _commutator(groups[m]) + ".")
     return _bullets(out) or "The data hold no action-control battery."
+
+
+def _commutator(rows: list[dict]) -> str:
+    """The commutator of `rows` in both conventions: ours, ‖[H0,H1]‖/(‖H0‖‖H1‖), and the authors'
+    (their records' comm_relative, which the paper's value is), with the factor their records
+    imply (`uwm.authors.commutator_scale`; protocol §4)."""
+    ratios = [r.get("commutator_ratio") for r in rows]
+    text = f"commutator ratio ‖[H0,H1]‖/(‖H0‖‖H1‖) {_pm(ratios, 2)}"
+    try:
+        n = authors.commutator_scale()
+    except (OSError, KeyError, LookupError, ValueError):  # no records: our convention only
+        return text
+    theirs = [None if not isinstance(v, (int, float)) else v / n for v in ratios]
+    return text + f", ‖[H0,H1]‖/({n}‖H0‖‖H1‖) {_pm(theirs, 2)} in the authors' convention"
 
 
 def _ordering(means: dict, chain) -> str:

@@ -1,11 +1,13 @@
 """Experiment 09 · belief (ours): its figure and tables (helpers shared by all in `uwm.plots`)."""
 from __future__ import annotations
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from ... import numbers, style
-from ...plots import (PREDICTOR_COLORS as COLORS, _categorical, _errorbar_points, _figure, _get, _groups,
-                      _line_band, _offsets, _panel)
+from ...plots import (PREDICTOR_COLORS as COLORS, PREDICTOR_LABELS, _categorical, _figure, _get,  # noqa: F401
+                      _groups, _offsets, _panel, figure_legend, model_entries, points, reference_handle, series,
+                      summary_entries, symlog_axis)
 from ...plots import interval_cell as cell
 from ...plots import predictor_label as label
 
@@ -15,10 +17,18 @@ NOT_DEFINED = "n/a (vector latent)"
 
 
 def models(data: dict) -> list:
+    return _models(data)
+
+
+def _models(data: dict) -> list:
     return [m for m in data["config"].get("models", []) if any(r.get("model") == m for r in data["rows"])]
 
 
 def horizons(data: dict) -> list:
+    return _horizons(data)
+
+
+def _horizons(data: dict) -> list:
     return [str(k) for k in data["config"].get("horizons", [])]
 
 
@@ -28,47 +38,54 @@ def _vals(rows, key, k, *sub):
 
 def fig_belief(data: dict) -> Figure:
     """A, held-out R² of the linear probe from each latent to the posterior mean and to the
-    posterior std of v, at the end of the context; B, the posterior-std R² along the blind
-    rollout; C, coverage of the latent readout's 90 % interval for v, overall and by third of
-    the posterior's std, against the nominal rate and the exact posterior's own coverage."""
-    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.9, 1, 3, width_ratios=[1.2, 1.0, 1.3])
-    ms, groups = models(data), _groups(data["rows"], "model")
-    offs = _offsets(2, 0.5)
-    for i, m in enumerate(ms):
-        for (key, name, hatch), off in zip((("mean_v_r2", "posterior mean", None),
-                                            ("std_v_r2", "posterior std", "///")), offs):
-            _errorbar_points(a, i + off, _vals(groups[m], key, "0"), COLORS.get(m, "#999999"), width=0.22,
-                             bar=True, hatch=hatch, label=name if i == 0 else None, mean_size=3)
-    a.axhline(0, color=style.COLORS["baseline"], lw=0.6, ls=":")
-    _categorical(a, [label(m) for m in ms], rotation=40)
-    a.set_ylabel("held-out R² of the linear probe (v)")
-    a.set_ylim(min(-0.1, a.get_ylim()[0]), 1.02)
-    a.legend(loc="upper left", bbox_to_anchor=(0.0, -0.42), ncol=2, fontsize=5.5)
-    _panel(a, "A", "the posterior of v, decoded")
-    ks = horizons(data)
-    for m in ms:
-        _line_band(b, [int(k) for k in ks], [[_get(r, "std_v_r2", k) for k in ks] for r in groups[m]],
-                   COLORS.get(m, "#999999"), label=label(m))
-    b.axhline(0, color=style.COLORS["baseline"], lw=0.6, ls=":")
-    b.set_xlabel("rollout step k (0: context end)")
-    b.set_ylabel("R² of the posterior std of v")
+    posterior std of v, at the end of the context (mean, 95 % bootstrap interval, every seed); B,
+    the posterior-std R² along the blind rollout (an R² of blind rollouts: median, interquartile
+    range, symlog axis, `style.UNBOUNDED_RULE`); C, coverage of the latent readout's 90 % interval
+    for v, overall and by third of the posterior's std, against the nominal rate and the exact
+    posterior's own coverage."""
+    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.9, 1, 3, width_ratios=[1.0, 1.0, 1.25])
+    ms, groups = _models(data), _groups(data["rows"], "model")
+    offs = _offsets(len(ms), 0.84)
+    for j, key in enumerate(("mean_v_r2", "std_v_r2")):
+        for m, off in zip(ms, offs):
+            points(a, j + off, _vals(groups[m], key, "0"), m, width=0.09, size=3.5)
+    a.axhline(0, **style.REFERENCE["zero"])
+    _categorical(a, ["posterior mean\nof $v$", "posterior std\nof $v$"])
+    a.set_ylabel("held-out $R^2$ of the linear probe")
+    _panel(a, "A", "the posterior of $v$, decoded")
+    ks = [int(k) for k in _horizons(data)]
+    offs_k = dict(zip(ms, _offsets(len(ms), 0.6)))
+    drawn = [series(b, ks, [[_get(r, "std_v_r2", str(k)) for k in ks] for r in groups[m]], m, how="median",
+                    offset=offs_k[m]) for m in ms]
+    b.axhline(0, **style.REFERENCE["zero"])
+    symlog_axis(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [0.0])
+    b.set_xticks(ks)
+    b.set_xlabel("rollout step $k$ (0: context end)")
+    b.set_ylabel("$R^2$ of the posterior std of $v$")
     _panel(b, "B", "std along the rollout")
     cols = ("all", *THIRDS)
-    offs = _offsets(len(ms), 0.8)
+    offs = _offsets(len(ms), 0.84)
     for m, off in zip(ms, offs):
         for j, t in enumerate(cols):
-            _errorbar_points(c, j + off, _vals(groups[m], "coverage", "0", t), COLORS.get(m, "#999999"),
-                             width=0.8 / max(len(ms), 1), mean_size=2.5, label=label(m) if j == 0 else None)
+            points(c, j + off, _vals(groups[m], "coverage", "0", t), m, width=0.09, size=3.0)
     post = _get(data, "posterior", "0", "coverage_90") or {}
-    c.scatter(range(len(cols)), [post.get(t) for t in cols], marker="_", s=120, color="black", zorder=5,
-              label="exact posterior")
-    c.axhline(data["config"].get("nominal", 0.9), color="black", ls="--", lw=0.7, label="nominal")
+    c.plot(range(len(cols)), [post.get(t) for t in cols], ls="none", marker="_", ms=22, mew=1.2,
+           color=style.GREYS["ink"], zorder=5)
+    c.axhline(data["config"].get("nominal", 0.9), **style.REFERENCE["nominal"])
     _categorical(c, list(cols))
     c.set_xlabel("third of the posterior std")
-    c.set_ylabel("coverage of the 90 % interval for v")
-    c.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.2)
+    c.set_ylabel("coverage of the 90 % interval for $v$")
     _panel(c, "C", "readout calibration")
+    entries = model_entries(ms, PREDICTOR_LABELS) + [(_posterior_handle(), "exact posterior"),
+                                                      (reference_handle("nominal"), "nominal coverage")]
+    figure_legend(fig, entries + summary_entries("mean", "median"), ncols=4)
     return fig
+
+
+def _posterior_handle():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="_", ms=9, mew=1.2, color=style.GREYS["ink"])
 
 
 def table_belief(data: dict):

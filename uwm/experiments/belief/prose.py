@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ... import numbers, schemas
 from ... import prose as shared
+from ... import style
 from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
 from ...plots import predictor_label as label
 from . import plots
@@ -18,6 +19,12 @@ CAPTIONS = {
                             "coverage of its own 90 % interval for v, overall and by third of its std (near 0.90 "
                             "when the filter is right), its mean std of v and entropy, and the R² of its mean as a "
                             "predictor of v.",
+    "ours_fig_belief": "Each action-free latent against the exact posterior. A: held-out R² of the linear probe "
+                       "to the posterior mean and to the posterior std of v at the end of the context; B: the "
+                       "posterior-std R² along the blind rollout; C: coverage of the readout's 90 % interval for v, "
+                       "overall and by third of the posterior std, against the nominal rate (dashed) and the exact "
+                       "posterior's own coverage (black bars). " + style.CAPTION_MEAN + " " + style.CAPTION_MEDIAN
+                       + " " + style.CAPTION_MODELS,
 }
 
 

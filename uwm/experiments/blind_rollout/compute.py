@@ -1,7 +1,7 @@
 """Experiment 04: blind rollout (Fig. 3, Table 3).
 
 UWM-JEPA and LSTM-JEPA with a plain and with a residual MLP predictor, trained action-free
-(passive spring, a = 0) at k = 5, 3 seeds. At each horizon k a frozen linear probe is fitted
+(passive spring, a = 0) at k = 5, on the reporting seeds. At each horizon k a frozen linear probe is fitted
 on target latents E_ξ(o≤t+k) of training trajectories to the hidden state (x, v)_{t+k}:
 
 - teacher R²: the probe on held-out target latents;

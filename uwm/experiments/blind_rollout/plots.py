@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from ... import schemas, style
 from ...plots import best_cells  # noqa: F401  (the notebook's shared cells)
-from ...plots import (_clip_linear, _figure, _get, _groups, _horizon_axis, _line_band, _offsets,
-    _order, _panel, _pm, color, label, paper_vs_all)
+from ...plots import (_figure, _get, _groups, _horizon_axis, _offsets, _order, _panel, _pm, band_handle, color,
+    committed_paper, condition_handle, figure_legend, label, model_entries, paper_point, paper_handle, paper_vs_all,
+    reference_handle, series, summary_entries, symlog_axis)
 
 
 EXTRAPOLATION_K = 10
@@ -18,10 +18,12 @@ EXTRAPOLATION_K = 10
 # ============================================================================ 04 blind rollout
 
 BLIND_ORDER = ("uwm", "lstm_mlp", "lstm_residual")
+PAPER_IDS = {"uwm": "uwm", "lstm_mlp": "lstm"}
+"""Our model key -> the paper's (delta_r2.MODEL.kK): its LSTM-JEPA is the plain MLP predictor."""
 
 
 def _blind_color(m) -> str:
-    return style.COLORS["lstm"] if m == "lstm_mlp" else color(m)
+    return color(m)
 
 
 def _per_seed(rows, key, ks):
@@ -39,49 +41,57 @@ def trained_horizon(data: dict):
     return _get(data, "config", "train", "horizon")
 
 
-def fig3_blind_rollout(data: dict) -> Figure:
-    """Fig. 3: A, top-1 retrieval vs k per model with each model's no-predictor baseline
-    (dashed) and chance 1/n_candidates; B, ΔR² = teacher − blind vs k, the trained horizon
-    dashed and k ≥ 10 shaded."""
+def fig3_blind_rollout(data: dict, paper: dict | None = None) -> Figure:
+    """Fig. 3: A, top-1 retrieval vs k per model (mean, 95 % bootstrap interval, every seed) with
+    each model's no-predictor baseline (dashed) and chance 1/n_candidates; B, ΔR² = teacher − blind
+    vs k under the rule of unbounded quantities (median, interquartile range, every seed, symlog
+    axis: `style.UNBOUNDED_RULE`), the paper's mean ± sd beside ours (`paper` defaults to the
+    committed numbers), the trained horizon dash-dotted and k ≥ 10 shaded."""
+    paper = committed_paper(paper)
     groups = _groups(data["rows"], "model")
     models = _order(groups, BLIND_ORDER)
-    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.4, 1, 2)
+    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.75, 1, 2)
     rk = _horizons(data, "retrieval_horizons", "retrieval")
-    offs = _offsets(len(models), 0.5)
-    for m, off in zip(models, offs):
-        col = _blind_color(m)
-        _line_band(a, rk, _per_seed(groups[m], "retrieval", rk), col, label(m), offset=off)
-        _line_band(a, rk, _per_seed(groups[m], "retrieval_no_predictor", rk), col, ls="--",
-                   marker="s", offset=off, points=False)
+    offs = dict(zip(models, _offsets(len(models), 0.6)))
+    for m in models:
+        series(a, rk, _per_seed(groups[m], "retrieval", rk), m, offset=offs[m])
+        series(a, rk, _per_seed(groups[m], "retrieval_no_predictor", rk), m, ls="--", offset=offs[m],
+               summary_bars=False)
     n = _get(data, "config", "n_candidates")
     chance = _get(data, "config", "chance", default=(1 / n if n else None))
+    entries = model_entries(models) + [(condition_handle("--"), "no predictor (context latent)")]
     if chance is not None:
-        a.axhline(chance, color=style.COLORS["baseline"], ls=":", lw=0.9)
+        a.axhline(chance, **style.REFERENCE["chance"])
+        entries.append((reference_handle("chance"), f"chance 1/{n}" if n else "chance"))
     _horizon_axis(a, rk)
+    a.set_xlim(min(rk) - 0.8, max(rk) + 0.8)
     a.set_ylabel("top-1 retrieval accuracy")
     _panel(a, "A", "future-latent retrieval")
-    handles, labels = a.get_legend_handles_labels()
-    handles += [Line2D([], [], color="black", ls="--", marker="s", ms=3),
-                Line2D([], [], color=style.COLORS["baseline"], ls=":")]
-    labels += ["no predictor (context latent)", f"chance 1/{n}" if n else "chance"]
-    a.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncols=2)
 
     hk = _horizons(data, "horizons", "delta_r2")
-    drawn = [_line_band(b, hk, _per_seed(groups[m], "delta_r2", hk), _blind_color(m), label(m), offset=off)
-             for m, off in zip(models, offs)]
-    b.axhline(0, color="black", lw=0.5)
+    offs = dict(zip(models, _offsets(len(models), 0.9)))
+    drawn, drew_paper = [], False
+    for m in models:
+        drawn.append(series(b, hk, _per_seed(groups[m], "delta_r2", hk), m, how="median", offset=offs[m]))
+        for k in hk:
+            drew_paper |= paper_point(b, k, paper.get(f"delta_r2.{PAPER_IDS.get(m, m)}.k{k}"), offset=offs[m] + 0.28)
+    b.axhline(0, **style.REFERENCE["zero"])
     k_train = trained_horizon(data)
     if k_train is not None:
-        b.axvline(k_train, color="black", ls="--", lw=0.8, label=f"trained horizon k = {k_train}")
+        b.axvline(k_train, **style.REFERENCE["horizon"])
+        entries.append((reference_handle("horizon"), f"trained horizon $k={k_train}$"))
     if hk and max(hk) >= EXTRAPOLATION_K:
-        b.axvspan(EXTRAPOLATION_K - 0.5, max(hk) + 1, color=style.COLORS["baseline"], alpha=0.15,
-                  lw=0, label=f"k ≥ {EXTRAPOLATION_K}: weak-teacher regime")
-        b.set_xlim(min(hk) - 1, max(hk) + 1)
+        b.axvspan(EXTRAPOLATION_K - 0.5, max(hk) + 1, **style.BAND)
+        entries.append((band_handle(), f"$k \\geq {EXTRAPOLATION_K}$: weak-teacher regime"))
     _horizon_axis(b, hk)
-    clipped = _clip_linear(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [], hi_min=1.0)
-    b.set_ylabel("ΔR² = R²(teacher) − R²(blind)" + (f"\n(▲▼: {clipped} seed values beyond the axis)" if clipped else ""))
-    _panel(b, "B", "ΔR² under blind rollout (lower is better)")
-    b.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    b.set_xlim(min(hk) - 1, max(hk) + 1)
+    refs = [p[0] + (p[1] or 0) * s for m in models for k in hk
+            if (p := paper.get(f"delta_r2.{PAPER_IDS.get(m, m)}.k{k}")) for s in (-1, 1)]
+    symlog_axis(b, np.concatenate([d.ravel() for d in drawn] + [np.asarray(refs, float)]) if drawn else [0.0])
+    b.set_ylabel("$\\Delta R^2 = R^2_{\\mathrm{teacher}} - R^2_{\\mathrm{blind}}$")
+    _panel(b, "B", "$\\Delta R^2$ under blind rollout (lower is better)")
+    entries += ([(paper_handle(), style.PAPER_LABEL)] if drew_paper else []) + summary_entries("mean", "median")
+    figure_legend(fig, entries, ncols=4)
     return fig
 
 

@@ -5,6 +5,7 @@ import math
 
 from ... import plots as P
 from ... import prose as shared
+from ... import style
 from ... import numbers, schemas
 from ...prose import _bullets, _join, _mean, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
@@ -23,8 +24,13 @@ CAPTIONS = {
     "table_blind_r2": "Teacher and blind R² of frozen (x, v) probes, ΔR², top-1 retrieval with its "
                       "no-predictor baseline and the mean blind↔target latent distance, mean ± std "
                       "over {seeds}.",
+    "fig3_blind_rollout": "Blind-rollout evidence. A: top-1 retrieval of the future latent per horizon k "
+                          "(dashed: each model's no-predictor baseline; dotted: chance). B: ΔR² = R²(teacher) − "
+                          "R²(blind) of frozen probes, lower is better; dash-dotted: the trained horizon; shaded: "
+                          "the weak-teacher regime k ≥ 10. " + style.CAPTION_MEAN + " " + style.CAPTION_MEDIAN
+                          + " " + style.CAPTION_PAPER,
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:

@@ -1,12 +1,12 @@
 """Experiment 02: the collapse dashboard and the anti-collapse sweep (Fig. S2, Table S1).
 
-Dashboard: five JEPA encoders (UWM, LSTM, GRU, orthogonal RNN, MLP) × 3 seeds, trained with
+Dashboard: five JEPA encoders (UWM, LSTM, GRU, orthogonal RNN, MLP) × the reporting seeds, trained with
 the default JEPA (teacher-forced target, EMA, no extra regulariser); on 1000 held-out
 contexts we measure the covariance effective rank of the latent, the mean pairwise latent
 distance, and a held-out linear probe's R² on the hidden velocity v_t. A seed fails the
 paper's rule when R² < 0.05 or rank < 2 (`COLLAPSE_RULE`, fixed before any run).
 
-Sweep: UWM-JEPA under six protocols × 3 seeds, the same held-out probe.
+Sweep: UWM-JEPA under six protocols × the reporting seeds, the same held-out probe.
 """
 from __future__ import annotations
 

@@ -3,13 +3,11 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
 from ... import numbers, schemas, style
-from ...plots import (_count_cell, _figure, _finite, _get, _groups, _log_axis, _num, _order,
-    _params, _pm, color, label, MISSING, paper_vs_all)
+from ...plots import (_count_cell, _figure, _finite, _get, _groups, _num, _order, _params, _pm,
+    band_handle, figure_legend, label, MISSING, model_entries, paper_vs_all, seed_handle)
 
 
 # ============================================================================ 02 collapse
@@ -29,46 +27,49 @@ def _collapsed(row, r2_min, rank_min) -> bool:
 
 
 def fig_s2_collapse(data: dict) -> Figure:
-    """Fig. S2: covariance effective rank vs held-out probe R², one small point per seed,
-    a large marker per model mean, the failure region (R² < 0.05 or rank < 2) shaded."""
+    """Fig. S2: covariance effective rank vs held-out probe R², one small point per seed, a
+    large marker per model mean, the failure region (R² < 0.05 or rank < 2) shaded; both axes
+    linear (the ranks span 0 to a few, a rank-0 run sits at 0)."""
     r2_min, rank_min = collapse_thresholds(data)
     rows = data["rows"]
-    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.6)
+    fig, (ax,) = _figure(style.TEXT_WIDTH, 2.7)
     ranks = _finite([r.get("effective_rank") for r in rows])
     r2s = _finite([r.get("probe_r2") for r in rows])
-    # A fully collapsed run has effective rank 0, which a log axis cannot show: the axis starts
-    # below the smallest positive rank and such runs sit on its left edge (and say so).
-    pos = ranks[ranks > 0]
-    x_lo = min(1.0, pos.min() * 0.8) if pos.size else 1.0
-    n_zero = int((ranks <= 0).sum())
-    x_hi = max(2 * rank_min, ranks.max() * 1.4) if ranks.size else 100.0
+    x_hi = max(1.5 * rank_min, ranks.max() * 1.08) if ranks.size else 2 * rank_min
     y_lo = min(-0.05, r2s.min() - 0.05) if r2s.size else -0.05
-    y_hi = max(1.02, r2s.max() + 0.05) if r2s.size else 1.02
-    # Log scale and limits before anything is drawn: a linear autoscale first would put the
-    # left limit at or below 0, which matplotlib then warns about when switching to log.
-    _log_axis(ax, "x", x_lo, x_hi)
-    shade = dict(color=style.COLORS["baseline"], alpha=0.2, lw=0)
+    y_hi = max(1.02, r2s.max() + 0.04) if r2s.size else 1.02
     # the failure region {R² < r2_min} ∪ {rank < rank_min}: one L-shaped patch
-    ax.fill([x_lo, x_hi, x_hi, rank_min, rank_min, x_lo],
-            [y_lo, y_lo, r2_min, r2_min, y_hi, y_hi], zorder=0, **shade)
+    ax.fill([0, x_hi, x_hi, rank_min, rank_min, 0], [y_lo, y_lo, r2_min, r2_min, y_hi, y_hi], **style.BAND)
     groups = _groups(rows, "model")
-    for m in _order(groups):
-        rs, col = groups[m], color(m)
-        x = np.clip(_finite([r.get("effective_rank") for r in rs]), x_lo, None)
+    models = _order(groups)
+    entries = []
+    for m in models:
+        rs = groups[m]
+        x = _finite([r.get("effective_rank") for r in rs])
         y = _finite([r.get("probe_r2") for r in rs])
         k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
-        ax.scatter(x, y, s=9, color=col, alpha=0.6, linewidths=0, zorder=2)
-        ax.scatter([x.mean()], [y.mean()], s=45, color=col, edgecolors="black", linewidths=0.6,
-                   zorder=3, label=f"{label(m)} ({k}/{len(rs)} collapsed)")
+        st = style.model_style(m)
+        style.tag(ax.scatter(x, y, s=12, marker=st["marker"], color=st["color"], alpha=0.55, linewidths=0,
+                             zorder=2), m)
+        style.tag(ax.plot([x.mean()], [y.mean()], ls="none", marker=st["marker"], ms=8, color=st["color"],
+                          mfc=st["face"], mec=style.GREYS["ink"], mew=0.7, zorder=3), m)
+        entries.append((m, f"{label(m)} ({k}/{len(rs)} collapsed)"))
+    ax.set_xlim(0, x_hi)
     ax.set_ylim(y_lo, y_hi)
-    ax.set_xlabel("covariance effective rank (held-out latents)"
-                  + (f"; {n_zero} run(s) of rank 0 on the left edge" if n_zero else ""))
-    ax.set_ylabel("held-out probe R² (v_t)")
-    handles, labels = ax.get_legend_handles_labels()
-    handles.append(Patch(**shade))
-    labels.append(f"failure: R² < {r2_min:g} or rank < {rank_min:g}")
-    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=5.5)
+    ax.set_xlabel("covariance effective rank (held-out latents)")
+    ax.set_ylabel("held-out probe $R^2$ on $v_t$")
+    legend = model_entries(models, dict(entries))
+    legend += [(band_handle(), f"failure: $R^2 < {r2_min:g}$ or rank $< {rank_min:g}$"),
+               (seed_handle(), style.SEED_LABEL), (model_handle_mean(), "model mean")]
+    figure_legend(fig, legend, ncols=4)
     return fig
+
+
+def model_handle_mean():
+    """The large marker of a model mean (grey in the legend: its colour is the model's)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="o", ms=6, color=style.GREYS["mid"], mec=style.GREYS["ink"], mew=0.7)
 
 
 def table_collapse(data: dict):

@@ -5,6 +5,7 @@ import numpy as np
 
 from ... import plots as P
 from ... import prose as shared
+from ... import style
 from ... import numbers, schemas
 from ...prose import _bullets, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
@@ -18,8 +19,11 @@ CAPTIONS = {
                       "pairwise latent distance, mean ± std over {seeds}; {rule}.",
     "table_s1_anticollapse": "Anti-collapse sweep on UWM-JEPA: held-out probe R² on v_t, mean ± std and "
                              "minimum over {seeds} per regulariser; {rule}.",
+    "fig_s2_collapse": "Collapse diagnostic on held-out data: covariance effective rank against held-out probe "
+                       "R² on v_t, one small marker per seed and a large one per model mean, both axes linear; "
+                       "shaded: the failure region, {rule}. " + style.CAPTION_MODELS,
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from ... import experiments, schemas, style
 from ...plots import paper_numbers  # noqa: F401  (the notebook's shared cells)
-from ...plots import (_categorical, _count_cell, _errorbar_points, _figure, _finite, _fmt_p,
-    _get, _groups, _order, _params, _pm, _seeds, color, label, mean_std, MISSING, PAPER_STYLE,
-    paper_vs_all)
+from ...plots import (_categorical, _count_cell, _figure, _finite, _fmt_p, _get, _groups, _order,
+    _params, _pm, committed_paper, figure_legend, label, MISSING, paper_handle, paper_point, paper_vs_all,
+    points, summary_entries)
 
 
 # ============================================================================ 03 context probe
@@ -23,43 +22,39 @@ def welch_p(data: dict):
 
 
 def fig4_context_probe(data: dict, paper: dict | None = None) -> Figure:
-    """Fig. 4: held-out probe R² per model, per-seed points and the mean with its 95 % bootstrap CI; Welch p of UWM vs
-    LSTM (from the data) over a bracket. paper: `paper_numbers()`; the paper's mean ± std of
-    each model (id context_probe.MODEL) is drawn beside ours as a faint diamond."""
-    paper = paper or {}
+    """Fig. 4: held-out probe R² per model: every seed, the mean with its 95 % bootstrap interval
+    and, beside it, the paper's mean ± sd (id context_probe.MODEL; `paper` defaults to the
+    committed `paper_numbers()`, {} draws none); Welch p of UWM vs LSTM (from the data) over a
+    bracket."""
+    paper = committed_paper(paper)
     drew_paper = False
     groups = _groups(data["rows"], "model")
     models = _order(groups, CONTEXT_ORDER)
-    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.3)
+    fig, (ax,) = _figure(style.COLUMN_WIDTH, 2.45)
     for i, m in enumerate(models):
-        _errorbar_points(ax, i, [r.get("probe_r2") for r in groups[m]], color(m), width=0.6, bar=True)
-        ref = paper.get(f"context_probe.{m}")
-        if ref:
-            ax.errorbar([i + 0.38], [ref[0]], yerr=[[ref[1] or 0.0], [ref[1] or 0.0]], fmt="none",
-                        ecolor="#555555", elinewidth=0.6, alpha=0.6, capsize=1.5, zorder=5)
-            ax.scatter([i + 0.38], [ref[0]], **PAPER_STYLE)
-            drew_paper = True
-    ax.axhline(0, color="black", lw=0.5)
+        points(ax, i - 0.08, [r.get("probe_r2") for r in groups[m]], m, width=0.45)
+        drew_paper |= paper_point(ax, i, paper.get(f"context_probe.{m}"), offset=0.28)
+    ax.axhline(0, **style.REFERENCE["zero"])
     _categorical(ax, [label(m) for m in models])
-    ax.set_ylabel("held-out probe R² (v, next step)")
+    ax.set_xlim(-0.6, len(models) - 0.4)
+    ax.set_ylabel("held-out probe $R^2$ on $v_{t+1}$")
     _, p = welch_p(data)
     if "uwm" in models and "lstm" in models:
         i, j = models.index("uwm"), models.index("lstm")
         tops = [0.0]
         for m in ("uwm", "lstm"):
-            v = [r.get("probe_r2") for r in groups[m]]
-            mu, sd = mean_std(v)
-            tops += [_finite(v).max(), mu + (sd or 0.0)]
+            tops += [_finite([r.get("probe_r2") for r in groups[m]]).max()]
+            ref = paper.get(f"context_probe.{m}")
+            if ref:
+                tops.append(ref[0] + (ref[1] or 0.0))
         lo, hi = ax.get_ylim()
         y = max(tops) + 0.05 * (hi - lo)
-        ax.plot([i, i, j, j], [y - 0.02 * (hi - lo), y, y, y - 0.02 * (hi - lo)], color="black", lw=0.6)
-        ax.text((i + j) / 2, y + 0.01 * (hi - lo), f"Welch p = {_fmt_p(p)}", ha="center", va="bottom")
-        ax.set_ylim(lo, max(hi, y + 0.12 * (hi - lo)))
-    n = len(_seeds(data))
-    ax.set_title(f"mean, error bar 95 % bootstrap CI, {n} seeds", loc="right", fontsize=6)
-    if drew_paper:
-        ax.legend([Line2D([], [], ls="", marker="D", mfc="none", mec="#555555", alpha=0.6, ms=3.5)],
-                  ["paper (Fig. 4)"], loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5)
+        ax.plot([i, i, j, j], [y - 0.02 * (hi - lo), y, y, y - 0.02 * (hi - lo)], color=style.GREYS["ink"], lw=0.6)
+        ax.text((i + j) / 2, y + 0.01 * (hi - lo), f"Welch p = {_fmt_p(p)}", ha="center", va="bottom",
+                fontsize=style.FONT["tick"])
+        ax.set_ylim(lo, max(hi, y + 0.14 * (hi - lo)))
+    entries = summary_entries("mean") + ([(paper_handle(), style.PAPER_LABEL)] if drew_paper else [])
+    figure_legend(fig, entries, ncols=2)
     return fig
 
 

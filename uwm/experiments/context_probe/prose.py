@@ -5,6 +5,7 @@ import math
 
 from ... import plots as P
 from ... import prose as shared
+from ... import style
 from ... import numbers, schemas
 from ...prose import _bullets, _mean, _pm, profile_note
 from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
@@ -20,8 +21,11 @@ CAPTIONS = {
                                  "trained and of the untrained (same seed, step 0) encoder on the next step's "
                                  "velocity, of the trained encoder on the current position and velocity, and of "
                                  "encoder-free one-hot codes of the last observed tokens (same examples).",
+    "fig4_context_probe": "Held-out linear-probe R² on the next-step hidden velocity, frozen encoders. "
+                          + style.CAPTION_MEAN + " " + style.CAPTION_PAPER + " Bracket: Welch's p of UWM-JEPA "
+                          "against LSTM-JEPA.",
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...rules import (_all_or_none, _claim, _cmp, _dig, _f, _opt, _pm, _seeds_text,
-    _verdict_all_some, Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED)
+    _verdict_all_some, Data, Finding, Missing, MissingKey, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED)
 
 
 # ----------------------------------------------------------------------------- 01 invariants
@@ -20,7 +20,7 @@ def _rounding_bound(D: Data, dtype: str) -> float:
     uwm = _dig(D.get("invariants"), "config.train.uwm") or {}
     d = uwm.get("d_sys", 0) * uwm.get("d_env", 0)
     if not isinstance(n_steps, int) or not d:
-        raise Missing("invariants.json has no config.n_steps or config.train.uwm d_sys / d_env")
+        raise MissingKey("invariants.json has no config.n_steps or config.train.uwm d_sys / d_env")
     return n_steps * d * _eps(dtype)
 
 
@@ -72,7 +72,7 @@ def _reduced_state(D: Data, P: Paper) -> Finding:
     too (then the guarantee would transfer)."""
     rows = [r for r in D.rows("invariants") if isinstance(_dig(r, "per_step.reduced_purity"), list)]
     if not rows:
-        raise Missing("invariants.json rows have no `per_step.reduced_purity`")
+        raise MissingKey("invariants.json rows have no `per_step.reduced_purity`")
     best = {}  # one row per seed, the most precise dtype available
     for r in rows:
         s = r.get("seed")

@@ -16,8 +16,14 @@ from . import plots
 CAPTIONS = {
     "table_s1_invariants": "Invariant drift of a trained UWM-JEPA-CF predictor over {steps} blind steps: "
                            "max over {seeds}, all states and steps, per dtype.",
+    "fig_s1_invariants": "Joint-state invariant check of a trained UWM-JEPA-CF predictor over {steps} blind steps. "
+                         "A, B: the largest drift over {seeds} of the spectrum, purity and entropy per step (line "
+                         "styles), against the rounding bound k·d·ε of the dtype that the verdict uses (dotted) and, "
+                         "in float32, the paper's largest drift (grey diamond, data/paper_reported.json). C–E: "
+                         "purity, entropy and HS distance from step 0 of the joint state ρ (blue) and the reduced "
+                         "state ρ_S (grey), one line per seed; dotted levels: the maximally mixed values.",
 }
-"""The captions of this experiment's tables, by table name (`caption`)."""
+"""The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
 def caption(name: str, data: dict) -> str:

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ... import numbers, schemas
-from ...plots import _figure, _panel, _sci, color
+from ... import numbers, schemas, style
+from ...plots import _figure, _panel, _sci, figure_legend, label, model_handle
 
 
 # ============================================================================ 02 LSTM tuning (Optuna)
@@ -18,38 +18,64 @@ def _trial_label(t: dict) -> str:
     return reg
 
 
+PARAMETER_NAMES = {"regulariser": "anti-collapse regulariser", "reg_on": "regularised output",
+                   "reg_weight": "regulariser weight", "lr": "learning rate", "warmup": "warm-up steps",
+                   "tau": r"EMA rate $\tau$", "tau_schedule": r"$\tau$ schedule", "loss_norm": "loss normalisation",
+                   "head_norm": "head LayerNorm", "head_act": "head activation", "weight_decay": "weight decay",
+                   "grad_clip": "gradient clipping"}
+"""The searched parameters by their names in prose, not in code (an unknown one: its key, spaced)."""
+
+
+def parameter_name(key) -> str:
+    return PARAMETER_NAMES.get(key, str(key).replace("_", " "))
+
+
 def fig_lstm_tuning(data: dict) -> Figure:
     """The vector-protocol search: A, every trial's objective in trial order with the running
     best (trial 0 is the authors' recipe); B, the fANOVA importance of each searched parameter."""
-    fig, (a, b) = _figure(6.6, 2.4, 1, 2, width_ratios=[1.5, 1])
+    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.6, 1, 2, width_ratios=[1.35, 1])
     trials = sorted(data["trials"], key=lambda t: t["number"])
     n = [t["number"] for t in trials]
     v = np.array([t["value"] for t in trials], float)
-    a.scatter(n, v, s=10, color=color("lstm"), zorder=3, label="trial")
-    a.step(n, np.maximum.accumulate(v), where="post", color="black", lw=0.8, label="best so far")
-    a.scatter([n[0]], [v[0]], s=30, facecolors="none", edgecolors="#B2182B", lw=0.9, zorder=4,
-              label="authors' recipe (trial 0)")
+    st = style.model_style("lstm")
+    style.tag(a.plot(n, v, ls="none", marker=st["marker"], ms=3.5, color=st["color"], zorder=3), "lstm")
+    a.step(n, np.maximum.accumulate(v), where="post", color=style.GREYS["ink"], lw=0.8)
+    a.plot([n[0]], [v[0]], ls="none", marker="o", ms=8, mfc="none", mec=style.GREYS["ink"], mew=0.9, zorder=4)
     best = data["chosen"]["trial"]
     a.annotate(f"chosen: trial {best}", (best, data["chosen"]["objective"]), xytext=(4, -10),
-               textcoords="offset points", fontsize=6)
+               textcoords="offset points", fontsize=style.FONT["tick"])
     a.set_xlabel("trial")
-    a.set_ylabel("objective: probe R² (collapsed = 0)")
+    a.set_ylabel("objective: probe $R^2$ (collapsed = 0)")
     a.set_ylim(min(-0.05, float(v.min()) - 0.05), 1.02)
-    a.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5)
-    _panel(a, "A", f"optimisation history, validation seeds {', '.join(map(str, data['validation_seeds']))}")
+    _panel(a, "A", f"search history, validation seeds {', '.join(map(str, data['validation_seeds']))}")
     imp = data.get("importances") or {}
     if "unavailable" in imp or not imp:
         b.text(0.5, 0.5, "importances unavailable\n(too few trials)", ha="center", va="center",
-               transform=b.transAxes, fontsize=6)
+               transform=b.transAxes, fontsize=style.FONT["tick"])
         b.set_axis_off()
     else:
         names = sorted(imp, key=imp.get)
-        b.barh(range(len(names)), [imp[k] for k in names], color=color("lstm"), alpha=0.6)
+        b.barh(range(len(names)), [imp[k] for k in names], color=style.GREYS["light"], height=0.7)
         b.set_yticks(range(len(names)))
-        b.set_yticklabels(names, fontsize=5.5)
+        b.set_yticklabels([parameter_name(k) for k in names], fontsize=style.FONT["tick"])
         b.set_xlabel("fANOVA importance")
     _panel(b, "B", "what the objective depends on")
+    handles = [(model_handle("lstm"), f"{label('lstm')}: one trial of the search"),
+               (line_handle_grey(), "best so far"), (ring_handle(), "authors' recipe (trial 0)")]
+    figure_legend(fig, handles, ncols=3)
     return fig
+
+
+def line_handle_grey():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color=style.GREYS["ink"], lw=0.8, drawstyle="steps-post")
+
+
+def ring_handle():
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], ls="none", marker="o", ms=7, mfc="none", mec=style.GREYS["ink"], mew=0.9)
 
 
 def table_lstm_tuning(data: dict):

@@ -6,6 +6,18 @@ from ... import plots as P
 from ...prose import _bullets
 from . import plots
 
+CAPTIONS = {
+    "ours_fig_lstm_tuning": "The vector-protocol search on the validation seeds. A: each trial's objective (held-out "
+                            "probe R², collapsed = 0) in trial order, the running best, the authors' recipe "
+                            "(trial 0) ringed; B: the fANOVA importance of each searched parameter.",
+}
+"""The caption of this experiment's figure (`caption`)."""
+
+
+def caption(name: str, data: dict | None = None) -> str:
+    """The caption of figure `name`."""
+    return CAPTIONS.get(name, "")
+
 
 # ----------------------------------------------------------------------------- 02: the LSTM search
 

@@ -8,8 +8,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ... import numbers, schemas
-from ...plots import _panel, MISSING
+from ... import numbers, schemas, style
+from ...plots import _panel, committed_paper, figure_legend, log_axis, MISSING, paper_handle, paper_point, seed_handle
+from ...plots import symlog_axis
 
 
 AXIS_LABELS = {"obs_phase": "phase", "filter_tying": "tying", "probe": "probe", "readout": "readout",
@@ -22,52 +23,96 @@ def multiverse_claims(claims: list[dict]) -> list[dict]:
     return [c for c in claims if c.get("holds_in") and all("mean" in u for u in c["holds_in"]["universes"])]
 
 
-VERDICT_COLORS = {"reproduced": "#1B7837", "partly": "#E08214", "not reproduced": "#B2182B"}
+VERDICT_MARKERS = {"reproduced": dict(fillstyle="full", mfc=style.GREYS["ink"]),
+                   "partly": dict(fillstyle="left", mfc=style.GREYS["ink"], mfcalt="white"),
+                   "not reproduced": dict(fillstyle="full", mfc="white")}
+"""A universe's verdict, drawn in ink and not in colour (colours are the models'): filled,
+half-filled, open."""
+NCOLS = 3
+
+
+def _scale(statistic: str) -> str:
+    """The axis of a claim's statistic: the unbounded ΔR² symlog (`style.UNBOUNDED_RULE`), the
+    positive ratios and distances that span decades log (as in Fig. 2A and 2B), the rest linear."""
+    if "ΔR²" in statistic:
+        return "symlog"
+    if "‖H1‖/‖H0‖" in statistic or "HS distance" in statistic:
+        return "log"
+    return "linear"
+
+
+def _summary(u: dict, scale: str) -> float:
+    """A universe's point: the mean of its seeds (the claim's statistic), the median for ΔR²."""
+    return float(np.median(u["values"])) if scale == "symlog" else float(u["mean"])
 
 
 def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
-    """Specification curves: for each mapped claim, its statistic in every universe (mean and
-    the per-seed points), universes sorted by the mean, the default universe ringed, the paper's
-    value as a dashed line, the point's colour the universe's verdict; below each curve an
-    indicator panel marks the choices in which the universe departs from the default."""
+    """Specification curves: for each mapped claim, its statistic in every universe (the
+    universe's point and every seed), universes sorted by that point, the default universe
+    ringed, the verdict as the point's fill, the paper's mean ± sd (`paper` defaults to the
+    committed numbers) at the right end; below each curve an indicator strip marks the choices
+    in which the universe departs from the default."""
+    paper = committed_paper(paper)
     cs = multiverse_claims(claims)
-    ncol = 2
-    nrow = max(1, math.ceil(len(cs) / ncol))
-    fig = Figure(figsize=(6.8, 2.0 * nrow), layout="constrained")
-    outer = fig.add_gridspec(nrow, ncol)
+    nrow = max(1, math.ceil(len(cs) / NCOLS))
+    fig = Figure(figsize=(style.TEXT_WIDTH, min(style.MAX_HEIGHT - 0.2, 2.3 * nrow + 0.45)), layout="constrained")
+    outer = fig.add_gridspec(nrow, NCOLS)
     axes_names = _axes(cs)
+    drew_paper = False
     for i, c in enumerate(cs):
-        inner = outer[i // ncol, i % ncol].subgridspec(2, 1, height_ratios=[2.2, 1], hspace=0.05)
+        inner = outer[i // NCOLS, i % NCOLS].subgridspec(2, 1, height_ratios=[1.85, 1], hspace=0.04)
         top, bottom = fig.add_subplot(inner[0]), fig.add_subplot(inner[1])
-        us = sorted(c["holds_in"]["universes"], key=lambda u: (u["mean"], u["label"]))
+        stat = c["holds_in"]["universes"][0].get("statistic", "")
+        scale = _scale(stat)
+        us = sorted(c["holds_in"]["universes"], key=lambda u: (_summary(u, scale), u["label"]))
         default = next(u["choices"] for u in us if u["label"] == "default")
+        along = []
         for x, u in enumerate(us):
-            col = VERDICT_COLORS.get(u["verdict"], "#777777")
-            top.scatter(np.full(len(u["values"]), x), u["values"], s=4, color=col, alpha=0.45, linewidths=0)
-            top.scatter([x], [u["mean"]], s=16, color=col, zorder=3)
+            along += list(u["values"])
+            top.plot(np.full(len(u["values"]), x), u["values"], ls="none", marker="o", ms=2.0,
+                     color=style.GREYS["mid"], alpha=0.6, mew=0)
+            top.plot([x], [_summary(u, scale)], ls="none", marker="o", ms=4.5, mec=style.GREYS["ink"], mew=0.8,
+                     **VERDICT_MARKERS.get(u["verdict"], VERDICT_MARKERS["not reproduced"]), zorder=3)
             if u["label"] == "default":
-                top.scatter([x], [u["mean"]], s=60, facecolors="none", edgecolors="black", lw=0.8, zorder=4)
+                top.plot([x], [_summary(u, scale)], ls="none", marker="o", ms=9, mfc="none", mec=style.GREYS["mid"],
+                         mew=0.8, zorder=4)
             for j, ax_name in enumerate(axes_names):
                 if u["choices"].get(ax_name) != default.get(ax_name):
-                    bottom.scatter([x], [j], s=9, marker="s", color="#333333")
-        ref = (c.get("interval") or {}).get("paper")
-        if ref is not None:
-            top.axhline(ref, color="#555555", ls="--", lw=0.7)
+                    bottom.plot([x], [j], ls="none", marker="s", ms=2.6, color=style.GREYS["dark"])
+        interval = c.get("interval") or {}
+        ref = paper.get(interval.get("paper_id")) or ((interval["paper"], None) if interval.get("paper") is not None
+                                                        else None)
+        drew_paper |= paper_point(top, len(us) - 0.2, ref)
+        if ref:
+            along += [ref[0] - (ref[1] or 0), ref[0] + (ref[1] or 0)]
+        if scale == "symlog":
+            symlog_axis(top, along)
+        elif scale == "log":
+            log_axis(top, along, marks=(1, 3))
         top.set_xticks([])
-        top.set_xlim(-0.6, len(us) - 0.4)
-        top.set_ylabel(_wrap(c["holds_in"]["universes"][0].get("statistic", "")), fontsize=5.5, linespacing=1.1)
-        _panel(top, chr(ord("A") + i), f"{c['id']}: reproduced in {c['holds_in']['reproduced']} of {c['holds_in']['tried']}")
+        for ax in (top, bottom):
+            ax.set_xlim(-0.6, len(us) + 0.2)
+        top.set_ylabel(_wrap(stat), fontsize=style.FONT["note"], linespacing=1.3)
+        h = c["holds_in"]
+        _panel(top, chr(ord("A") + i), f"{c['id']}: {h['reproduced']}/{h['tried']}")
         bottom.set_yticks(range(len(axes_names)))
-        bottom.set_yticklabels([AXIS_LABELS.get(a, a) for a in axes_names], fontsize=5)
+        bottom.set_yticklabels([AXIS_LABELS.get(a, a) for a in axes_names] if i % NCOLS == 0 else [],
+                               fontsize=style.FONT["note"])
+        bottom.tick_params(axis="y", length=0 if i % NCOLS else 1.5, pad=1.5)
         bottom.set_ylim(-0.6, len(axes_names) - 0.4)
-        bottom.set_xlim(-0.6, len(us) - 0.4)
         bottom.set_xticks(range(len(us)))
         bottom.set_xticklabels([])
-        bottom.grid(axis="y", lw=0.3, color="#DDDDDD")
-    handles = [Line2D([], [], ls="", marker="o", color=v, ms=4) for v in VERDICT_COLORS.values()]
-    handles += [Line2D([], [], ls="", marker="o", mfc="none", mec="black", ms=6), Line2D([], [], ls="--", color="#555555")]
-    fig.legend(handles, list(VERDICT_COLORS) + ["default universe", "paper's value"], loc="outside lower center",
-               ncol=5, fontsize=6)
+        bottom.tick_params(axis="x", length=1.5)
+        bottom.grid(axis="y", lw=0.3, color=style.GREYS["band"])
+
+    def mark(**kw):
+        return Line2D([], [], ls="none", marker="o", **{"ms": 4.5, "mec": style.GREYS["ink"], "mew": 0.8, **kw})
+
+    entries = [(mark(**VERDICT_MARKERS[v]), f"{v}: a universe's mean ($\\Delta R^2$: median)" if i == 0 else v)
+               for i, v in enumerate(VERDICT_MARKERS)]
+    entries += [(mark(mfc="none", ms=9, mec=style.GREYS["mid"]), "default universe"), (seed_handle(), style.SEED_LABEL)]
+    entries += [(paper_handle(), style.PAPER_LABEL)] if drew_paper else []
+    figure_legend(fig, entries, ncols=3)
     return fig
 
 
@@ -77,16 +122,18 @@ def _axes(claims: list[dict]) -> list[str]:
     return [a for a in AXIS_LABELS if a in seen] + sorted(seen - set(AXIS_LABELS))
 
 
-LABEL_WIDTH = 24
-"""Characters per line of a panel's statistic label: about the height of a curve panel at 5.5 pt."""
+LABEL_WIDTH = 26
+"""Characters per line of a panel's statistic label: about the height of a curve panel at 6 pt."""
 LABEL_LINES = 4
 
 
 def _wrap(text: str) -> str:
     """A statistic's name as a y-axis label, wrapped on words to fit beside its panel (shortened
-    with "…" only past `LABEL_LINES` lines)."""
-    return textwrap.fill(" ".join(str(text).split()), width=LABEL_WIDTH, max_lines=LABEL_LINES, placeholder=" …",
-                         break_on_hyphens=False)
+    with "…" only past `LABEL_LINES` lines), its symbols then set in mathtext (`style.math`);
+    "k = 5" stays on one line."""
+    plain = " ".join(str(text).split()).replace("k = ", "k\u00a0=\u00a0")
+    lines = textwrap.wrap(plain, width=LABEL_WIDTH, max_lines=LABEL_LINES, placeholder=" …", break_on_hyphens=False)
+    return "\n".join(style.math(line).replace("\u00a0", " ") for line in lines)
 
 
 def table_multiverse(claims: list[dict]):

@@ -6,6 +6,24 @@ from ...prose import _bullets
 from ...prose import profile_note, table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
+CAPTIONS = {
+    "ours_fig_multiverse": "Specification curves: each mapped claim's statistic in every universe of protocol "
+                           "readings, universes sorted by it; a universe's point is the mean over its seeds (the "
+                           "claim's statistic; the median for ΔR²), small grey points its seeds; fill: the "
+                           "verdict of the claim's unchanged rule (filled reproduced, half partly, open not "
+                           "reproduced); ringed: the default universe; grey diamond: the paper's mean ± sd "
+                           "(data/paper_reported.json). ΔR² panels follow the figures' rule for unbounded "
+                           "quantities (symmetric-log axis, linear within ±1); ‖H1‖/‖H0‖ and HS distances are on "
+                           "log axes, as in Fig. 2. Under each curve, the choices in which a universe departs from "
+                           "the default. Title: reproduced in r of t universes.",
+}
+"""The caption of this experiment's figure (`caption`)."""
+
+
+def caption(name: str, claims=None) -> str:
+    """The caption of figure `name`."""
+    return CAPTIONS.get(name, "")
+
 
 def _universes(labels) -> str:
     """Universe labels as code, joined by semicolons: a label itself may hold commas

@@ -3,25 +3,26 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from ... import numbers, style
-from ...plots import (PREDICTOR_COLORS, PREDICTOR_LABELS, _categorical, _clip_linear, _errorbar_points, _figure,
-                      _get, _groups, _offsets, _panel, interval_cell)
+from ...plots import (PREDICTOR_COLORS, PREDICTOR_LABELS, _categorical, _figure, _get, _groups, _horizon_axis,
+                      _indicator_horizon, _offsets, _panel, figure_legend, indicator_label, interval_cell,
+                      model_entries, points, reference_handle, series, summary_entries, symlog_axis)
 
 LABELS, COLORS = PREDICTOR_LABELS, PREDICTOR_COLORS
 DELTA_K = ("1", "3", "5")
-DELTA_LIMIT = 3.0
-"""ΔR² beyond ±3 (a blind R² far below zero) is drawn clipped at the axis edge, with its count."""
 """The horizons of the predictor table and figure (issue: ΔR² at k = 1, 3, 5)."""
 INDICATOR_CONDITIONS = ("correct", "none", "wrong")
-_K_MARKERS = {"1": "o", "3": "s", "5": "^"}
 
 
 label = PREDICTOR_LABELS.get
 
 
 def models(data: dict) -> list:
+    return _models(data)
+
+
+def _models(data: dict) -> list:
     return [m for m in data.get("models", []) if any(r.get("model") == m for r in data["rows"])]
 
 
@@ -43,41 +44,42 @@ cell = interval_cell
 
 
 def fig_predictors(data: dict) -> Figure:
-    """A, ΔR² (teacher − blind probe R²) at k = 1, 3, 5 per predictor; B, indicator accuracy per
-    action condition per predictor, with the majority-class line. Points are seeds, markers the
-    mean with its 95 % bootstrap interval."""
-    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.8, 1, 2)
-    ms = models(data)
+    """A, ΔR² (teacher − blind probe R²) at k = 1, 3, 5 per predictor, under the rule of unbounded
+    quantities (median, interquartile range, every seed, symlog axis: `style.UNBOUNDED_RULE`);
+    B, indicator accuracy per action condition and predictor (mean, 95 % bootstrap interval, every
+    seed), with the majority-class line."""
+    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.9, 1, 2, width_ratios=[1.0, 1.1])
+    ms = _models(data)
     rows, ind = _groups(data["rows"], "model"), _groups(data.get("indicator", []), "model")
-    offs = _offsets(len(DELTA_K), 0.6)
-    drawn = []
-    for i, m in enumerate(ms):
-        for k, off in zip(DELTA_K, offs):
-            values = delta(rows.get(m, []), k)
-            _errorbar_points(a, i + off, values, COLORS.get(m, "#999999"), width=0.18,
-                             marker=_K_MARKERS[k], mean_size=3.5)
-            drawn += values
-    a.axhline(0, color=style.COLORS["baseline"], lw=0.6, ls=":")
-    _categorical(a, [label(m) for m in ms], rotation=35)
-    _clip_linear(a, drawn, limit=DELTA_LIMIT)
-    a.set_ylabel("ΔR² = R²(teacher) − R²(blind)")
-    a.legend([Line2D([], [], ls="", marker=_K_MARKERS[k], color="#555555", ms=3.5) for k in DELTA_K],
-             [f"k = {k}" for k in DELTA_K], loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5)
+    ks = [int(k) for k in DELTA_K]
+    offs = dict(zip(ms, _offsets(len(ms), 1.3)))
+    drawn = [series(a, ks, [[_get(r, "delta_r2", str(k)) for k in ks] for r in rows.get(m, [])], m, how="median",
+                    offset=offs[m]) for m in ms]
+    a.axhline(0, **style.REFERENCE["zero"])
+    _horizon_axis(a, ks)
+    a.set_xlim(min(ks) - 1, max(ks) + 1)
+    symlog_axis(a, np.concatenate([d.ravel() for d in drawn]) if drawn else [0.0])
+    a.set_ylabel(r"$\Delta R^2 = R^2_{\mathrm{teacher}} - R^2_{\mathrm{blind}}$")
     _panel(a, "A", "information lost by blind rollout")
-    offs = _offsets(len(INDICATOR_CONDITIONS), 0.66)
-    hatches = {"correct": None, "none": "///", "wrong": "..."}
-    for i, m in enumerate(ms):
-        for c, off in zip(INDICATOR_CONDITIONS, offs):
-            _errorbar_points(b, i + off, accuracy(ind.get(m, []), c), COLORS.get(m, "#999999"), width=0.2,
-                             bar=True, hatch=hatches[c], label=c if i == 0 else None, mean_size=3)
+    offs = _offsets(len(ms), 0.84)
+    accs = []
+    for j, c in enumerate(INDICATOR_CONDITIONS):
+        for m, off in zip(ms, offs):
+            v = accuracy(ind.get(m, []), c)
+            accs += list(v)
+            points(b, j + off, v, m, width=0.09, size=3.5)
     maj = numbers.mean_std([r.get("majority_accuracy") for r in data.get("indicator", [])])[0]
+    entries = []
     if np.isfinite(maj):
-        b.axhline(maj, color="black", ls="--", lw=0.8, label="majority class")
-    _categorical(b, [label(m) for m in ms], rotation=35)
-    b.set_ylim(0, 1.02)
-    b.set_ylabel("accuracy on 1[v(t+K) > 0]")
-    b.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=5.5, title="actions", title_fontsize=5.5)
+        b.axhline(maj, **style.REFERENCE["majority"])
+        entries.append((reference_handle("majority"), "majority class"))
+        accs.append(maj)
+    _categorical(b, [{"correct": "correct actions", "none": "no actions", "wrong": "wrong actions"}.get(c, c)
+                     for c in INDICATOR_CONDITIONS])
+    b.set_ylim(min(accs) - 0.03, max(accs) + 0.03)
+    b.set_ylabel(indicator_label(_indicator_horizon(data, "counterfactual", "passive")))
     _panel(b, "B", "hidden-velocity indicator")
+    figure_legend(fig, model_entries(ms, LABELS) + entries + summary_entries("mean", "median"), ncols=4)
     return fig
 
 

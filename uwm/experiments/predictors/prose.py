@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ... import numbers, schemas
 from ... import prose as shared
+from ... import style
 from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
@@ -14,6 +15,11 @@ CAPTIONS = {
     "ours_table_orbit": "UWM-JEPA trained on the paper's target h⁺ and on Corollary S2's orbit-projected target; "
                         "mean [95 % bootstrap interval] over {seeds}. The no-unitary share is the part of "
                         "‖ρ̂ − σ‖² that no unitary can remove (Theorem S1), over the whole distance.",
+    "ours_fig_predictors": "Every predictor on the matched LSTM-JEPA encoder, against UWM-JEPA. A: ΔR² = "
+                           "R²(teacher) − R²(blind) at k = 1, 3, 5 (action-free runs); B: indicator accuracy on "
+                           "v(t+K) > 0 with the correct, no and wrong actions (counterfactual runs), dashed: the "
+                           "majority class. " + style.CAPTION_MEAN + " " + style.CAPTION_MEDIAN + " "
+                           + style.CAPTION_MODELS,
 }
 
 

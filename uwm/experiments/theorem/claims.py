@@ -1,7 +1,7 @@
 """Experiment 00 · Theorem S1 / Corollary S2: its claims' rules, registered into the audit (`uwm.audit`)."""
 from __future__ import annotations
 
-from ...rules import _claim, _f, _verdict_all_some, Data, Finding, Missing, Paper
+from ...rules import _claim, _f, _verdict_all_some, Data, Finding, Missing, MissingKey, Paper
 
 
 # =============================================================================== the rules
@@ -22,7 +22,7 @@ def _theorem(D: Data, P: Paper) -> Finding:
         raise Missing("theorem.json has no pair rows")
     need = ("d", "abs_err", "gap", "aligned_abs_err", "s2_closed_form", "s2_aligned_loss", "s2_numerical_min")
     if not all(all(k in r for k in need) for r in rows):
-        raise Missing(f"theorem.json rows lack one of {', '.join(need)}")
+        raise MissingKey(f"theorem.json rows lack one of {', '.join(need)}")
     held, worst = {}, {}
     for d in sorted({r["d"] for r in rows}):
         rs = [r for r in rows if r["d"] == d]

@@ -10,7 +10,21 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from ... import style
-from ...diagrams import ACCENT, DIM_COLORS, VECTOR, _figure, bloch_view
+from ...plots import decade_axis
+from ...diagrams import DIM_STYLES, _figure, bloch_view
+
+
+def _legend(fig, entries, ncols):
+    """The figure's one legend, under the panels (as every figure's, `uwm.plots.figure_legend`)."""
+    handles, labels = zip(*entries)
+    fig.legend(handles, labels, loc="outside lower center", ncols=ncols, borderaxespad=0.2, handletextpad=0.5)
+
+
+def _dim_kw(d, line=False):
+    st = DIM_STYLES.get(d, DIM_STYLES[None])
+    if line:
+        return dict(color=st["color"], ls=st["ls"])
+    return dict(marker=st["marker"], color=st["color"])
 
 
 def orbit_figure(orbit: dict) -> Figure:
@@ -18,13 +32,15 @@ def orbit_figure(orbit: dict) -> Figure:
     radius |r_rho|) in the Bloch ball, sigma off it, the nearest orbit point U* rho U*^dagger =
     orbit projection, the geodesic from rho to it; (b) loss vs angle to r_sigma on the orbit:
     Haar samples on the analytic curve, minimum = closed form; (c) the optimiser's loss minus
-    the closed form per iteration for d = 2, 4, 16 (quadratic convergence to rounding)."""
-    fig = _figure(figsize=(7.0, 2.45))
-    gs = fig.add_gridspec(1, 3, width_ratios=(1.15, 1.0, 1.0), left=0.0, right=0.985, bottom=0.17, top=0.89,
-                          wspace=0.38)
+    the closed form per iteration for d = 2, 4, 16 (quadratic convergence to rounding). Greys
+    only: ρ, σ and d are no models (the model colours of `uwm.style` mean models)."""
+    fig = _figure(figsize=(style.TEXT_WIDTH, 2.75))
+    fig.set_layout_engine("constrained")
+    gs = fig.add_gridspec(1, 3, width_ratios=(1.0, 1.0, 1.0))
     ax3 = fig.add_subplot(gs[0])
     ax_a = fig.add_subplot(gs[1])
     ax_p = fig.add_subplot(gs[2])
+    ink, mid, light, band = (style.GREYS[k] for k in ("ink", "mid", "light", "band"))
 
     r_rho, r_sig = np.array(orbit["rho"]), np.array(orbit["sigma"])
     opt = np.array(orbit["optimum"])
@@ -36,26 +52,25 @@ def orbit_figure(orbit: dict) -> Figure:
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 37), np.linspace(0, np.pi, 19))
     sph = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], axis=-1)
     for line in [*sph[::3], *sph[:, ::3].transpose(1, 0, 2)]:  # parallels, then meridians
-        ax3.plot(*bloch_view(line).T, color="#CCCCCC", lw=0.25)
-    ax3.add_patch(Circle((0, 0), orbit["radius_rho"], color=ACCENT, alpha=0.12, lw=0))
-    ax3.scatter(*bloch_view(samples[::3]).T, s=0.8, color=ACCENT, alpha=0.5, lw=0)
-    ax3.plot(*bloch_view(orbit["geodesic"]["bloch"]).T, color="black", lw=1.0)
-    ax3.plot(*bloch_view([np.zeros(3), r_sig]).T, color=VECTOR, lw=0.5, ls=(0, (1, 1.5)))
-    ax3.scatter(*bloch_view([r_rho]).T, color=ACCENT, s=18, label=r"$\rho$", zorder=4)
-    ax3.scatter(*bloch_view([r_sig]).T, color=VECTOR, s=18, marker="s", label=r"$\sigma$ (off the orbit)", zorder=4)
-    ax3.scatter(*bloch_view([opt]).T, color="black", s=40, marker="*", zorder=5,
-                label=r"$U^\star\rho U^{\star\dagger}$ = orbit projection")
+        ax3.plot(*bloch_view(line).T, color="#DDDDDD", lw=0.25)
+    ax3.add_patch(Circle((0, 0), orbit["radius_rho"], color=band, lw=0))
+    ax3.scatter(*bloch_view(samples[::3]).T, s=0.8, color=mid, alpha=0.6, lw=0)
+    ax3.plot(*bloch_view(orbit["geodesic"]["bloch"]).T, color=ink, lw=1.0)
+    ax3.plot(*bloch_view([np.zeros(3), r_sig]).T, color=mid, lw=0.6, ls=(0, (1, 1.5)))
+    ax3.scatter(*bloch_view([r_rho]).T, color=ink, s=18, zorder=4)
+    ax3.scatter(*bloch_view([r_sig]).T, facecolors="white", edgecolors=ink, linewidths=0.8, s=18, marker="s", zorder=4)
+    ax3.scatter(*bloch_view([opt]).T, color=ink, s=40, marker="*", zorder=5)
     for k, lab in enumerate("xyz"):  # Bloch axes through the centre
         e = np.zeros(3)
         e[k] = 1.15
-        ax3.plot(*bloch_view([-e, e]).T, color="#999999", lw=0.4)
-        ax3.text(*bloch_view([1.25 * e])[0], f"${lab}$", fontsize=6, color="#666666", ha="center", va="center")
+        ax3.plot(*bloch_view([-e, e]).T, color=light, lw=0.4)
+        ax3.text(*bloch_view([1.25 * e])[0], f"${lab}$", fontsize=style.FONT["tick"], color=mid, ha="center",
+                 va="center")
     ax3.set_xlim(-1.3, 1.3)
     ax3.set_ylim(-1.3, 1.3)
     ax3.set_aspect("equal")
     ax3.set_axis_off()
-    style.panel(ax3, "A", r"unitary orbit of $\rho$ (qubit, Bloch ball)", pad=6)
-    ax3.legend(loc="lower left", bbox_to_anchor=(0.02, -0.16), fontsize=5.5, handletextpad=0.2, borderaxespad=0.0)
+    style.panel(ax3, "A", r"orbit of $\rho$ (qubit, Bloch ball)", pad=9)
 
     # (b) loss vs angle on the orbit
     unit = r_sig / np.sqrt(r_sig[0] ** 2 + r_sig[1] ** 2 + r_sig[2] ** 2)
@@ -63,33 +78,39 @@ def orbit_figure(orbit: dict) -> Figure:
     cos = (samples[:, 0] * unit[0] + samples[:, 1] * unit[1] + samples[:, 2] * unit[2]) / np.sqrt(
         samples[:, 0] ** 2 + samples[:, 1] ** 2 + samples[:, 2] ** 2)
     ang = np.round(np.arccos(np.clip(cos, -1, 1)), 9)
-    ax_a.plot(orbit["angle_curve"]["angle"], orbit["angle_curve"]["loss"], color="black", lw=0.9,
-              label=r"$(|r|^2+|r_\sigma|^2-2|r||r_\sigma|\cos\theta)/2$")
-    ax_a.scatter(ang, s_loss, s=2, color=ACCENT, alpha=0.6, lw=0, label=r"$U\rho U^\dagger$, Haar-random $U$",
-                 zorder=3)
-    ax_a.axhline(cf, color=VECTOR, lw=0.9, ls=(0, (3, 2)),
-                 label=r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")
+    ax_a.plot(orbit["angle_curve"]["angle"], orbit["angle_curve"]["loss"], color=ink, lw=0.9)
+    ax_a.scatter(ang, s_loss, s=2, color=mid, alpha=0.7, lw=0, zorder=3)
+    ax_a.axhline(cf, color=style.GREYS["dark"], lw=0.9, ls=(0, (3, 2)))
     ax_a.set_xlabel(r"angle $\theta$ between $r$ and $r_\sigma$ (rad)")
     ax_a.set_ylabel(r"$\|U\rho U^\dagger-\sigma\|_F^2$")
     ax_a.set_xlim(0, np.pi)
     ax_a.set_ylim(0, None)
-    ax_a.legend(loc="upper left", fontsize=5.5, handlelength=1.4)
     style.panel(ax_a, "B", "loss on the orbit")
 
     # (c) convergence of the optimiser to the closed form
     for tr in orbit["traces"]:
         gap = np.abs(np.array(tr["loss_minus_closed"]))
-        ax_p.plot(np.arange(len(gap)), np.maximum(gap, 1e-18), color=DIM_COLORS.get(tr["d"], "#555555"),
-                  marker="o", ms=2, lw=0.8, label=f"$d={tr['d']}$")
-    ax_p.axhspan(1e-18, 1e-15, color="#EEEEEE", lw=0, zorder=0)
-    ax_p.text(0.98, 0.02, "float64 rounding", transform=ax_p.transAxes, fontsize=5.5, color="#777777",
-              ha="right", va="bottom")
-    ax_p.set_yscale("log")
-    ax_p.set_ylim(1e-18, 3.0)
+        ax_p.plot(np.arange(len(gap)), np.maximum(gap, 1e-18), ms=2.5, lw=0.8, mfc="white",
+                  **_dim_kw(tr["d"]), ls=DIM_STYLES.get(tr["d"], DIM_STYLES[None])["ls"])
+    ax_p.axhspan(1e-18, 1e-15, color=band, lw=0, zorder=0)
+    decade_axis(ax_p, "y", lo=1e-18, hi=3.0, every=3, anchor="bottom")
     ax_p.set_xlabel("Newton iteration (one random start)")
-    ax_p.set_ylabel(r"|loss $-$ closed form|")
-    ax_p.legend(loc="upper right", fontsize=5.5)
+    ax_p.set_ylabel(r"$|\mathrm{loss} - \mathrm{closed\ form}|$")
     style.panel(ax_p, "C", "descent to the bound")
+
+    from matplotlib.lines import Line2D
+    entries = [(Line2D([], [], ls="none", marker="o", ms=4, color=ink), r"$\rho$"),
+               (Line2D([], [], ls="none", marker="s", ms=4, mfc="white", mec=ink), r"$\sigma$ (off the orbit)"),
+               (Line2D([], [], ls="none", marker="*", ms=6, color=ink), r"$U^\star\rho U^{\star\dagger}$: orbit projection"),
+               (Line2D([], [], color=ink, lw=0.9), r"$(|r|^2+|r_\sigma|^2-2|r||r_\sigma|\cos\theta)/2$"),
+               (Line2D([], [], ls="none", marker="o", ms=2, color=mid), r"$U\rho U^\dagger$, Haar-random $U$"),
+               (Line2D([], [], color=style.GREYS["dark"], ls=(0, (3, 2))),
+                r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")]
+    entries += [(Line2D([], [], ms=2.5, mfc="white", lw=0.8, **_dim_kw(tr["d"]),
+                        ls=DIM_STYLES.get(tr["d"], DIM_STYLES[None])["ls"]), f"$d={tr['d']}$") for tr in orbit["traces"]]
+    from matplotlib.patches import Patch
+    entries.append((Patch(facecolor=band), "float64 rounding"))
+    _legend(fig, entries, ncols=3)
     return fig
 
 
@@ -100,56 +121,64 @@ def _floor(x, lo: float = 1e-18) -> np.ndarray:
 def theorem_figure(data: dict) -> Figure:
     """Theorem S1 across random pairs, from ``uwm.experiments.theorem.compute``'s payload: (a) numerical
     minimum over U(d) vs the closed form (on y = x); (b) histogram of |numerical - closed| and
-    |loss(U*) - closed|, per d; (c) Corollary S1: Haar-random unitaries all lie above the bound."""
+    |loss(U*) - closed|, per d; (c) Corollary S1: Haar-random unitaries all lie above the bound.
+    Greys, one marker and one line style per d (d is no model)."""
     rows = data["rows"]
     tol = data["config"]["tolerances"]
-    fig = _figure(figsize=(7.0, 2.35))
+    fig = _figure(figsize=(style.TEXT_WIDTH, 2.75))
+    fig.set_layout_engine("constrained")
     ax_s, ax_h, ax_c = fig.subplots(1, 3)
-    fig.subplots_adjust(left=0.075, right=0.99, bottom=0.19, top=0.88, wspace=0.42)
     dims = sorted({r["d"] for r in rows})
     cf_all = _floor([r["closed_form"] for r in rows])
     lo, hi = cf_all.min() / 3, max(cf_all.max(), max(r["haar_loss_mean"] for r in rows)) * 3
+    ink = style.GREYS["ink"]
 
     for d in dims:
         rs = [r for r in rows if r["d"] == d]
-        col = DIM_COLORS.get(d, "#555555")
         cf = _floor([r["closed_form"] for r in rs])
-        ax_s.scatter(cf, _floor([r["numerical_min"] for r in rs]), s=5, color=col, alpha=0.8, lw=0,
-                     label=f"$d={d}$ ({len(rs)})")
-        ax_c.scatter(cf, _floor([r["haar_loss_min"] for r in rs]), s=5, color=col, alpha=0.8, lw=0,
-                     label=f"$d={d}$")
+        kw = _dim_kw(d)
+        for ax, key in ((ax_s, "numerical_min"), (ax_c, "haar_loss_min")):
+            ax.scatter(cf, _floor([r[key] for r in rs]), s=5, marker=kw["marker"], facecolors="white",
+                       edgecolors=kw["color"], linewidths=0.5, alpha=0.9)
     for ax in (ax_s, ax_c):
-        ax.plot([lo, hi], [lo, hi], color="black", lw=0.7, zorder=0)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlim(lo, hi)
-        ax.set_ylim(lo, hi)
+        ax.plot([lo, hi], [lo, hi], color=style.GREYS["mid"], lw=0.7, zorder=0)
+        decade_axis(ax, "x", lo=lo, hi=hi, every=2)
+        decade_axis(ax, "y", lo=lo, hi=hi, every=2)
         ax.set_xlabel(r"closed form $\|\lambda^\downarrow(\rho)-\lambda^\downarrow(\sigma)\|^2$")
     ax_s.set_ylabel(r"numerical $\min_U \|U\rho U^\dagger-\sigma\|_F^2$")
-    ax_s.legend(loc="upper left", fontsize=5.5, markerscale=1.5, handletextpad=0.2)
     style.panel(ax_s, "A", "optimiser vs closed form")
     ax_c.set_ylabel(r"best of Haar-random $U$")
-    style.panel(ax_c, "C", "no unitary beats the bound")
+    style.panel(ax_c, "C", "Corollary S1")
     ax_c.text(0.97, 0.04, "all points on or above $y=x$\n(Corollary S1)", transform=ax_c.transAxes,
-              fontsize=5.5, ha="right", va="bottom")
+              fontsize=style.FONT["note"], ha="right", va="bottom")
 
     # (b) error histograms on a log axis (exact zeros shown at 1e-18)
     errs_num = {d: _floor([r["abs_err"] for r in rows if r["d"] == d]) for d in dims}
     errs_al = _floor([r["aligned_abs_err"] for r in rows])
     edges = np.logspace(-18, -4, 29)
     for d in dims:
-        ax_h.hist(errs_num[d], bins=edges, histtype="step", color=DIM_COLORS.get(d, "#555555"), lw=1.0,
-                  label=f"optimiser, $d={d}$")
-    ax_h.hist(errs_al, bins=edges, histtype="stepfilled", color="#BBBBBB", alpha=0.6, lw=0,
-              label=r"$U^\star$ (all $d$)", zorder=0)
-    ax_h.axvline(tol["numerical_abs"], color=VECTOR, lw=0.8, ls=(0, (3, 2)))
-    ax_h.text(tol["numerical_abs"] / 1.5, ax_h.get_ylim()[1] * 0.97, "pass\nthreshold", fontsize=5.5,
-              color=VECTOR, ha="right", va="top")
-    ax_h.set_xscale("log")
-    ax_h.set_xlabel("|loss − closed form|  (exact 0 at 1e-18)")
+        ax_h.hist(errs_num[d], bins=edges, histtype="step", lw=1.0, **_dim_kw(d, line=True))
+    ax_h.hist(errs_al, bins=edges, histtype="stepfilled", color=style.GREYS["band"], lw=0, zorder=0)
+    ax_h.axvline(tol["numerical_abs"], **style.REFERENCE["horizon"])
+    ax_h.text(tol["numerical_abs"] / 1.5, ax_h.get_ylim()[1] * 0.97, "pass\nthreshold", fontsize=style.FONT["note"],
+              color=style.GREYS["dark"], ha="right", va="top")
+    decade_axis(ax_h, "x", every=3, anchor="bottom")
+    ax_h.set_xlabel(r"$|\mathrm{loss} - \mathrm{closed\ form}|$ (exact 0 at $10^{-18}$)")
     ax_h.set_ylabel("pairs")
-    ax_h.legend(loc="center right", bbox_to_anchor=(1.0, 0.55), fontsize=5.5, handlelength=1.2)
     style.panel(ax_h, "B", "absolute error")
+
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    entries = []
+    for d in dims:
+        kw = _dim_kw(d)
+        n = sum(r["d"] == d for r in rows)
+        entries.append((Line2D([], [], ms=3.5, mfc="white", mec=kw["color"], marker=kw["marker"],
+                               **_dim_kw(d, line=True), lw=1.0), f"$d={d}$ ({n} pairs)"))
+    entries += [(Patch(facecolor=style.GREYS["band"]), r"$U^\star$ (all $d$)"),
+                (Line2D([], [], color=style.GREYS["mid"], lw=0.7), "$y=x$"),
+                (Line2D([], [], **style.REFERENCE["horizon"]), "pass threshold")]
+    _legend(fig, entries, ncols=3)
     return fig
 
 

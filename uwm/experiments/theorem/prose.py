@@ -1,6 +1,34 @@
 """Experiment 00 · Theorem S1 / Corollary S2: the notebook's closing text, built from the data."""
 from __future__ import annotations
 
+CAPTIONS = {
+    "fig1a_concept": "From point latents to belief latents. Top: a vector-latent JEPA predicts one point, between "
+                     "the futures its context allows (grey). Bottom: UWM-JEPA's latent is a mixed state ρ_t that "
+                     "the unitary predictor moves on its isospectral orbit, steered by the action a through "
+                     "H(a) = H0 + aH1. The vector JEPA's prediction is drawn in LSTM-JEPA's colour and the belief "
+                     "latent in UWM-JEPA's, the colours of every figure; greys are no model.",
+    "fig1b_architecture": "The architecture, top to bottom: the online encoder filters the observations into ρ_t, "
+                          "the unitary predictor applies the action-conditioned U(a), the system readout Tr_env "
+                          "and the optional projection g_φ give ĥ; the EMA target encoder supplies the "
+                          "stop-gradient target sg[h⁺]; both meet in the JEPA loss.",
+    "ours_fig_theorem": "Theorem S1 across random pairs of density matrices. A: the numerical minimum over U(d) "
+                        "against the closed form ‖λ↓(ρ) − λ↓(σ)‖²; B: the absolute error of the optimiser per d "
+                        "and of the aligning unitary U⋆ (grey, all d), exact zeros at 10⁻¹⁸; C: the best of the "
+                        "Haar-random unitaries, never below y = x (Corollary S1). Greys, one marker and one line "
+                        "style per dimension d: no model is drawn.",
+    "ours_fig_orbit": "Theorem S1 on a qubit. A: the unitary orbit of ρ in the Bloch ball (grey disc), σ off it, "
+                      "the orbit projection U⋆ρU⋆† and the geodesic to it; B: the loss on the orbit against the "
+                      "angle to r_σ, Haar-random samples on the analytic curve, its minimum the closed form; C: "
+                      "the optimiser's distance to the closed form per Newton iteration, d = 2, 4, 16. Greys only: "
+                      "no model is drawn.",
+}
+"""The captions of this notebook's figures, by figure name (`caption`)."""
+
+
+def caption(name: str, data: dict | None = None) -> str:
+    """The caption of figure `name` (the drawings need no data)."""
+    return CAPTIONS.get(name, "")
+
 
 def summary_markdown(data: dict) -> str:
     """Closing paragraph of notebook 00: did Theorem S1 / Corollary S2 hold, in numbers."""
