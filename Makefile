@@ -17,7 +17,7 @@ FIGURES := figures
 BUILD := build
 
 EXPERIMENTS := theorem invariants collapse context_probe blind_rollout action_binding ablations \
-	lstm_tuning protocol_validation multiverse predictors belief
+	lstm_tuning protocol_validation multiverse predictors belief regime
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 EXECUTED := $(NOTEBOOKS:notebooks/%=$(BUILD)/executed/%)
 SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
@@ -31,7 +31,7 @@ LIB := $(wildcard uwm/*.py uwm/audit/*.py) uwm/experiments/__init__.py
 # Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
 # values from paper_reported, and 03 the multiverse's other vector protocol; 02 also draws the
 # vector-protocol search; 07 maps the multiverse (and audits in it every claim but those of
-# predictors and belief); 08 is the predictors; 09 the belief test, which also lists predictors
+# predictors and belief; the audit also reads the regime's universe, which 07 leaves out); 08 is the predictors; 09 the belief test, which also lists predictors
 # because its runs are 08's; 10 audits them all and writes the cost block from bench and runs.
 data_00 := theorem
 data_01 := invariants
@@ -40,10 +40,11 @@ data_03 := context_probe paper_reported multiverse
 data_04 := blind_rollout
 data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(filter-out predictors belief regime,$(EXPERIMENTS)) paper_reported
+data_07 := $(filter-out predictors belief,$(EXPERIMENTS)) paper_reported
 data_08 := predictors
 data_09 := belief predictors
 data_10 := $(EXPERIMENTS) paper_reported bench runs
+data_11 := regime
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 nb_lib = $(wildcard $(patsubst %,uwm/experiments/%/*.py,$(data_$(call nb_num,$(1)))))

@@ -12,11 +12,36 @@ import torch  # noqa: E402
 torch.set_num_threads(1)
 
 
+def pytest_configure(config):
+    """pytest-xdist's default (`load`) scheduler hands each worker a quarter of its share of the
+    tests at the start: the first worker got the notebook smoke run together with every slow test
+    sorted after it, and ran them one after another while the other worker ran out of work. One
+    test at a time (after the two each worker starts with) lets the longest-first order work."""
+    if getattr(config.option, "maxschedchunk", "") is None:  # xdist present, option not given
+        config.option.maxschedchunk = 1
+
+
+def _rank(item) -> int:
+    if item.get_closest_marker("notebook"):
+        return 5 if "audit" in item.name else 0  # the audit waits for both chains: last
+    if item.get_closest_marker("slow"):  # those on the shared smoke validation after the others:
+        return 2 if "smoke_validation" in item.fixturenames else 1  # it is being computed first
+    return 3
+
+
 def pytest_collection_modifyitems(items):
-    """Longest first, so that `-n 2` keeps both workers busy to the end: the notebook smoke run
-    (about half of the suite's time on its own), then every `slow` test, then the rest."""
-    items.sort(key=lambda item: (item.get_closest_marker("notebook") is None,
-                                 item.get_closest_marker("slow") is None))
+    """Longest first, so that `-n 2` keeps both workers busy to the end: the two notebook chains
+    (one per worker), then every `slow` test, then the rest, and the smoke audit last (it waits
+    for both chains). xdist starts each worker with two tests, the second of which waits for the
+    first: after each chain comes a quick test (milliseconds), so the two chains start at once
+    on different workers."""
+    items.sort(key=_rank)
+    chains = [it for it in items if _rank(it) == 0]
+    quick = [it for it in items if _rank(it) == 3]
+    if chains and len(quick) >= len(chains):
+        rest = [it for it in items if it not in chains and it not in quick[:len(chains)]]
+        head = [x for pair in zip(chains, quick) for x in pair]
+        items[:] = head + rest
 
 
 @pytest.fixture(scope="session")

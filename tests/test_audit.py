@@ -903,6 +903,55 @@ def test_holds_in_applies_each_rule_in_every_universe(tmp_path):
     assert "1 of 2" in audit.markdown([cl["commutator"]])
 
 
+def _regime_file(sub: dict, seeds=S3) -> dict:
+    """A regime data file whose calibrated universe replaces action_binding by `sub`."""
+    authors = {"purity": 0.0627, "reduced_purity": 0.1253, "objective": {"effective_rank": 13.0}}
+    reading = {"k_form": "weak", "probe": "standardised"}
+    return _file("regime", seeds=seeds, authors=authors, validation_seeds=[9001], committed=[],
+                 rows=[{"reading": "default", "model": "uwm", "seed": seeds[0], "purity": 0.5, "reduced_purity": 0.6,
+                        "distance_to_mixed": 0.66}],
+                 trials=[{"number": 0, "state": "COMPLETE", "diverged": False, "reading": reading, "objective": 1.0}],
+                 chosen={"trial": 0, "reading": reading, "objective": 1.0, "within_tolerance": False},
+                 universe={"label": "regime=calibrated", "choices": {"filter_tying": "none", "regime": "calibrated"},
+                           "default": {"filter_tying": "none", "regime": "default"},
+                           "differs": {"regime": "calibrated"}, "seeds": seeds, "data": {"action_binding": sub}})
+
+
+def test_the_calibrated_universe_is_judged_beside_the_default_on_its_own_seeds(tmp_path):
+    """The regime experiment's universe: a row of holds_in (its label says regime, its seeds are
+    its own), outside the multiverse's counts, and set beside the default on the same seeds."""
+    files = paper_like()
+    sub = {k: v for k, v in copy.deepcopy(files["action_binding"]).items()
+           if k not in ("experiment", "profile", "provenance")}
+    for r in sub["rows"] + sub["battery"]:
+        r["commutator_ratio"] = 0.0
+    files["multiverse"] = _file("multiverse", seeds=S3, config={}, default={"filter_tying": "none"}, universes=[])
+    files["regime"] = _regime_file(sub)
+    cl = {c["id"]: c for c in audit.claims(write(tmp_path / "d", files))}
+    h = cl["commutator"]["holds_in"]
+    assert (h["reproduced"], h["tried"]) == (1, 1)  # the multiverse's own: the default universe only
+    assert [u["label"] for u in h["universes"]] == ["default", "regime=calibrated"]
+    assert h["universes"][1]["seeds"] == S3 and h["universes"][1]["verdict"] == "not reproduced"
+    assert h["regime"]["verdict"] == "not reproduced" and h["regime"]["default_verdict"] == "reproduced"
+    assert cl["theorem"]["holds_in"] is None  # the regime's universe does not recompute the theorem
+    table = audit.markdown([cl["commutator"]])
+    assert "authors' regime (3 seeds)" in table and "**not reproduced** (default: reproduced)" in table
+    from uwm.audit import findings
+    line = findings._universes(cl["commutator"])
+    assert "not reproduced in the authors'-regime reading (regime=calibrated, 3 seeds; the default there: reproduced)" in line
+
+
+def test_a_regime_file_without_the_regime_in_its_universe_is_refused(tmp_path):
+    files = paper_like()
+    sub = {k: v for k, v in copy.deepcopy(files["action_binding"]).items()
+           if k not in ("experiment", "profile", "provenance")}
+    files["regime"] = _regime_file(sub)
+    files["regime"]["universe"]["differs"] = {"probe": "raw_cv"}
+    folder = write(tmp_path / "d", files)
+    with pytest.raises(datafile.DataFileError, match="regime = calibrated"):
+        datafile.load("regime", folder)
+
+
 def test_our_claims_read_in_their_own_words_and_are_counted_apart():
     """ours-* claims (docs/protocol.md §10): holds / partly / does not hold, a table of their own,
     and counts apart from the paper's claims."""
@@ -960,3 +1009,32 @@ def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_
     ours = audit.claims(data, ids=[i for i in audit.NUMBER_CLAIMS if i.startswith("ours-")])
     assert len(ours) == 9
     assert {c["id"]: c["verdict"] for c in ours} == {c["id"]: "not reproduced" for c in ours}
+
+
+def test_regime_markdown_names_what_the_reading_explains_and_what_it_does_not():
+    def claim(cid, default, regime):
+        return {"id": cid, "claim": cid, "holds_in": {"regime": {"label": "regime=calibrated", "seeds": [1, 2, 3],
+                                                                  "verdict": regime, "default_verdict": default}}}
+    text = audit.regime_markdown([claim("a", "not reproduced", "reproduced"), claim("b", "not reproduced", "partly"),
+                                  claim("c", "partly", "partly"), claim("d", "reproduced", "reproduced"),
+                                  claim("e", "reproduced", "not reproduced"), {"id": "f", "claim": "f", "holds_in": None}])
+    lines = {ln.split(":")[0][2:]: ln.split(": ")[-1] for ln in text.splitlines() if ln.startswith("- ")}
+    assert lines["not reproduced in full by default, reproduced in the authors'-regime reading (the regime explains them)"] == "`a`"
+    assert lines["not reproduced in full in either, closer in that reading"] == "`b`"
+    assert lines["not reproduced in full in either, no closer (the regime does not explain them)"] == "`c`"
+    assert lines["reproduced in both"] == "`d`" and lines["reproduced by default only"] == "`e`"
+    assert "`f`" not in text and "3 seeds" in text
+    assert "absent" in audit.regime_markdown([{"id": "f", "claim": "f", "holds_in": None}])
+
+
+def test_the_multiverse_view_leaves_the_regime_universe_out():
+    from uwm.experiments.multiverse import plots as mv_plots
+    c = {"id": "x", "holds_in": {"reproduced": 1, "tried": 1, "seeds": S3, "regime": {"verdict": "partly"},
+                                 "universes": [{"label": "default", "choices": {"filter_tying": "none"}},
+                                               {"label": "regime=calibrated", "choices": {"regime": "calibrated"}}]}}
+    only = {"id": "y", "holds_in": {"reproduced": 0, "tried": 0, "seeds": S3, "regime": {"verdict": "partly"},
+                                    "universes": [{"label": "regime=calibrated", "choices": {"regime": "calibrated"}}]}}
+    view = mv_plots.multiverse_view([c, only, {"id": "z", "holds_in": None}])
+    assert [u["label"] for u in view[0]["holds_in"]["universes"]] == ["default"] and "regime" not in view[0]["holds_in"]
+    assert view[1]["holds_in"] is None and view[2]["holds_in"] is None
+    assert len(c["holds_in"]["universes"]) == 2  # the claims themselves are left alone

@@ -169,6 +169,7 @@ def test_directory_in_place_of_a_data_file(tmp_path, capsys):
     assert "collapse.json is a directory, not a file" in line and "missing" not in line
 
 
+@pytest.mark.slow
 def test_stale_tmp_files_are_removed_by_the_next_run(tmp_path, smoke_validation):
     """A killed atomic write leaves .NAME.XXXX.tmp; the next `run` removes old ones, not fresh ones."""
     out, cache = smoke_validation  # the validated defaults: the run need not make them first

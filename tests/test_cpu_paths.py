@@ -213,13 +213,10 @@ def test_another_path_is_within_the_training_tolerance(probes, path):
 @pytest.mark.parametrize("path", ["native", *PATHS])
 def test_invariants_on_every_path(probes, path):
     """The encoder's state is a density matrix and the rollout conserves the spectrum within
-    the derived bounds, on every path. The invariants experiment's own rollout reads ρ as the
-    encoder gives it: where the encoder's A A† is not exactly Hermitian (MKL's COMPATIBLE
-    branch sums its two triangles differently), its complex128 drift is that asymmetry, far
-    above the claim's rounding bound, and the invariants verdict would flip on such a machine.
-    That is a known defect of `uwm/experiments/invariants/compute.py` (it should symmetrise ρ
-    after the cast, as `symmetrised` here does); the test xfails on it and fails on anything
-    else."""
+    the derived bounds, on every path. The encoder's A A† is not exactly Hermitian on every path
+    (MKL's COMPATIBLE branch sums its two triangles differently); the invariants experiment
+    symmetrises ρ after the cast, so its complex128 drift stays within the claim's rounding bound
+    there too (before that fix, the drift was the asymmetry, and the verdict flipped)."""
     inv = probes[path]["invariants"]
     herm = 2 * tol.rounding(torch.complex64, n=16 + 1)  # as tests/test_model.py derives them
     assert inv["density"]["hermiticity_error"] <= herm
@@ -230,11 +227,7 @@ def test_invariants_on_every_path(probes, path):
     for dtype in (torch.complex64, torch.complex128):
         assert inv["symmetrised"][str(dtype)] <= tol.rollout(dtype, steps=30, d=16), (path, dtype)
     drift, bound = inv["experiment"][str(torch.complex128)], tol.rollout(torch.complex128, steps=30, d=16)
-    if drift > bound and inv["antihermitian"] > 0:
-        pytest.xfail(f"{path}: the encoder's ρ is Hermitian only to {inv['antihermitian']:.1g}, so the invariants "
-                     f"experiment's complex128 drift is {drift:.1g} > its bound {bound:.1g} (known; fix in "
-                     "uwm/experiments/invariants/compute.py)")
-    assert drift <= bound
+    assert drift <= bound, (path, drift, bound, inv["antihermitian"])
 
 
 def test_bit_identity_on_the_portable_path(probes):
@@ -352,11 +345,10 @@ def _eval_tolerances(cfg, native: dict, retrained: bool) -> dict:
             "rank": tol.printed(native["effective_rank"])}
 
 
-def _compare(a: dict, b: dict, cfg, name: str, cached: bool = False) -> list[str]:
+def _compare(a: dict, b: dict, cfg, name: str, cached: bool = False) -> None:
     """Numbers within their tolerances and every verdict the same (a verdict whose statistic
     lies within its tolerance of the threshold is not one rounding can decide: not failed).
-    Returns the known defects met (the invariants verdict following the encoder's asymmetry),
-    for the caller to xfail on after every other check."""
+    The invariants verdict included: it no longer follows the encoder's asymmetry."""
     from uwm.experiments.collapse import compute as collapse
 
     if cached:
@@ -370,21 +362,11 @@ def _compare(a: dict, b: dict, cfg, name: str, cached: bool = False) -> list[str
     assert abs(a["effective_rank"] - b["effective_rank"]) <= t["rank"], name
     margin = min(abs(b["probe_r2"] - collapse.R2_MIN) - t["r2"], abs(b["effective_rank"] - collapse.RANK_MIN) - t["rank"])
     assert a["collapsed"] == b["collapsed"] or margin <= 0, f"{name}: the collapse verdict flipped"
-    known = []
     if "drift" in b:
         for d in (torch.complex64, torch.complex128):
             bound = tol.rollout(d, steps=30, d=16)
             within_a, within_b = a["drift"][str(d)] <= bound, b["drift"][str(d)] <= bound
-            if within_a != within_b and max(a["antihermitian"], b["antihermitian"]) > 0:
-                known.append(f"{name}: the invariants verdict ({d}) follows the encoder's asymmetry")
-                continue
             assert within_a == within_b, f"{name}: the invariants verdict ({d}) flipped"
-    return known
-
-
-def _xfail_on(known: list[str]) -> None:
-    if known:
-        pytest.xfail("; ".join(known) + " (known; see test_invariants_on_every_path)")
 
 
 def test_a_retrain_elsewhere_reproduces_numbers_and_verdicts(retrained):
@@ -392,10 +374,8 @@ def test_a_retrain_elsewhere_reproduces_numbers_and_verdicts(retrained):
     training tolerance, latents, R² and effective rank within theirs, verdicts unchanged."""
     native, other, _ = retrained
     cfgs = _retrain_cfgs()
-    known = []
     for name, cfg in cfgs.items():
-        known += _compare(other["trained"][name], native["trained"][name], cfg, f"{name} retrained on {RETRAIN_PATH}")
-    _xfail_on(known)
+        _compare(other["trained"][name], native["trained"][name], cfg, f"{name} retrained on {RETRAIN_PATH}")
 
 
 def test_a_cached_run_loads_and_evaluates_alike_elsewhere(retrained):
@@ -407,10 +387,9 @@ def test_a_cached_run_loads_and_evaluates_alike_elsewhere(retrained):
 
     native, other, folder = retrained
     cfgs = _retrain_cfgs()
-    known = []
     for name, cfg in cfgs.items():
-        known += _compare(other["loaded"][name], native["trained"][name], cfg,
-                          f"{name} cached, evaluated on {RETRAIN_PATH}", cached=True)
+        _compare(other["loaded"][name], native["trained"][name], cfg,
+                 f"{name} cached, evaluated on {RETRAIN_PATH}", cached=True)
     for name, cfg in list(cfgs.items())[:2]:  # here, in this (native) process
         assert T.is_cached(cfg, folder / "runs-native")
         again = _evaluate(cfg, *T.get_or_train(cfg, folder / "runs-native"))
@@ -418,4 +397,3 @@ def test_a_cached_run_loads_and_evaluates_alike_elsewhere(retrained):
         assert _devs(again, mine) == (0.0, 0.0)
         assert (again["probe_r2"], again["effective_rank"]) == (mine["probe_r2"], mine["effective_rank"])
         assert torch.equal(again["Z_eval"], mine["Z_eval"])
-    _xfail_on(known)

@@ -151,11 +151,14 @@ def test_reference_file_rules(repo):
 
 
 def test_regen_covers_every_experiment():
-    assert datafile.REGEN == {n: f"make data-{n}" for n in (
-        "theorem", "invariants", "collapse", "context_probe",
-        "blind_rollout", "action_binding", "ablations", "lstm_tuning", "protocol_validation", "multiverse")}
-    # the multiverse's rows sit per universe, each checked as its experiment's own file
-    assert set(datafile.REGEN) <= set(schemas.SCHEMAS) and set(datafile.REGEN) - {"multiverse"} <= set(schemas.GROUPS)
+    """Every registered experiment's file names its make target (ours too: predictors, belief and
+    regime said "restore it from the repository")."""
+    from uwm import experiments
+    assert datafile.REGEN == {n: f"make data-{n}" for n in experiments.REGISTRY}
+    assert set(datafile.REGEN) <= set(schemas.SCHEMAS)
+    # the paper's experiments' rows are grouped by seed; the multiverse's sit per universe, each
+    # checked as its experiment's own file
+    assert set(datafile.EXPERIMENTS) - {"multiverse"} <= set(schemas.GROUPS)
 
 
 def test_render_traceback_is_the_sentence(repo):

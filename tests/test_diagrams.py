@@ -19,16 +19,16 @@ import pytest
 from uwm import diagrams, paths
 
 RENDER = """
-import hashlib, io, json, matplotlib
+import hashlib, json, sys, tempfile, matplotlib
 matplotlib.use("Agg")
+from pathlib import Path
 from uwm import paths, style
 from uwm.experiments.theorem import plots as theorem_plots
 style.apply()
 fig = theorem_plots.orbit_figure(json.loads((paths.DATA / "theorem.json").read_text())["orbit"])
-for fmt in ("png", "pdf"):
-    buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=200, metadata=style._METADATA[fmt], bbox_inches="tight", pad_inches=0.02)
-    print(fmt, hashlib.sha256(buf.getvalue()).hexdigest())
+with tempfile.TemporaryDirectory() as tmp:  # saved exactly as `make figures` saves it
+    for f in style.save_figure(fig, "ours_fig_orbit", tmp):
+        print(f.suffix[1:], hashlib.sha256(f.read_bytes()).hexdigest())
 """
 
 

@@ -2,6 +2,8 @@
 a second call reuses every run, and the data do not depend on having been interrupted."""
 import json
 
+import pytest
+
 from uwm import experiments as ex
 from uwm import train as T
 
@@ -25,6 +27,7 @@ def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path, smoke_v
     assert ex.planned_runs("theorem", "smoke") == []  # trains nothing, and is not even run
 
 
+@pytest.mark.slow
 def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path, smoke_validation):
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))  # the validations' runs are there already
     from uwm import protocols

@@ -29,6 +29,7 @@ COMPUTE_REUSE = {
     ("protocol_validation", "collapse"): "the filter-tying validation scores with the collapse dashboard's diagnosis",
     ("predictors", "blind_rollout"): "the predictors are trained and scored as notebook 04 trains and scores its models",
     ("predictors", "action_binding"): "the predictors are trained and scored as notebook 05 trains and scores its models",
+    ("regime", "blind_rollout"): "the regime's action-free runs are the blind rollout's runs, scored as notebook 04 scores them",
     ("belief", "predictors"): "the belief test reads notebook 08's action-free runs (one training, two uses)",
 }
 """Computes that legitimately reuse another experiment's compute (CONTRIBUTING.md)."""

@@ -29,6 +29,7 @@ import re
 import pytest
 
 from uwm import audit, paths
+from uwm.audit import findings
 from uwm import numbers as unumbers
 from uwm import stats as ustats
 
@@ -73,6 +74,7 @@ def config_constants() -> set[float]:
     out |= {float(s) for s in experiments.SEEDS_3 + experiments.SEEDS_5}
     out |= {float(s) for s in experiments.REPORTING_SEEDS + experiments.VALIDATION_SEEDS}
     out |= {100 * ustats.CONFIDENCE, ustats.FRAGILE, float(ustats.SUBSET_SIZE)}  # the statistics' settings
+    out |= {float(math.comb(len(experiments.REPORTING_SEEDS), ustats.SUBSET_SIZE))}  # how many subsets that makes
     for prof in experiments.PROFILES.values():
         out |= set(_leaves([v for v in dataclasses.asdict(prof).values()]))
     cfg = TrainConfig().to_dict()
@@ -139,8 +141,8 @@ def typed_numbers(markdown: str, paper: set[float], config: set[float]) -> list[
 
 
 def readme_outside_results(text: str) -> str:
-    """The README without its generated sections (results, reproduction cost)."""
-    for start, end in (audit.MARKERS, audit.COST_MARKERS):
+    """The README without its generated sections (findings, results, reproduction cost)."""
+    for start, end in (findings.MARKERS, audit.MARKERS, audit.COST_MARKERS):
         if start in text and end in text:
             text = text[: text.index(start)] + text[text.index(end) + len(end):]
     return text
@@ -183,7 +185,7 @@ def test_checker_allows_configuration_and_the_papers_numbers(text, pools):
     assert typed_numbers(text, *pools) == []
 
 
-@pytest.mark.parametrize("markers", [audit.MARKERS, audit.COST_MARKERS])
+@pytest.mark.parametrize("markers", [findings.MARKERS, audit.MARKERS, audit.COST_MARKERS])
 def test_generated_sections_are_skipped(markers):
     start, end = markers
     text = f"before 1\n{start}\nUWM reaches 0.812.\n{end}\nafter 2\n"
@@ -197,6 +199,18 @@ def test_readme_cost_section_is_what_the_data_files_give():
     start, end = audit.COST_MARKERS
     inside = text[text.index(start) + len(start): text.index(end)]
     assert inside == "\n" + audit.cost_markdown(paths.DATA)
+
+
+def test_readme_findings_section_is_what_the_claims_give():
+    """Skipping the findings section is safe only if it is exactly the generator's output, from
+    the committed claims and the regime data file (absent: the block says so)."""
+    from uwm import experiments
+    text = paths.README.read_text(encoding="utf-8")
+    start, end = findings.MARKERS
+    inside = text[text.index(start) + len(start): text.index(end)]
+    claims = json.loads((paths.FIGURES / "claims.json").read_text(encoding="utf-8"))
+    regime = experiments.load("regime", paths.DATA) if (paths.DATA / "regime.json").exists() else None
+    assert inside == "\n" + findings.findings_markdown(claims, regime)
 
 
 # ------------------------------------------------------------------ the repository's prose

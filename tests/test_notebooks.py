@@ -1,10 +1,11 @@
-"""Notebook checks: static rules for every notebook, then one smoke run of the whole sequence.
+"""Notebook checks: static rules for every notebook, then a smoke run of the whole sequence.
 
-The smoke run is a single test (so pytest-xdist keeps it on one worker): 07 audits the smoke
-data that 00-06 write, so the notebooks run once, in order, into a tmp dir. It starts from an
-empty data folder, so the first notebook still runs the validation experiments (the search and
-the tying check) before its own; their trained runs and the search's study come from the run
-cache the whole test session shares (conftest's smoke validation), not from a second training.
+The smoke run is three tests: two chains of notebooks that share nothing (`GROUPS`), which the
+two xdist workers run side by side, then 07 and 10 on the data of both (`AUDITS`: they audit
+what the others write). Each chain starts from an empty data folder, so its first notebook still
+runs the validation experiments (the search and the tying check) before its own; their trained
+runs and the search's study come from the run cache the whole test session shares (conftest's
+smoke validation), not from a second training.
 """
 
 from __future__ import annotations
@@ -104,6 +105,15 @@ def test_make_dry_run_lists_every_notebook(target):
 
 # ------------------------------------------------------------------ smoke execution
 
+AUDITS = ("07_multiverse", "10_claim_audit")
+"""Read the smoke data of every other notebook (the Makefile's SMOKE_AUDIT): they run last."""
+GROUPS = {"claims": ("00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
+                     "04_blind_rollout", "05_action_binding", "06_ablations"),
+          "ours": ("08_predictors", "09_belief", "11_regime")}
+"""The rest in two chains that share nothing but the validation's run cache, so the two xdist
+workers run them side by side: 09 reuses 08's runs, so they stay in one chain."""
+
+
 def _snapshot():
     """Hashes of everything the smoke run must leave alone."""
     files = [paths.README, *sorted(paths.DATA.rglob("*")), *sorted(paths.FIGURES.rglob("*"))]
@@ -111,44 +121,107 @@ def _snapshot():
             for f in files if f.is_file()}
 
 
-@pytest.mark.notebook
-@pytest.mark.slow
-@pytest.mark.timeout(3600)
-def test_notebooks_smoke(tmp_path, monkeypatch, smoke_validation_runs):
-    if not NOTEBOOKS:
-        pytest.skip("no notebooks/NN_*.ipynb yet")
+def _run(names, folder, runs) -> list[str]:
+    """Run notebooks `names` in order (the Makefile's runner: the kernel over IPC, the executed
+    copy written once) into folder/{data,figures,executed}; one line per failure."""
     import papermill as pm
 
     from uwm import papermill_runner
 
-    monkeypatch.setenv("TQDM_DISABLE", "1")  # the kernels inherit the environment
-    monkeypatch.setenv("UWM_RUNS", str(smoke_validation_runs))  # never the paper-profile run cache
-    data, figures, executed = tmp_path / "data", tmp_path / "figures", tmp_path / "executed"
+    data, figures, executed = folder / "data", folder / "figures", folder / "executed"
     for d in (data, figures, executed):
-        d.mkdir()
+        d.mkdir(parents=True, exist_ok=True)
     reference = paths.DATA / "paper_reported.json"  # committed; the audit compares against it
-    if reference.exists():
+    if reference.exists() and not (data / reference.name).exists():
         shutil.copy(reference, data / reference.name)
-    before = _snapshot()
-
+    env = {**os.environ, "TQDM_DISABLE": "1", "UWM_RUNS": str(runs)}  # never the paper-profile run cache
     failures = []
-    for nb in NOTEBOOKS:  # sorted: 07 runs last and reads the others' smoke data
-        try:  # the Makefile's runner: the kernel over IPC, the executed copy written once
-            papermill_runner.run(nb, executed / nb.name, {"PROFILE": "smoke", "RETRAIN": True,
-                                                          "DATA_DIR": str(data), "FIGURES_DIR": str(figures)},
-                                 cwd=str(paths.NOTEBOOKS), execution_timeout=CELL_TIMEOUT_S)
-        except pm.PapermillExecutionError as e:
-            failures.append(f"{nb.name}: cell {e.cell_index}: {e.ename}: {e.evalue}")
-        except Exception as e:  # kernel death, timeout, bad notebook JSON
-            failures.append(f"{nb.name}: {type(e).__name__}: {e}")
+    old = dict(os.environ)
+    os.environ.update(env)  # the kernels inherit the environment
+    try:
+        for name in names:
+            nb = paths.NOTEBOOKS / f"{name}.ipynb"
+            try:
+                papermill_runner.run(nb, executed / nb.name, {"PROFILE": "smoke", "RETRAIN": True,
+                                                              "DATA_DIR": str(data), "FIGURES_DIR": str(figures)},
+                                     cwd=str(paths.NOTEBOOKS), execution_timeout=CELL_TIMEOUT_S)
+            except pm.PapermillExecutionError as e:
+                failures.append(f"{nb.name}: cell {e.cell_index}: {e.ename}: {e.evalue}")
+            except Exception as e:  # kernel death, timeout, bad notebook JSON
+                failures.append(f"{nb.name}: {type(e).__name__}: {e}")
+    finally:
+        os.environ.clear()
+        os.environ.update(old)
+    return failures
 
-    assert not failures, "notebooks failed (executed copies in %s):\n  %s" % (executed, "\n  ".join(failures))
-    assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
-    written = sorted(p.name for p in data.glob("*.json"))
-    assert written, "the smoke run wrote no data files"
-    # the folder started empty: the first notebook ran the validation experiments itself
+
+@pytest.fixture(scope="session")
+def _smoke_groups(tmp_path_factory, _smoke_validation_once):
+    """Each chain of `GROUPS` run once per test session, by the first worker that asks for it
+    (a file lock per chain in the session's shared folder): its folders and failures."""
+    from filelock import FileLock
+
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "smoke-notebooks"
+    shared.mkdir(exist_ok=True)
+
+    def get(group: str) -> tuple:
+        folder = shared / group
+        with FileLock(str(shared / f"{group}.lock")):
+            if not (folder / "result.json").exists():
+                runs = folder / "runs"
+                shutil.copytree(_smoke_validation_once / "runs", runs)
+                before = _snapshot()
+                failures = _run(GROUPS[group], folder, runs)
+                if _snapshot() != before:
+                    failures.append("the smoke run wrote into data/, figures/ or README.md")
+                (folder / "result.json").write_text(json.dumps(failures))
+        return folder, json.loads((folder / "result.json").read_text())
+
+    return get
+
+
+@pytest.mark.notebook
+@pytest.mark.slow
+@pytest.mark.timeout(3600)
+@pytest.mark.parametrize("group", list(GROUPS))
+def test_notebooks_smoke(group, _smoke_groups):
+    if not NOTEBOOKS:
+        pytest.skip("no notebooks/NN_*.ipynb yet")
+    folder, failures = _smoke_groups(group)
+    assert not failures, "notebooks failed (executed copies in %s):\n  %s" % (folder / "executed", "\n  ".join(failures))
+    written = sorted(p.name for p in (folder / "data").glob("*.json"))
+    # the folder started empty: the chain's first notebook ran the validation experiments itself
     assert {"lstm_tuning.json", "protocol_validation.json"} <= set(written), written
-    for name in ("collapse", "action_binding"):  # the implementation check is made where the runs are
-        check = json.loads((data / f"{name}.json").read_text(encoding="utf-8"))["checks"]["stop_gradient"]
-        assert check["ok"] is True and check["n_models"] >= 1, (name, check)
-    assert json.loads((data / "action_binding.json").read_text(encoding="utf-8"))["config"]["actions"]
+    if group == "claims":
+        data = folder / "data"
+        for name in ("collapse", "action_binding"):  # the implementation check is made where the runs are
+            check = json.loads((data / f"{name}.json").read_text(encoding="utf-8"))["checks"]["stop_gradient"]
+            assert check["ok"] is True and check["n_models"] >= 1, (name, check)
+        assert json.loads((data / "action_binding.json").read_text(encoding="utf-8"))["config"]["actions"]
+
+
+@pytest.mark.notebook
+@pytest.mark.slow
+@pytest.mark.timeout(3600)
+def test_notebooks_smoke_audit(tmp_path, smoke_validation_runs, _smoke_groups):
+    """07 and 10 on the data of both chains (waiting for the other worker's chain, or running it)."""
+    if not NOTEBOOKS:
+        pytest.skip("no notebooks/NN_*.ipynb yet")
+    data = tmp_path / "data"
+    data.mkdir()
+    for group in GROUPS:
+        folder, failures = _smoke_groups(group)
+        assert not failures, f"chain {group} failed first: {failures}"
+        for f in (folder / "data").glob("*.json"):
+            shutil.copy(f, data / f.name)  # the validation files of both chains are the same choices
+    before = _snapshot()
+    failures = _run(AUDITS, tmp_path, smoke_validation_runs)
+    assert not failures, "notebooks failed (executed copies in %s):\n  %s" % (tmp_path / "executed", "\n  ".join(failures))
+    assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
+    assert (data / "multiverse.json").exists() and (tmp_path / "figures" / "claims.json").exists()
+
+
+def test_the_smoke_chains_cover_every_notebook_once():
+    names = [*GROUPS["claims"], *GROUPS["ours"], *AUDITS]
+    assert sorted(names) == [p.stem for p in NOTEBOOKS] and len(set(names)) == len(names)

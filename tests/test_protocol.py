@@ -21,7 +21,13 @@ def _sections() -> set[str]:
 
 
 def test_protocol_keeps_the_numbering():
-    assert _sections() == {"1", "2", "3", "4", "5", "5b", "6", "7", "8", "9", "10"}
+    """Code and notebooks cite sections by number: a section is never renumbered or removed,
+    and a new one is appended after the last (so 1–10 with 5b, then 11, 12, ... in order)."""
+    found = re.findall(r"^#{2,3} (\d+b?)\. ", PROTOCOL.read_text(encoding="utf-8"), re.M)
+    cited_since_the_first_release = ["1", "2", "3", "4", "5", "5b", "6", "7", "8", "9", "10"]
+    assert found[:len(cited_since_the_first_release)] == cited_since_the_first_release
+    appended = found[len(cited_since_the_first_release):]
+    assert appended == [str(n) for n in range(11, 11 + len(appended))], appended
 
 
 def test_nothing_cites_the_internal_spec():

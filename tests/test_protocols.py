@@ -43,6 +43,36 @@ def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings(monkeypatch):
     assert uwm.lr == train.default_lr("uwm") and uwm.regulariser == "ema_only"  # no recipe for UWM
 
 
+READING = {"k_form": "weak", "k_init_scale": 0.01, "k_strength": 0.2, "head": "mlp", "target_head": "ema",
+           "feature_scale": 1.0, "lr": 1.5e-4, "tau": 0.999, "tau_schedule": "cosine", "weight_decay": 1e-5,
+           "regulariser": "ema_vicreg", "reg_weight": 0.05, "loss_norm": "l2", "probe": "raw_cv"}
+
+
+def test_the_calibrated_universe_applies_the_reading_to_uwm_only():
+    prof = ex.get_profile("smoke")
+    u = protocols.Universe(regime="calibrated", obs_phase=2)
+    with protocols.reading(READING), protocols.use(u):
+        passive = ex.base_config(prof, model="uwm", target="passive", seed=1, weight_decay=0.0)
+        lstm = ex.base_config(prof, model="lstm", target="passive", seed=1)
+    with protocols.use(protocols.Universe(obs_phase=2)):
+        plain_lstm = ex.base_config(prof, model="lstm", target="passive", seed=1)
+    assert (passive.uwm.k_form, passive.uwm.k_strength, passive.uwm.head, passive.uwm.target_head) == ("weak", 0.2, "mlp", "ema")
+    assert (passive.lr, passive.tau, passive.weight_decay, passive.regulariser, passive.loss_norm) == \
+        (1.5e-4, 0.999, 1e-5, "ema_vicreg", "l2")  # the reading wins over the experiment's own weight decay
+    assert passive.env.obs_phase == 2  # the universe's other axes still apply
+    assert lstm == plain_lstm  # the vector JEPAs are the default universe's
+
+
+def test_the_calibrated_universe_needs_the_regime_search(tmp_path):
+    with protocols.data_dir(tmp_path), pytest.raises(ValueError, match="regime.json is absent; run `make data-regime`"):
+        protocols.calibrated_reading("smoke")
+
+
+def test_the_regime_universe_recomputes_the_multiverses_experiments():
+    from uwm.experiments.regime import compute as regime
+    assert regime.UNIVERSE_EXPERIMENTS == multiverse.EXPERIMENTS
+
+
 def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():
     default = protocols.Universe(vector_protocol="tuned")
     worlds = multiverse.universes(default)
@@ -51,7 +81,7 @@ def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():
     for axis, values in protocols.AXES.items():
         for v in values:
             if v != getattr(default, axis):
-                assert replace(default, protocol_rows=False, **{axis: v}) in worlds
+                assert (replace(default, protocol_rows=False, **{axis: v}) in worlds) == (axis not in multiverse.OWN_EXPERIMENT)
     pairs = {(w.obs_phase, w.filter_tying) for w in worlds if set(w.differs(default)) <= {"obs_phase", "filter_tying"}}
     assert pairs == {(p, t) for p in (0, 2) for t in ("none", "h0", "unitary")} - {(0, "none")}
     assert all(set(w.differs(default)) <= {"obs_phase", "filter_tying"} or len(w.differs(default)) == 1 for w in worlds)

@@ -1,5 +1,5 @@
-"""The regime fingerprints' pieces: the weak-measurement K(o), the fingerprints and the README's
-findings block (the regime experiment itself is not registered yet, protocol §11)."""
+"""The regime experiment's pieces: the weak-measurement K(o), the fingerprints, the objective and
+the README's findings block."""
 import math
 
 import numpy as np
@@ -12,6 +12,9 @@ from uwm import fingerprints as fp
 from uwm import train as T
 from uwm.audit import findings
 from uwm.env import EnvConfig
+from uwm.experiments import regime  # noqa: F401  (the folder imports nothing)
+from uwm.experiments.regime import compute as R
+from uwm.experiments.regime import plots as RP
 from uwm.model import UWMConfig, UWMJEPA, measurement_generators
 
 
@@ -75,6 +78,44 @@ def test_commutator_in_both_conventions():
     assert g["commutator_ratio_authors"] == pytest.approx(ref / 2, rel=1e-5)
 
 
+def test_authors_fingerprints_from_their_files():
+    a = R.authors_fingerprints()
+    for s in a["per_seed"]:  # the inferred convention: comm_relative = ‖[H0,H1]‖ / (2‖H0‖‖H1‖)
+        assert s["commutator_ratio_authors"] == pytest.approx(s["commutator_ratio"] / 2, abs=5e-6)
+    assert 1 / 16 < a["purity"] < 0.0627 and 1 / 8 < a["reduced_purity"] < 0.1253
+    assert a["objective"]["hs30_relative"] == pytest.approx(a["hs_from_start"][30] / math.sqrt(a["purity"] - 1 / 16))
+
+
+def test_objective_is_zero_on_the_authors_and_counts_a_factor_two():
+    a = R.authors_fingerprints()["objective"]
+    d = R.distance(a, a, 1 / 500)
+    assert d["objective"] == 0.0 and d["within_tolerance"]
+    off = {**a, "effective_rank": a["effective_rank"] * 2.1}
+    d = R.distance(off, a, 1 / 500)
+    assert not d["within_tolerance"] and d["log_ratio"]["effective_rank"] == pytest.approx(math.log(2.1))
+    inside = {**a, "effective_rank": a["effective_rank"] / 1.9}
+    assert R.distance(inside, a, 1 / 500)["within_tolerance"]
+    floored = {**a, "retrieval_no_predictor_k1": 0.0}  # floored at chance, not log(0)
+    assert math.isfinite(R.distance(floored, a, 1 / 500)["objective"])
+
+
+def test_the_objective_reads_no_claim_statistic():
+    claims_stats = {"delta_r2", "blind_r2", "indicator", "accuracy", "probe_r2", "hs_distance", "h1_h0_ratio",
+                    "commutator_ratio"}
+    assert not set(R.OBJECTIVE_FINGERPRINTS) & claims_stats
+    assert set(R.FLOORS) == set(R.OBJECTIVE_FINGERPRINTS)
+
+
+def test_committed_fingerprints_read_every_universe():
+    rows = R.committed_fingerprints("data")
+    universes = {r["universe"] for r in rows}
+    import json
+    mv = json.load(open("data/multiverse.json"))
+    assert {u["label"] for u in mv["universes"]} <= universes and "default" in universes
+    inv = [r for r in rows if r["source"] == "invariants"]
+    assert inv and all(1 / 16 <= r["purity"] <= 1 for r in inv)
+
+
 def test_findings_block_says_each_rung_once():
     claims = [{"id": "ladder-1", "kind": "rung", "claim": "A rung", "verdict": "partly", "stability": 0.5,
                "fragile": True, "holds_in": {"reproduced": 1, "tried": 3, "seeds": [1, 2, 3],
@@ -87,3 +128,44 @@ def test_findings_block_says_each_rung_once():
     assert "partly in the default universe" in text and "50 % of seed subsets (fragile)" in text
     assert "reproduced in 1 of 3 universes" in text and "obs_phase=2" in text and "probe=raw_cv" not in text
     assert "regime.json`, the regime experiment's data file, is absent" in text
+
+
+def test_regime_figure_puts_the_authors_at_zero():
+    a = R.authors_fingerprints()
+    row = {"reading": "default", "model": "uwm", "seed": 1, **{k: v for k, v in a.items() if k != "objective"}}
+    data = {"authors": a, "rows": [row, {**row, "model": "uwm_cf"}], "committed": []}
+    ratios = RP.log10_ratios(data, data["rows"])
+    assert ratios and all(abs(v) < 1e-12 for v in ratios.values())
+
+
+@pytest.mark.parametrize("error", [T.TrainingDiverged("the loss became nan"),
+                                   ValueError("Out of range float values are not JSON compliant: nan")])
+def test_a_run_that_diverges_is_recorded_as_such_and_the_others_are_kept(monkeypatch, error):
+    """A trial's diverged run becomes None (the trial is recorded as diverged); its other runs are
+    kept; an unrelated error is raised, never taken for a divergence."""
+    cfgs = [T.TrainConfig(seed=s) for s in (1, 2)]
+
+    def fake(cs, jobs):
+        if len(cs) > 1 or cs[0].seed == 2:
+            raise error
+        return [("model", {"seed": cs[0].seed})]
+
+    monkeypatch.setattr(T, "train_many", fake)
+    assert R._train(cfgs, 2) == [("model", {"seed": 1}), None]
+    monkeypatch.setattr(T, "train_many", lambda cs, jobs: (_ for _ in ()).throw(ValueError("bad input")))
+    with pytest.raises(ValueError, match="bad input"):
+        R._train(cfgs, 2)
+
+
+def test_findings_name_the_closest_reading_and_the_fingerprints_no_reading_moves():
+    fps = ["purity_excess", "effective_rank"]
+    trials = [{"number": 0, "diverged": False, "objective": 3.0, "log_ratio": {"purity_excess": 5.0, "effective_rank": 1.0}},
+              {"number": 1, "diverged": False, "objective": 1.0, "log_ratio": {"purity_excess": 1.5, "effective_rank": 0.5}},
+              {"number": 2, "diverged": True}]
+    regime = {"config": {"objective_fingerprints": fps}, "trials": trials,
+              "chosen": {"trial": 1, "objective": 1.0, "within_tolerance": False, "default_objective": 3.0}}
+    text = findings.regime_sentence(regime)
+    assert "by any of 3 tried readings; the closest, trial 1, has mean |log ratio| 1" in text
+    assert "no tried reading brings `purity_excess` within a factor 2" in text and "`effective_rank`" not in text
+    assert "not evaluated yet: the data file has no calibrated universe" in text
+    assert "column \"authors' regime\"" in findings.regime_sentence({**regime, "universe": {}})

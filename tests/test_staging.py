@@ -160,3 +160,15 @@ def test_unstage_rewrites_text_only(tmp_path):
     assert got.cells[1].outputs[0].text == "wrote figures/a.md\n"
     assert got.cells[1].outputs[1].data["text/markdown"] == "`figures/b.md`"
     assert got.cells[1].outputs[1].data["image/png"] == "c3QvZmlndXJlcw=="  # images untouched
+
+
+def test_a_notebook_that_leaves_the_readme_alone_never_puts_old_blocks_back(tree):
+    """Under `make -j2` notebook 10 publishes the README while another notebook runs; that one's
+    unchanged staged copy must not overwrite it when it finishes (it did: the README's findings
+    block went back to its old text after a full `make -j2 figures`)."""
+    tmp_path, figs, readme = tree
+    other = f"from pathlib import Path\nPath({str(readme)!r}).write_text('intro\\nblock published meanwhile\\n')"
+    nb = notebook(tmp_path / "quiet.ipynb", other)
+    out = _run(tmp_path, nb, figs, readme)
+    assert out.returncode == 0, out.stderr
+    assert readme.read_text() == "intro\nblock published meanwhile\n"

@@ -188,3 +188,14 @@ def test_write_table_rejects_ragged_rows(tmp_path):
 
 def test_tex_escape_backslash_first():
     assert style.tex_escape("a\\b_c") == r"a\textbackslash{}b\_c"
+
+
+@pytest.mark.parametrize("label, expected", [
+    ("‖[H0,H1]‖/(‖H0‖‖H1‖)", r"$\|[H_0,H_1]\|/(\|H_0\|\,\|H_1\|)$"),                 # ours
+    ("‖[H0,H1]‖/(2‖H0‖‖H1‖), UWM-JEPA", r"$\|[H_0,H_1]\|/(2\|H_0\|\,\|H_1\|)$, UWM-JEPA"),  # the authors'
+    ("ΔR² at k = 5", r"$\Delta R^2$ at $k=5$"),
+    ("‖H1‖/‖H0‖ of ρ_S", r"$\|H_1\|/\|H_0\|$ of $\rho_S$"),
+])
+def test_math_puts_every_symbol_in_mathtext(label, expected):
+    """A data label's symbols become mathtext; none is left as a literal ‖, ρ or underscore."""
+    assert style.math(label) == expected

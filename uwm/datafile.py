@@ -30,7 +30,11 @@ NESTED_ROWS = ("multiverse",)
 # The cost section's inputs: checked when present, never required.
 OPTIONAL_FILES = ("runs", "bench")
 
-REGEN = {name: f"make data-{name}" for name in EXPERIMENTS}
+# Our own experiments beyond the paper (notebooks 08, 09, 11): regenerated like the others,
+# checked by `check_all` when present.
+OURS = ("predictors", "belief", "regime")
+
+REGEN = {name: f"make data-{name}" for name in (*EXPERIMENTS, *OURS)}
 
 # A data file larger than this is refused before it is read (a runaway writer, a wrong file).
 MAX_BYTES = 100 * 2**20
@@ -256,7 +260,7 @@ def check_all(data_dir: str | os.PathLike, names=None) -> list[str]:
     """One sentence per problem among the data files (default: every one); [] when fine."""
     if names is None:
         names = (*EXPERIMENTS, *REFERENCE_FILES,
-                 *(n for n in OPTIONAL_FILES if os.path.lexists(Path(data_dir) / f"{n}.json")))
+                 *(n for n in (*OURS, *OPTIONAL_FILES) if os.path.lexists(Path(data_dir) / f"{n}.json")))
     problems = []
     for name in names:
         try:

@@ -38,6 +38,7 @@ AXES = {
     "vector_protocol": ("authors", "tuned"),
     "teacher_fed": ("true", "random"),
     "target_projection": ("none", "orbit"),
+    "regime": ("default", "calibrated"),
 }
 """Every axis and the values the multiverse tries (obs_phase 1 would observe t+K = 19, the
 indicator's target step, so it is not a reading of the paper)."""
@@ -57,6 +58,10 @@ DEFAULT_RULES = {
     "teacher_fed": "the paper's text: teacher forcing feeds the true actions",
     "target_projection": "the paper's text: the target is the EMA encoder's latent h⁺; the "
                          "orbit-projected target is ours, mapped, never chosen by a score",
+    "regime": "the package's reading of every UWM-JEPA setting (the other axes' defaults); the "
+              "calibrated reading is the regime search's closest to the authors' recorded "
+              "fingerprints (uwm.experiments.regime, validation seeds), mapped on the reporting "
+              "seeds, never chosen: no rule committed before the search makes it a default",
 }
 """How each default is chosen, fixed before any validation run (never 'reproduces the paper')."""
 
@@ -82,6 +87,9 @@ class Universe:
     """true | random: the actions fed to a teacher-forced UWM-JEPA's predictor"""
     target_projection: str = "none"
     """none | orbit: UWM-JEPA's training target (`TrainConfig.target_projection`)"""
+    regime: str = "default"
+    """default | calibrated: UWM-JEPA's settings as the package reads the paper, or the regime
+    search's reading (`uwm.experiments.regime`, its `chosen.reading`)"""
     protocol_rows: bool = True
     """whether experiments add their single-seed protocol rows (off outside the default
     universe: the multiverse maps the claims, not the investigations)"""
@@ -213,10 +221,53 @@ def recipe(model: str, universe: Universe, profile: str) -> tuple[dict, dict]:
             {k: v for k, v in r.items() if k in vec_keys})
 
 
+READING_UWM_KEYS = ("k_form", "k_init_scale", "k_strength", "head", "target_head", "feature_scale")
+"""The keys of a regime reading that are `UWMConfig` fields; `probe` is an evaluation axis and
+the rest (lr, τ and its schedule, weight decay, the regulariser and its weight, the loss's
+normalisation) are `TrainConfig` fields."""
+
+_READING: list = []
+
+
+@contextlib.contextmanager
+def reading(r: dict):
+    """The calibrated reading a `regime=calibrated` universe applies, while the regime experiment
+    that chose it is still running (its data file is written only at its end)."""
+    _READING.append(dict(r))
+    try:
+        yield
+    finally:
+        _READING.pop()
+
+
+def calibrated_reading(profile: str = "paper") -> dict:
+    """The reading of the universe `regime=calibrated`: the one set by `reading`, else the regime
+    experiment's `chosen.reading` in the current data folder."""
+    from . import datafile
+
+    if _READING:
+        return _READING[-1]
+    folder = current_data_dir(profile)
+    if not (folder / "regime.json").exists():
+        raise ValueError(f"the universe regime=calibrated needs the regime search's reading, and "
+                         f"{datafile.display_path(folder / 'regime.json')} is absent; run `make data-regime` first")
+    return datafile.load("regime", folder)["chosen"]["reading"]
+
+
+def apply_reading(cfg, r: dict):
+    """UWM-JEPA run `cfg` with a regime reading's settings (its `probe` is not a training setting)."""
+    top = {k: v for k, v in r.items() if k not in READING_UWM_KEYS and k != "probe"}
+    return replace(cfg, uwm=replace(cfg.uwm, **{k: r[k] for k in READING_UWM_KEYS if k in r}), **top)
+
+
 def apply(cfg, universe: Universe):
     """`cfg` (a TrainConfig) with the universe's environment and UWM-JEPA readings."""
     cfg = replace(cfg, env=replace(cfg.env, obs_phase=universe.obs_phase))
     if cfg.model == "uwm":
+        if universe.regime == "calibrated":  # first: the universe's other axes still apply on top
+            from . import experiments
+            profile = experiments.CURRENT_PROFILE[-1] if experiments.CURRENT_PROFILE else "paper"
+            cfg = apply_reading(cfg, calibrated_reading(profile))
         cfg = replace(cfg, uwm=replace(cfg.uwm, filter_tying=universe.filter_tying))
         if cfg.target == "teacher" and universe.teacher_fed == "random":
             cfg = replace(cfg, fed_actions="random")

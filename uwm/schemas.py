@@ -358,6 +358,8 @@ SCHEMAS: dict[str, dict] = {
                          ["reading", "model", "seed", "purity", "reduced_purity", "distance_to_mixed"])),
         "committed": each(obj({"universe": STR, "model": STR, "seed": INT, "source": STR},
                               ["universe", "model", "seed", "source"])),
+        "universe": obj({"label": STR, "choices": obj(), "default": obj(), "differs": obj(min_props=1), "seeds": SEEDS,
+                         "data": obj(values=obj())}, ["label", "choices", "default", "differs", "seeds", "data"]),
         "objective": obj(), "validation_seeds": SEEDS,
     }, ["authors", "trials", "chosen", "committed", "validation_seeds"]),
     "multiverse": {
@@ -554,20 +556,24 @@ def _show(key: tuple) -> str:
 
 
 def _universe_problem(data: dict) -> str | None:
-    """Each universe's payload of each experiment, checked as that experiment's own file."""
+    """Each universe's payload of each experiment, checked as that experiment's own file (the
+    multiverse's `universes`, the regime experiment's one `universe`)."""
     envelope = {k: data.get(k) for k in ("profile", "provenance")}
-    for i, u in enumerate(data.get("universes", [])):
+    where = [(f"universes[{i}]", u) for i, u in enumerate(data.get("universes", []))]
+    if isinstance(data.get("universe"), dict):
+        where.append(("universe", data["universe"]))
+    for at, u in where:
         for name, sub in u["data"].items():
             full = {"experiment": name, **envelope, **sub}
             problem = schema_problem(name, full) or consistency_problem(name, full)
             if problem:
-                return f"in `universes[{i}].data.{name}` ({u['label']}): {problem}"
+                return f"in `{at}.data.{name}` ({u['label']}): {problem}"
     return None
 
 
 def consistency_problem(name: str, data: dict) -> str | None:
     """The first seed, duplicate or missing-key inconsistency of a schema-valid file, or None."""
-    if name == "multiverse":
+    if name in ("multiverse", "regime"):
         return _universe_problem(data)
     if name not in GROUPS:
         return None
@@ -988,6 +994,21 @@ def _multiverse_problem(data: dict) -> str | None:
     return None
 
 
+def _regime_universe_problem(data: dict) -> str | None:
+    """The calibrated universe's payloads, within their experiments' ranges; its label names the regime."""
+    u = data.get("universe")
+    if not isinstance(u, dict):
+        return None
+    if u.get("differs", {}).get("regime") != "calibrated" or "regime" not in str(u.get("label")):
+        return f"has `universe.differs` {u.get('differs')!r} without regime = calibrated, or a label without it"
+    envelope = {k: data.get(k) for k in ("profile", "provenance")}
+    for name, sub in (u.get("data") or {}).items():
+        problem = bounds_problem(name, {"experiment": name, **envelope, **sub})
+        if problem:
+            return f"in `universe.data.{name}` ({u.get('label')}): {problem}"
+    return None
+
+
 BOUNDS: dict[str, tuple[Callable[[dict], str | None], ...]] = {
     "theorem": (_theorem_problem,),
     "invariants": (_invariants_problem,),
@@ -1001,6 +1022,7 @@ BOUNDS: dict[str, tuple[Callable[[dict], str | None], ...]] = {
     "predictors": (_rollout_problem, lambda d: _indicator_problem(d, "indicator")),
     "belief": (_belief_problem,),
     "multiverse": (_multiverse_problem,),
+    "regime": (_regime_universe_problem,),
     "paper_reported": (_paper_problem,),
     "runs": (_runs_problem,),
     "bench": (_bench_problem,),

@@ -147,10 +147,11 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
     # a fixed hash seed for the kernel: matplotlib's PDF writer orders some objects by hash, so
     # without it a figure's PDF bytes change from one process to the next
     os.environ["PYTHONHASHSEED"] = "0"
-    staged_readme = None
+    staged_readme = readme_before = None
     if readme is not None:
         staged_readme = stage / "README.md"
         shutil.copy2(readme, staged_readme)
+        readme_before = staged_readme.read_bytes()
         os.environ["UWM_README"] = str(staged_readme.resolve())  # the kernel inherits it
     if "PROFILE" in params:
         os.environ["UWM_PROFILE"] = str(params["PROFILE"])  # datafile.load checks each file's profile
@@ -177,7 +178,10 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
                                      + ([(staged_readme, Path(readme))] if staged_readme is not None else []),
                                      kernel_cwd))
         publish(staged_figures, figures)
-        if staged_readme is not None and staged_readme.read_bytes() != Path(readme).read_bytes():
+        # only a notebook that rewrote a README block publishes it: compared with the README as it
+        # was staged, not as it is now (under make -j2 another notebook may have published since,
+        # and this one's unchanged copy would put the old blocks back)
+        if staged_readme is not None and staged_readme.read_bytes() != readme_before:
             os.replace(staged_readme, readme)
         os.replace(tmp, executed)
         log.warning("%s ran in %.0f s", notebook.name, wall)  # the one line per notebook in the make log

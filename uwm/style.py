@@ -223,7 +223,8 @@ _MATH = [
     (re.compile(r"ΔR²"), lambda m: r"$\Delta R^2$"),
     (re.compile(r"R²_(\w+)"), lambda m: r"$R^2_{\mathrm{" + m.group(1) + "}}$"),
     (re.compile(r"R²"), lambda m: r"$R^2$"),
-    (re.compile(r"‖\[H0,\s?H1\]‖/\(‖H0‖\s?‖H1‖\)"), lambda m: r"$\|[H_0,H_1]\|/(\|H_0\|\,\|H_1\|)$"),
+    (re.compile(r"‖\[H0,\s?H1\]‖/\((2\s?)?‖H0‖\s?‖H1‖\)"),  # ours, or the authors' (with the 2)
+     lambda m: r"$\|[H_0,H_1]\|/(" + ("2" if m.group(1) else "") + r"\|H_0\|\,\|H_1\|)$"),
     (re.compile(r"‖H1‖\s?/\s?‖H0‖"), lambda m: r"$\|H_1\|/\|H_0\|$"),
     (re.compile(r"ρ_S"), lambda m: r"$\rho_S$"),
     (re.compile(r"\bv_t\b"), lambda m: r"$v_t$"),

@@ -460,15 +460,25 @@ def _code_text(source: str) -> str:
     return ast.dump(tree, include_attributes=False)
 
 
+_VERSIONS: dict = {}
+"""code_version's results by the sources' bytes: parsing and dumping six syntax trees took 0.3 s,
+and every run key asked for it (most of a smoke experiment's time). Keyed by the bytes, not by the
+path, so an edited source is hashed again."""
+
+
 def code_version(folder: Path | None = None) -> str:
     """Hash of the sources a trained run depends on (`_CODE`): editing their code invalidates the
     cache; editing their comments or docstrings does not. The tree's dump can differ between
     Python versions, so the cache is also per Python version."""
     folder = Path(__file__).parent if folder is None else Path(folder)
-    h = hashlib.sha256()
-    for name in _CODE:
-        h.update(name.encode() + b"\0" + _code_text((folder / name).read_text(encoding="utf-8")).encode())
-    return h.hexdigest()[:12]
+    sources = [(folder / name).read_bytes() for name in _CODE]
+    key = hashlib.sha256(b"\0".join(sources)).digest()
+    if key not in _VERSIONS:
+        h = hashlib.sha256()
+        for name, src in zip(_CODE, sources):
+            h.update(name.encode() + b"\0" + _code_text(src.decode("utf-8")).encode())
+        _VERSIONS[key] = h.hexdigest()[:12]
+    return _VERSIONS[key]
 
 
 def run_key(cfg: TrainConfig) -> str:

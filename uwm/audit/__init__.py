@@ -85,5 +85,5 @@ from ..rules import (ALPHA, HALF_DECADE, MARKERS, NO_DATA, NOT_REPRODUCED, ORDER
 from .evaluation import (LADDER, NOTEBOOK_CLAIMS, NUMBER_CLAIMS, ORDERED, SeedSubsets, Universes, claims,
                          ledger, paper_checks, paper_seeds)
 from .report import (COST_MARKERS, cost_markdown, is_committed, ledger_markdown, main, markdown, profiles,
-                     published, replace_readme_block, results_markdown, robustness_markdown, rung_markdown, section,
+                     published, regime_markdown, replace_readme_block, results_markdown, robustness_markdown, rung_markdown, section,
                      seed_columns, summary_line, update_readme, write_outputs)

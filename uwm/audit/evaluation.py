@@ -256,45 +256,71 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
 # =============================================================================== verdicts across universes
 
 class Universes:
-    """Each claim's rule applied, unchanged, in every universe of `data/multiverse.json`.
+    """Each claim's rule applied, unchanged, in every universe of `data/multiverse.json` and in the
+    regime experiment's calibrated universe (`data/regime.json`, its `universe`).
 
-    A universe replaces the evidence files of the experiments it recomputed (03–06) by its own
-    payloads and keeps the others, all restricted to the multiverse's seeds (the paper's); the
-    default universe is the committed data on those seeds. A claim none of whose evidence the
-    multiverse recomputes is not mapped (`holds_in` None): the same data in every universe would
-    only repeat one verdict. A rung is derived in each universe from its supporting claims."""
+    A universe replaces the evidence files of the experiments it recomputed (03–05) by its own
+    payloads and keeps the others, all restricted to that universe's seeds: the paper's three for
+    the multiverse, the ten reporting seeds for the calibrated universe. The default universe is
+    the committed data on the same seeds. A claim none of whose evidence a universe recomputes is
+    not mapped (`holds_in` None): the same data in every universe would only repeat one verdict.
+    A rung is derived in each universe from its supporting claims."""
 
     def __init__(self, data_dir, P: Paper, cache: dict, seeds: "SeedSubsets"):
         self.data_dir, self.P, self.cache, self.seeds = data_dir, P, cache, seeds
+        self.mv = self._optional("multiverse")
+        regime = self._optional("regime")
+        self.regime = regime if regime and "universe" in regime else None
+        self._worlds = self._make_worlds()
+        self._memo: dict = {}
+
+    def _optional(self, name: str) -> dict | None:
         try:
-            self.mv = datafile.load("multiverse", data_dir)
+            return datafile.load(name, self.data_dir)
         except datafile.DataFileError as e:
             if not e.absent:
                 raise
-            self.mv = None
-        self._memo: dict = {}
+            return None
 
-    def worlds(self) -> list[tuple[str, dict, dict | None]]:
-        mv = self.mv
-        return [("default", mv["default"], None)] + [(u["label"], u["choices"], u["data"]) for u in mv["universes"]]
+    def _make_worlds(self) -> list[dict]:
+        """Every universe the claims are judged in: label, choices, payloads (None: the committed
+        data), seeds, the file it comes from, and whether it is a row of `holds_in` (the default
+        on the reporting seeds is only the calibrated universe's comparison)."""
+        out = []
+        if self.mv is not None:
+            seeds = list(self.mv["seeds"])
+            out.append({"label": "default", "choices": self.mv["default"], "data": None, "seeds": seeds,
+                        "file": self.mv, "row": True})
+            out += [{"label": u["label"], "choices": u["choices"], "data": u["data"], "seeds": seeds,
+                     "file": self.mv, "row": True} for u in self.mv["universes"]]
+        if self.regime is not None:
+            u = self.regime["universe"]
+            out.append({"label": "default", "choices": u["default"], "data": None, "seeds": list(u["seeds"]),
+                        "file": self.regime, "row": False, "regime_default": True})
+            out.append({"label": u["label"], "choices": u["choices"], "data": u["data"], "seeds": list(u["seeds"]),
+                        "file": self.regime, "row": True, "regime": True})
+        return out
+
+    def worlds(self) -> list[dict]:
+        return self._worlds
 
     def mapped(self, cid: str) -> bool:
         c = REGISTRY[cid]
         if c.is_rung:
             return any(self.mapped(s) for s in c.supports)
-        redone = set(self.mv["universes"][0]["data"]) if self.mv["universes"] else set()
+        redone = {n for w in self._worlds if w["data"] for n in w["data"]}
         return bool(set(c.evidence) & redone)
 
-    def _files(self, c: Claim, data: dict | None) -> dict | None:
+    def _files(self, c: Claim, world: dict) -> dict | None:
         files, absent, _ = _load_evidence(c, self.data_dir, self.cache)
         if absent:  # an evidence file does not exist: this claim has no data in any universe
             return None
-        keep = frozenset(self.mv["seeds"])
+        keep, data, src = frozenset(world["seeds"]), world["data"], world["file"]
         out = {}
         for n, f in files.items():
-            if data is not None and n in data:  # validated with the multiverse file, as its own experiment
-                out[n] = Validated({"experiment": n, "profile": self.mv["profile"],
-                                    "provenance": self.mv["provenance"], **data[n]})
+            if data is not None and n in data:  # validated with its universe's file, as its own experiment
+                out[n] = Validated({"experiment": n, "profile": src["profile"],
+                                    "provenance": src["provenance"], **data[n]})
             else:
                 cut = ustats.restrict(f, ustats.file_seeds(f), keep)
                 out[n] = Validated(cut) if isinstance(f, Validated) else cut
@@ -304,7 +330,7 @@ class Universes:
         key = (cid, i)
         if key not in self._memo:
             c = REGISTRY[cid]
-            _, _, data = self.worlds()[i]
+            world = self._worlds[i]
             if c.is_rung:
                 parts = [self.finding(s, i).verdict for s in c.supports]
                 if c.rule is not None:
@@ -312,30 +338,47 @@ class Universes:
                 v = NO_DATA if NO_DATA in parts else _combine(parts)
                 self._memo[key] = Finding(v, "", "derived from " + ", ".join(c.supports))
             else:
-                files = self._files(c, data)
-                label = self.worlds()[i][0]
+                files = self._files(c, world)
                 self._memo[key] = (Finding(NO_DATA, "—", "no data") if files is None else
-                                   _apply_rule(c, files, self.P, self.data_dir, f"in the universe {label}"))
+                                   _apply_rule(c, files, self.P, self.data_dir, f"in the universe {world['label']}"))
         return self._memo[key]
 
+    def _row(self, cid: str, i: int, head) -> dict:
+        world, f = self._worlds[i], self.finding(cid, i)
+        row = {"label": world["label"], "choices": world["choices"], "seeds": world["seeds"], "verdict": f.verdict}
+        x = next((x for x in f.comparison if x.get("paper_id") == head), None) if head else None
+        if x is not None and x.get("values"):
+            vals = [float(v) for v in x["values"]]
+            row.update(statistic=x["quantity"], values=vals, mean=sum(vals) / len(vals))
+        return row
+
     def holds_in(self, cid: str) -> dict | None:
-        """{"reproduced": n, "tried": m, "universes": [...]}: each universe's verdict and, where
-        the claim has a headline statistic, its per-seed values and mean there."""
-        if self.mv is None or not self.mapped(cid):
+        """{"reproduced": n, "tried": m, "universes": [...], "regime": {...}}: each universe's
+        verdict and, where the claim has a headline statistic, its per-seed values and mean there;
+        `regime` sets the calibrated universe's verdict beside the default's on the same seeds."""
+        if not self._worlds or not self.mapped(cid):
             return None
         head = (self.seeds.done[cid].get("interval") or {}).get("paper_id")
-        rows = []
-        for i, (label, choices, _) in enumerate(self.worlds()):
-            f = self.finding(cid, i)
-            row = {"label": label, "choices": choices, "verdict": f.verdict}
-            x = next((x for x in f.comparison if x.get("paper_id") == head), None) if head else None
-            if x is not None and x.get("values"):
-                vals = [float(v) for v in x["values"]]
-                row.update(statistic=x["quantity"], values=vals, mean=sum(vals) / len(vals))
-            rows.append(row)
-        rows = [r for r in rows if r["verdict"] != NO_DATA]  # a universe without the claim's data did not try it
-        return {"reproduced": sum(r["verdict"] == REPRODUCED for r in rows), "tried": len(rows),
-                "seeds": list(self.mv["seeds"]), "universes": rows} if rows else None
+        pairs = [(w, self._row(cid, i, head)) for i, w in enumerate(self._worlds) if w["row"]]
+        pairs = [(w, r) for w, r in pairs if r["verdict"] != NO_DATA]  # a universe without the claim's data did not try it
+        if not pairs:
+            return None
+        rows = [r for _, r in pairs]
+        # the counts are the multiverse's (its universes on its seeds); the calibrated universe,
+        # on other seeds, is a row of `universes` and is set beside the default in `regime`
+        multi = [r for w, r in pairs if not w.get("regime")]
+        out = {"reproduced": sum(r["verdict"] == REPRODUCED for r in multi), "tried": len(multi),
+               "seeds": list(self.mv["seeds"]) if self.mv else [], "universes": rows}
+        if self.regime is not None:
+            i = next(i for i, w in enumerate(self._worlds) if w.get("regime"))
+            j = next(i for i, w in enumerate(self._worlds) if w.get("regime_default"))
+            calibrated, default = self._row(cid, i, head), self._row(cid, j, head)
+            if calibrated["verdict"] != NO_DATA:
+                out["regime"] = {"label": calibrated["label"], "seeds": calibrated["seeds"],
+                                 "verdict": calibrated["verdict"], "default_verdict": default["verdict"],
+                                 **{k: calibrated[k] for k in ("statistic", "mean") if k in calibrated},
+                                 **({"default_mean": default["mean"]} if "mean" in default else {})}
+        return out
 
 
 # =============================================================================== verdicts on seed subsets

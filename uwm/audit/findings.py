@@ -4,6 +4,8 @@ data file. Every word that carries a result comes from the data: the verdict, wh
 its stability over seed subsets; the sentence frames are fixed here."""
 from __future__ import annotations
 
+import math
+
 from ..prose import n_seeds
 
 MARKERS = ("<!-- findings:start -->", "<!-- findings:end -->")
@@ -21,9 +23,16 @@ def _universes(c: dict) -> str:
     h = c.get("holds_in")
     if not h:
         return "not mapped by the multiverse"
-    others = [u["label"] for u in h["universes"] if u["label"] != "default" and u["verdict"] == "reproduced"]
-    where = f"reproduced in {h['reproduced']} of {h['tried']} universes of the multiverse ({n_seeds(len(h['seeds']))})"
-    return where + (": " + "; ".join(others) if others else "")
+    others = [u["label"] for u in h["universes"] if u["label"] != "default" and u["verdict"] == "reproduced"
+              and "regime" not in u["label"]]
+    where = (f"reproduced in {h['reproduced']} of {h['tried']} universes of the multiverse ({n_seeds(len(h['seeds']))})"
+             if h["tried"] else "")
+    where += (": " + "; ".join(others) if others else "")
+    r = h.get("regime")
+    if r:
+        where += ("; " if where else "") + (f"{r['verdict']} in the authors'-regime reading ({r['label']}, "
+                                            f"{n_seeds(len(r['seeds']))}; the default there: {r['default_verdict']})")
+    return where
 
 
 def rung_sentence(c: dict) -> str:
@@ -44,11 +53,18 @@ def regime_sentence(regime: dict | None) -> str:
     if ch["within_tolerance"]:
         verdict = f"yes: trial {ch['trial']} of {n} is within the pre-registered factor 2 on every objective fingerprint"
     else:
+        ok = [t for t in regime["trials"] if not t["diverged"]]
+        never = [k for k in regime["config"]["objective_fingerprints"]
+                 if ok and min(t["log_ratio"][k] for t in ok) > math.log(2.0)]
         verdict = (f"not within the pre-registered factor 2 on every objective fingerprint by any of {n} tried "
                    f"readings; the closest, trial {ch['trial']}, has mean |log ratio| {ch['objective']:.3g} "
-                   f"against today's default's {ch['default_objective']:.3g}")
-    return (f"**Is our model the authors' kind of model?** The regime search (notebook 11, validation seeds): {verdict}. "
-            "The claims' verdicts in that reading are not yet evaluated: the multiverse has no regime axis yet.")
+                   f"against today's default's {ch['default_objective']:.3g}"
+                   + (f", and no tried reading brings {', '.join(f'`{k}`' for k in never)} within a factor 2"
+                      if never else ""))
+    tail = ("The claims' verdicts in that reading, on the reporting seeds, are in each line above and in the "
+            "results' column \"authors' regime\"." if "universe" in regime else
+            "The claims' verdicts in that reading are not evaluated yet: the data file has no calibrated universe.")
+    return f"**Is our model the authors' kind of model?** The regime search (notebook 11, validation seeds): {verdict}. {tail}"
 
 
 def findings_markdown(claims: list[dict], regime: dict | None = None) -> str:

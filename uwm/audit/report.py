@@ -107,6 +107,14 @@ def _holds_cell(c: dict) -> str:
     return f"{h['reproduced']} of {h['tried']}"
 
 
+def _regime_cell(c: dict) -> str:
+    """The claim's verdict in the regime search's calibrated universe, beside the default's on the same seeds."""
+    r = (c.get("holds_in") or {}).get("regime")
+    if not r:
+        return "—"
+    return f"**{r['verdict']}** (default: {r['default_verdict']})"
+
+
 def markdown(claims: list[dict], rules: bool = True) -> str:
     """The claims tables (Markdown): the paper's claims (`paper_markdown`), then ours
     (`ours_markdown`) when there are any."""
@@ -140,8 +148,10 @@ def paper_markdown(claims: list[dict], rules: bool = True) -> str:
     paper's value. Without the rule and interval columns when `rules` is False (the README's
     compact table)."""
     k, n = seed_columns(claims)
+    regime = [len(r["seeds"]) for c in claims if (r := (c.get("holds_in") or {}).get("regime"))]
     cols = (["id", "claim", "paper", "ours"] + (["rule"] if rules else [])
             + [_header("paper's", k), _header("all", n), "stability", "holds in"]
+            + ([f"authors' regime ({_common(regime)} seeds)"] if regime else [])
             + (["95 % interval vs paper"] if rules else []))
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for c in claims:
@@ -150,8 +160,47 @@ def paper_markdown(claims: list[dict], rules: bool = True) -> str:
         cells += [_cell(c["rule"])] if rules else []
         cells += [f"**{paper_v}**{_paper_note(c, k)}",
                   f"{_verdict_cell(c)}{_n_note(c.get('n_seeds'), n)}", _stability_cell(c), _holds_cell(c)]
+        cells += [_regime_cell(c)] if regime else []
         cells += [_interval_cell(c)] if rules else []
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+_RANK = {NOT_REPRODUCED: 0, "partly": 1, REPRODUCED: 2, "does not hold": 0, "holds": 2}
+
+
+def regime_markdown(claims: list[dict]) -> str:
+    """Every claim's verdict in the regime search's calibrated universe beside the default's on
+    the same reporting seeds (the claims the calibrated universe's experiments carry), then which
+    differences the reading makes: the claims that reproduce only there, the ones it improves, the
+    ones it leaves alone and the ones it makes worse."""
+    judged = [(c, c["holds_in"]["regime"]) for c in claims if (c.get("holds_in") or {}).get("regime")]
+    if not judged:
+        return ("No claim has a verdict in the authors'-regime reading: `data/regime.json` is absent or "
+                "holds no calibrated universe (notebook 11).\n")
+    r0 = judged[0][1]
+    lines = [f"Each claim's rule, unchanged, in the universe `{r0['label']}` (the regime search's reading, "
+             f"notebook 11) on {_seeds(len(r0['seeds']))}, beside the default universe on the same seeds. "
+             "Claims whose evidence that universe does not recompute are not listed.", "",
+             "| id | claim | default | authors' regime |", "|---|---|---|---|"]
+    for c, r in judged:
+        stat = ""
+        if "mean" in r and "default_mean" in r:
+            stat = f" ({_cell(str(r.get('statistic', '')))}: {_f(r['default_mean'])} → {_f(r['mean'])})"
+        lines.append(f"| `{c['id']}` | {_cell(c['claim'])} | **{r['default_verdict']}** | **{r['verdict']}**{stat} |")
+    rank = lambda v: _RANK.get(v, -1)  # noqa: E731
+    d, g = (lambda r: rank(r["default_verdict"])), (lambda r: rank(r["verdict"]))  # noqa: E731
+    groups = {
+        "not reproduced in full by default, reproduced in the authors'-regime reading (the regime explains them)":
+            [c for c, r in judged if d(r) < 2 <= g(r)],
+        "not reproduced in full in either, closer in that reading": [c for c, r in judged if d(r) < g(r) < 2],
+        "not reproduced in full in either, no closer (the regime does not explain them)":
+            [c for c, r in judged if g(r) <= d(r) < 2],
+        "reproduced in both": [c for c, r in judged if d(r) == 2 and g(r) == 2],
+        "reproduced by default only": [c for c, r in judged if g(r) < d(r) == 2],
+    }
+    ids = lambda cs: ", ".join(f"`{c['id']}`" for c in cs) or "none"  # noqa: E731
+    lines += [""] + [f"- {what}: {ids(cs)}" for what, cs in groups.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -127,6 +127,7 @@ REGISTRY = {e.name: e for e in [
     Experiment("protocol_validation", "07_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
     Experiment("predictors", "08_predictors", "ours: Lie, Transformer, diagonal-SSM and neural-ODE predictors; the orbit target", "predictors"),
     Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
+    Experiment("regime", "11_regime", "ours: fingerprints against the authors' records, and a search for their regime", "regime"),
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 EVAL_THREADS = 1

@@ -32,8 +32,11 @@ def _trajectory(model, rho0, actions, dtype) -> dict:
     """Per-step invariants of ρ_k = U(a_{k−1})⋯U(a_0) ρ_0 (⋯)†, the rollout run in `dtype`."""
     H = model.predictor.hamiltonians().detach().to(dtype)
     U = dm.unitary(H, model.cfg.dt, upcast=dtype == torch.complex64)  # exact in either dtype
-    rho = rho0.to(dtype)
-    rho = rho / dm.trace(rho).real[..., None, None].to(dtype)  # renormalise after the cast
+    # The encoder's A A† is Hermitian only to its float32 rounding, and which triangle carries the
+    # error depends on the CPU's code path; the rollout's spectrum (eigvalsh reads one triangle)
+    # would measure that asymmetry, not the predictor. Symmetrise, then renormalise, after the cast.
+    rho = dm.hermitian(rho0.to(dtype))
+    rho = rho / dm.trace(rho).real[..., None, None].to(dtype)
     start = _measured(rho)
     lam0 = dm.spectrum(start)
     p0, s0 = dm.purity(start), dm.von_neumann_entropy(start)

@@ -29,11 +29,19 @@ Table S2's hidden 255, the supervised control at batch 64) are not: they cost mo
 rest of the multiverse together on two cores, so their claims stay unmapped."""
 
 
+OWN_EXPERIMENT = ("regime",)
+"""Axes whose other value another experiment computes: `regime=calibrated` needs the regime
+search's result and is mapped on the ten reporting seeds by `uwm.experiments.regime`, which
+records it as a universe of its own (the audit reads both files)."""
+
+
 def universes(default: protocols.Universe) -> list[protocols.Universe]:
     """Every other value of each axis from the default, then phase × tying in full."""
     out = []
     base = replace(default, protocol_rows=False)
     for axis, values in protocols.AXES.items():
+        if axis in OWN_EXPERIMENT:
+            continue
         for v in values:
             if v != getattr(default, axis):
                 out.append(replace(base, **{axis: v}))

@@ -20,6 +20,7 @@ AXIS_LABELS = {"obs_phase": "phase", "filter_tying": "tying", "probe": "probe", 
 
 def multiverse_claims(claims: list[dict]) -> list[dict]:
     """The claims the multiverse maps and that have a statistic in every universe."""
+    claims = multiverse_view(claims)
     return [c for c in claims if c.get("holds_in") and all("mean" in u for u in c["holds_in"]["universes"])]
 
 
@@ -30,6 +31,20 @@ VERDICT_MARKERS = {"reproduced": dict(fillstyle="full", mfc=style.GREYS["ink"]),
 half-filled, open."""
 NCOLS = 3
 
+
+
+def multiverse_view(claims: list[dict]) -> list[dict]:
+    """The claims with `holds_in` cut to the multiverse's own universes: the regime experiment's
+    calibrated universe (on the reporting seeds, not the multiverse's) is notebook 10's and 11's.
+    Every figure, table and summary of notebook 07 reads the claims through it."""
+    out = []
+    for c in claims:
+        h = c.get("holds_in")
+        if h:
+            us = [u for u in h["universes"] if u.get("choices", {}).get("regime", "default") == "default"]
+            h = {k: v for k, v in h.items() if k != "regime"} | {"universes": us} if us else None
+        out.append({**c, "holds_in": h})
+    return out
 
 def _scale(statistic: str) -> str:
     """The axis of a claim's statistic: the unbounded ΔR² symlog (`style.UNBOUNDED_RULE`), the
@@ -52,6 +67,7 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
     ringed, the verdict as the point's fill, the paper's mean ± sd (`paper` defaults to the
     committed numbers) at the right end; below each curve an indicator strip marks the choices
     in which the universe departs from the default."""
+    claims = multiverse_view(claims)
     paper = committed_paper(paper)
     cs = multiverse_claims(claims)
     nrow = max(1, math.ceil(len(cs) / NCOLS))
@@ -141,6 +157,7 @@ def table_multiverse(claims: list[dict]):
     the statistic's mean and its per-seed values. Claims without a statistic in any universe (the
     ladder rungs, derived from their supporting claims, and any claim without a headline number)
     are left out: their rows would hold verdicts only (`unmapped_statistics`)."""
+    claims = multiverse_view(claims)
     header = ["claim", "universe", "verdict", "statistic", "mean", "per seed"]
     rows = []
     for c in claims:
@@ -156,6 +173,7 @@ def table_multiverse(claims: list[dict]):
 
 def unmapped_statistics(claims: list[dict]) -> list[dict]:
     """The mapped claims `table_multiverse` leaves out: no statistic in any universe."""
+    claims = multiverse_view(claims)
     return [c for c in claims if c.get("holds_in") and not any("mean" in u for u in c["holds_in"]["universes"])]
 
 

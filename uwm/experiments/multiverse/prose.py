@@ -34,6 +34,7 @@ def _universes(labels) -> str:
 def multiverse_summary(claims: list[dict]) -> str:
     """Per mapped claim: where it holds (or, when it holds in most, where it does not), the
     universe nearest the paper's value and whether that universe is the default reading."""
+    claims = plots.multiverse_view(claims)
     out = []
     for c in claims:
         h = c.get("holds_in")
@@ -74,6 +75,7 @@ def table_note(claims: list[dict]) -> str:
 def default_changes(claims: list[dict]) -> str:
     """The verdicts the validated defaults changed: each mapped claim in the default universe
     against the universes that keep the previous default of one validated axis."""
+    claims = plots.multiverse_view(claims)
     out = []
     for c in claims:
         h = c.get("holds_in")

@@ -1,0 +1,440 @@
+"""Experiment `regime`: is our UWM-JEPA the same kind of model as the authors'? (notebook 11)
+
+The authors' result files record, beside their claims, quantities that say what regime their
+trained model lives in (`uwm.fingerprints`): a latent next to the maximally mixed state, of high
+effective rank, a context latent that retrieves its own k = 1 target often, a teacher R² that
+decays with the horizon (the numbers are computed from their files). This experiment
+
+1. **fingerprints** the committed data's models (every universe of the multiverse, from
+   `data/`, no training) against the authors' values (`data/authors/`);
+2. **calibrates** the readings the paper leaves open against those fingerprints, on the
+   validation seeds only, with an Optuna study (SQLite, under the run cache; the same machinery
+   and the sampler of the LSTM-JEPA search, `uwm.experiments.lstm_tuning`, with its budget,
+   `N_TRIALS`). The objective (`OBJECTIVE`) and the tolerance (`TOLERANCE`) were fixed in this file before any
+   search run; neither contains a claim's statistic;
+3. trains **today's default reading and the calibrated reading** on the reporting seeds, each as
+   the action-free model of the blind rollout and as the counterfactual model of the action
+   battery, and records every fingerprint per seed.
+
+The calibrated reading never becomes the default: no rule committed before the search says it
+should (`uwm.protocols.DEFAULT_RULES`).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import math
+from dataclasses import replace
+
+from ... import experiments as ex
+from ... import fingerprints as fp
+from ... import paths, protocols, train
+from ..blind_rollout import compute as blind
+
+log = logging.getLogger(__name__)
+
+REQUIRED = ("authors", "objective", "trials", "chosen", "rows", "committed", "validation_seeds")
+SAMPLER_SEED = 20261217
+N_STARTUP = 8
+N_TRIALS = {"paper": 24, "smoke": 2}
+"""Trials per profile; trial 0 is today's default reading. The paper profile's 24 equal the
+LSTM-JEPA search's budget (`lstm_tuning.N_TRIALS`), each trial three validation seeds. The study
+resumes from its SQLite file (a first session ran 6 trials; the next added the rest to the same
+history: the sampler's seed is a function of the trial number, so the history is the same)."""
+
+OBJECTIVE_FINGERPRINTS = ("purity_excess", "reduced_purity_excess", "effective_rank",
+                          "hs30_relative", "retrieval_no_predictor_k1", "teacher_r2_retention")
+"""The fingerprints the objective reads: none of them is a claim's statistic."""
+OBJECTIVE = ("mean over the six fingerprints " + ", ".join(OBJECTIVE_FINGERPRINTS) +
+             " of |log(ours / authors)|, ours the mean over the validation seeds of the "
+             "action-free UWM-JEPA's value, each floored at FLOORS first; lower is closer")
+FLOORS = {"purity_excess": 1e-7, "reduced_purity_excess": 1e-7, "effective_rank": 1.0,
+          "hs30_relative": 1e-3, "retrieval_no_predictor_k1": None, "teacher_r2_retention": 0.01}
+"""A floor keeps the logarithm defined: rounding for the purity excesses, a rank of one, chance
+(1/candidates, `None` here) for retrieval, and 0.01 for a teacher R² that falls to zero or below."""
+TOLERANCE = math.log(2.0)
+"""Pre-registered: a reading reaches the authors' regime when every objective fingerprint is
+within a factor 2 of the authors' value (|log ratio| ≤ log 2)."""
+
+DEFAULT_READING = {"k_form": "exp", "k_init_scale": 0.5, "k_strength": 1.0, "head": "none",
+                   "target_head": "online", "feature_scale": 8.0, "lr": train.UWM_LR,
+                   "tau": 0.99, "tau_schedule": "constant",
+                   "regulariser": "ema_only", "reg_weight": 0.1, "loss_norm": "none",
+                   "probe": "standardised"}
+"""Today's UWM-JEPA, trial 0 of the search. Without a searched weight decay each run keeps its
+experiment's own: 0 for the action-free run (`blind_rollout.PASSIVE_WEIGHT_DECAY`), the default
+for the counterfactual one."""
+UWM_KEYS = protocols.READING_UWM_KEYS
+SPACE = ("K(o) form ∈ {exp(A), weak exp(κA/√(1+‖A‖²))}, κ ∈ [0.01, 2] (log); K(o) init scale ∈ "
+         "[1e-3, 0.5] (log); g_φ ∈ {none, mlp, linear, residual}; target head ∈ {online, EMA "
+         "copy}; feature scale after the partial trace ∈ {1, 8, 64}; lr ∈ [1e-4, 3e-3] (log); "
+         "τ ∈ {0.99, 0.996, 0.999, 0.9995}; τ schedule ∈ {constant, cosine}; weight decay ∈ "
+         "{0, 1e-5, 1e-4}; regulariser ∈ {EMA only, VICReg, log-det} with weight ∈ [0.01, 1] "
+         "(log); loss ∈ {raw, L2-normalised}; probe ∈ {standardised ridge, raw RidgeCV}")
+
+
+def suggest(trial) -> dict:
+    """One reading of the open choices (`SPACE`)."""
+    p = {"k_form": trial.suggest_categorical("k_form", ["exp", "weak"]),
+         "k_init_scale": trial.suggest_float("k_init_scale", 1e-3, 0.5, log=True),
+         "head": trial.suggest_categorical("head", ["none", "mlp", "linear", "residual"]),
+         "target_head": trial.suggest_categorical("target_head", ["online", "ema"]),
+         "feature_scale": trial.suggest_categorical("feature_scale", [1.0, 8.0, 64.0]),
+         "lr": trial.suggest_float("lr", 1e-4, 3e-3, log=True),
+         "tau": trial.suggest_categorical("tau", [0.99, 0.996, 0.999, 0.9995]),
+         "tau_schedule": trial.suggest_categorical("tau_schedule", ["constant", "cosine"]),
+         "weight_decay": trial.suggest_categorical("weight_decay", [0.0, 1e-5, 1e-4]),
+         "regulariser": trial.suggest_categorical("regulariser", ["ema_only", "ema_vicreg", "ema_logdet"]),
+         "loss_norm": trial.suggest_categorical("loss_norm", ["none", "l2"]),
+         "probe": trial.suggest_categorical("probe", ["standardised", "raw_cv"])}
+    if p["k_form"] == "weak":
+        p["k_strength"] = trial.suggest_float("k_strength", 0.01, 2.0, log=True)
+    if p["regulariser"] != "ema_only":
+        p["reg_weight"] = trial.suggest_float("reg_weight", 0.01, 1.0, log=True)
+    return {**DEFAULT_READING, **p}
+
+
+def config(prof, reading: dict, target: str, seed: int):
+    """The UWM-JEPA run of `reading`: the blind rollout's action-free run (target passive) or
+    the action battery's counterfactual one, in the default universe otherwise."""
+    base = blind._config(prof, "uwm", seed) if target == "passive" else \
+        ex.base_config(prof, model="uwm", target=target, seed=seed)
+    return protocols.apply_reading(base, reading)
+
+
+def _reading_universe(reading: dict):
+    return protocols.Universe(**{**protocols.active().choices(), "probe": reading["probe"]})
+
+
+def fingerprint(model, cfg, prof, reading: dict) -> dict:
+    """Every fingerprint of one trained UWM-JEPA (`uwm.fingerprints`), under the reading's probe."""
+    passive = cfg.target == "passive"
+    with protocols.use(_reading_universe(reading)):
+        out = {**fp.states(model, cfg.env, passive), **fp.generators(model), **fp.latents(model, cfg.env, prof)}
+        if passive:
+            ev = blind.evaluate_run(model, cfg.env, prof)
+            out.update(teacher_r2=ev["teacher_r2"], blind_r2=ev["blind_r2"],
+                       retrieval=ev["retrieval"], retrieval_no_predictor=ev["retrieval_no_predictor"])
+        else:
+            out.update(fp.battery(model, cfg.env, prof))
+    return out
+
+
+def objective_values(f: dict) -> dict:
+    """The six objective fingerprints of one fingerprint record (an action-free model's)."""
+    t = f["teacher_r2"]
+    return {"purity_excess": f["purity"] - 1 / 16, "reduced_purity_excess": f["reduced_purity"] - 1 / 8,
+            "effective_rank": f["effective_rank"], "hs30_relative": f["hs_from_start_relative"][-1],
+            "retrieval_no_predictor_k1": f["retrieval_no_predictor"]["1"],
+            "teacher_r2_retention": t["20"] / t["1"] if t["1"] > 0 else 0.0}
+
+
+def distance(ours: dict, authors: dict, chance: float) -> dict:
+    """|log(ours / authors)| per objective fingerprint (after the floors), their mean, and
+    whether every one is within the tolerance."""
+    logs = {}
+    for k in OBJECTIVE_FINGERPRINTS:
+        floor = FLOORS[k] if FLOORS[k] is not None else chance
+        logs[k] = abs(math.log(max(ours[k], floor) / max(authors[k], floor)))
+    return {"log_ratio": logs, "objective": sum(logs.values()) / len(logs),
+            "within_tolerance": all(v <= TOLERANCE for v in logs.values())}
+
+
+# ------------------------------------------------------------------ the authors' fingerprints
+
+def _authors_json(name: str) -> dict:
+    return json.loads((paths.DATA / "authors" / f"{name}.json").read_text())
+
+
+def authors_fingerprints() -> dict:
+    """The authors' values of every fingerprint, from their result files in `data/authors/`
+    (per seed where a file has seeds). Field names are the authors'; the commutator's
+    convention is inferred in `uwm.authors`."""
+    with open(paths.DATA / "authors" / "invariants.csv", newline="") as f:
+        inv = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    dist = math.sqrt(inv[0]["purity"] - 1 / 16)  # ‖ρ − I/16‖_F² = tr ρ² − 1/16 (their states share it)
+    dash = [r for r in _authors_json("multiseed_dashboard")["records"] if r["model"] == "uwm"]
+    ret = [r for r in _authors_json("fairhorizon_retrieval")["rows"] if r["model"] == "uwm"]
+    teach = _authors_json("retention_3panel")["agg"]["uwm"]["teacher"]
+    ctrl = _authors_json("actionctrl_multiseed")["rows"]
+    cf = _authors_json("multiseed_cf")["rows"]
+    per_seed = []
+    for r in cf:
+        c = next(x for x in ctrl if int(x["seed"]) == int(r["seed"]))
+        per_seed.append({"seed": int(r["seed"]), "h0_norm": r["h0_norm"], "h1_norm": r["h1_norm"],
+                         "commutator_norm": c["comm_norm"], "commutator_ratio_authors": c["comm_relative"],
+                         "commutator_ratio": c["comm_norm"] / (r["h0_norm"] * r["h1_norm"]),
+                         "hs": {k: c[k] for k in ("correct", "reversed", "h1_zero", "wrong", "shuffled", "negated")}})
+    for s in per_seed:
+        s["hs_relative"] = {k: v / s["hs"]["correct"] for k, v in s["hs"].items()}
+    mean = lambda xs: sum(xs) / len(xs)  # noqa: E731
+    out = {"purity": inv[0]["purity"], "reduced_purity": inv[0]["reduced_purity"],
+           "entropy": inv[0]["entropy"], "reduced_entropy": inv[0]["reduced_entropy"],
+           "distance_to_mixed": dist, "hs_from_start": [r["hs_dist"] for r in inv],
+           "hs_from_start_relative": [r["hs_dist"] / dist for r in inv],
+           "effective_rank": mean([r["er"] for r in dash]),
+           "pairwise_distance": mean([r["pd"] for r in dash]),
+           "effective_rank_per_seed": {str(r["seed"]): r["er"] for r in dash},
+           "retrieval": {str(k): mean([r[f"top1_k{k}"] for r in ret]) for k in blind.RETRIEVAL_HORIZONS},
+           "retrieval_no_predictor": {str(k): mean([r[f"top1_noPred_k{k}"] for r in ret])
+                                      for k in blind.RETRIEVAL_HORIZONS},
+           "teacher_r2": {k: v[0] for k, v in teach.items()},
+           "per_seed": per_seed,
+           "sources": {"purity, entropy, HS from start": "invariants.csv (k = 0 … 30)",
+                       "effective rank, spread": "multiseed_dashboard.json, model uwm (er, pd)",
+                       "retrieval": "fairhorizon_retrieval.json, model uwm",
+                       "teacher R²": "retention_3panel.json agg.uwm.teacher (mean)",
+                       "norms, commutator": "multiseed_cf.json (h0_norm, h1_norm), "
+                                            "actionctrl_multiseed.json (comm_norm, comm_relative)",
+                       "battery": "actionctrl_multiseed.json (h1_zero is the base dynamics)"}}
+    for k in ("h0_norm", "h1_norm", "commutator_ratio", "commutator_ratio_authors"):
+        out[k] = mean([s[k] for s in per_seed])
+    out["hs"] = {k: mean([s["hs"][k] for s in per_seed]) for k in per_seed[0]["hs"]}
+    out["hs_relative"] = {k: mean([s["hs_relative"][k] for s in per_seed]) for k in per_seed[0]["hs"]}
+    out["objective"] = {"purity_excess": out["purity"] - 1 / 16,
+                        "reduced_purity_excess": out["reduced_purity"] - 1 / 8,
+                        "effective_rank": out["effective_rank"],
+                        "hs30_relative": out["hs_from_start_relative"][fp.ROLLOUT_STEPS],
+                        "retrieval_no_predictor_k1": out["retrieval_no_predictor"]["1"],
+                        "teacher_r2_retention": out["teacher_r2"]["20"] / out["teacher_r2"]["1"]}
+    return out
+
+
+# ------------------------------------------------------------------ the committed data's models
+
+def committed_fingerprints(data_dir) -> list:
+    """The fingerprints the committed data already hold, per universe and seed: today's default
+    (the experiments' own files) and every universe of the multiverse. A row has the keys its
+    files record; the state fingerprints need the trained models and are this experiment's own."""
+    from pathlib import Path
+
+    data_dir = Path(data_dir)
+    rows = []
+
+    def add(label, name, payload):
+        if name == "blind_rollout":
+            for r in payload["rows"]:
+                t = r["teacher_r2"]
+                rows.append({"universe": label, "model": r["model"], "seed": r["seed"], "source": name,
+                             "teacher_r2": t, "retrieval": r["retrieval"],
+                             "retrieval_no_predictor": r["retrieval_no_predictor"],
+                             "teacher_r2_retention": t["20"] / t["1"] if t["1"] > 0 else 0.0})
+        elif name == "action_binding":
+            for r in payload["battery"]:
+                if r["model"] == "uwm_cf":
+                    hs = r["hs_distance"]
+                    rows.append({"universe": label, "model": r["model"], "seed": r["seed"], "source": name,
+                                 "hs": hs, "hs_relative": {c: v / hs["correct"] for c, v in hs.items()},
+                                 "commutator_ratio": r["commutator_ratio"],
+                                 "commutator_ratio_authors": r["commutator_ratio"] / 2})
+        elif name == "collapse":
+            for r in payload["rows"]:
+                rows.append({"universe": label, "model": r["model"], "seed": r["seed"], "source": name,
+                             "effective_rank": r["effective_rank"],
+                             "pairwise_distance": r["pairwise_distance"]})
+        elif name == "invariants":
+            for r in payload["rows"]:
+                if r["dtype"] == "complex128":
+                    ps = r["per_step"]
+                    rows.append({"universe": label, "model": "uwm_cf", "seed": r["seed"], "source": name,
+                                 "purity": ps["purity"][0], "reduced_purity": ps["reduced_purity"][0],
+                                 "hs30": ps["hs_from_start"][-1]})
+
+    for name in ("invariants", "collapse", "blind_rollout", "action_binding"):
+        path = data_dir / f"{name}.json"
+        if path.exists():
+            add("default", name, json.loads(path.read_text()))
+    mv = data_dir / "multiverse.json"
+    if mv.exists():
+        for u in json.loads(mv.read_text())["universes"]:
+            for name, payload in u["data"].items():
+                add(u["label"], name, payload)
+    return rows
+
+
+# ------------------------------------------------------------------ the search
+
+def _study(profile: str):
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    folder = train.cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{folder / 'regime.sqlite3'}"
+    name = f"regime-{profile}-{train.code_version()}"
+    return optuna.create_study(study_name=name, storage=storage, direction="minimize",
+                               load_if_exists=True), name
+
+
+def _diverged(e: Exception) -> bool:
+    """A run that diverged: its loss became NaN or infinite (`train.TrainingDiverged`), or it ended
+    with a loss that was finite and a value of its record that was not (the last update made a
+    weight NaN after the last loss was checked), so the run cache refused to write the record."""
+    return isinstance(e, train.TrainingDiverged) or (isinstance(e, ValueError) and "not JSON compliant" in str(e))
+
+
+def _train(cfgs: list, jobs: int) -> list:
+    """`train.train_many`, with a diverged run as None instead of an exception (the search
+    records the trial as diverged; it never drops it)."""
+    try:
+        return train.train_many(cfgs, jobs)
+    except Exception as e:
+        if not _diverged(e):
+            raise
+        out = []
+        for c in cfgs:
+            try:
+                out.extend(train.train_many([c], 1))
+            except Exception as e1:
+                if not _diverged(e1):
+                    raise
+                log.warning("regime: %s seed %d diverged: %s", train.run_key(c), c.seed, e1)
+                out.append(None)
+        return out
+
+
+def evaluate_trial(prof, reading, seeds, runs, authors) -> dict:
+    per_seed = []
+    for s, run in zip(seeds, runs):
+        if run is None:
+            return {"diverged": True, "per_seed": per_seed}
+        model, rec = run
+        cfg = config(prof, reading, "passive", s)
+        f = fingerprint(model, cfg, prof, reading)
+        per_seed.append({"seed": s, "final_loss": rec["final_loss"], **objective_values(f)})
+    mean = {k: sum(r[k] for r in per_seed) / len(per_seed) for k in OBJECTIVE_FINGERPRINTS}
+    return {"diverged": False, "per_seed": per_seed, "mean": mean,
+            **distance(mean, authors["objective"], 1 / prof.n_candidates)}
+
+
+def search(prof, seeds, jobs, authors) -> dict:
+    import optuna
+    from optuna.trial import TrialState
+
+    study, name = _study(prof.name)
+    n_trials = N_TRIALS[prof.name]
+    if not study.trials:
+        study.enqueue_trial({**{k: v for k, v in DEFAULT_READING.items() if k not in ("k_strength", "reg_weight")},
+                             "weight_decay": blind.PASSIVE_WEIGHT_DECAY})
+    while True:
+        done = [t for t in study.trials if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
+        if len(done) >= n_trials:
+            break
+        batch = [(t.number, suggest(optuna.trial.FixedTrial(t.params)))
+                 for t in study.trials if t.state == TrialState.RUNNING]  # killed mid-trial
+        while len(batch) < max(1, jobs) and len(done) + len(batch) < n_trials:
+            study.sampler = optuna.samplers.TPESampler(seed=SAMPLER_SEED + len(study.trials),
+                                                       n_startup_trials=N_STARTUP)
+            trial = study.ask()
+            batch.append((trial.number, suggest(trial)))
+        cfgs = [config(prof, reading, "passive", s) for _, reading in batch for s in seeds]
+        runs = _train(cfgs, jobs)
+        for i, (n, reading) in enumerate(batch):
+            res = evaluate_trial(prof, reading, seeds, runs[i * len(seeds):(i + 1) * len(seeds)], authors)
+            tid = study.trials[n]._trial_id
+            study._storage.set_trial_user_attr(tid, "reading", reading)
+            study._storage.set_trial_user_attr(tid, "result", res)
+            if res["diverged"]:
+                study.tell(n, state=TrialState.FAIL)
+                log.info("regime: trial %d of %d diverged", n + 1, n_trials)
+            else:
+                study.tell(n, res["objective"])
+                log.info("regime: trial %d of %d: objective %.3f", n + 1, n_trials, res["objective"])
+    trials = [{"number": t.number, "state": t.state.name, "params": t.params, "value": t.value,
+               "reading": t.user_attrs.get("reading"), **t.user_attrs.get("result", {})}
+              for t in study.trials if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
+    return {"study": name, "trials": trials}
+
+
+UNIVERSE_EXPERIMENTS = ("context_probe", "blind_rollout", "action_binding")
+"""What the calibrated universe recomputes: the multiverse's experiments (`multiverse.EXPERIMENTS`,
+tested equal), so the audit applies every mapped claim's rule there as in any universe."""
+SMOKE_UNIVERSE_SEEDS = 1
+"""The smoke profile computes the calibrated universe on its first seed only: it proves the code runs."""
+
+
+def calibrated_universe(profile: str, reading: dict) -> protocols.Universe:
+    """The universe `regime=calibrated`: the default universe with the reading's UWM-JEPA settings
+    and its probe (an evaluation axis, so it appears in the label too)."""
+    return replace(protocols.default(profile), regime="calibrated", probe=reading["probe"], protocol_rows=False)
+
+
+def universe_data(prof, reading: dict, seeds: list, jobs: int) -> dict:
+    """The claims' experiments (`UNIVERSE_EXPERIMENTS`) in the calibrated universe on `seeds`,
+    as the multiverse records a universe; the audit adds it to every claim's `holds_in`."""
+    default = protocols.default(prof.name)
+    u = calibrated_universe(prof.name, reading)
+    with protocols.reading(reading), protocols.use(u):
+        plans = [c for name in UNIVERSE_EXPERIMENTS for c in ex.planned_runs(name, prof.name, seeds)]
+        train.train_many(list(dict.fromkeys(plans)), jobs)  # one call: the planner stacks what it can
+        data = {name: ex.REGISTRY[name].load_module().compute(prof.name, seeds, jobs)
+                for name in UNIVERSE_EXPERIMENTS}
+    return {"label": u.label(default), "choices": u.choices(), "default": default.choices(), "differs": u.differs(default),
+            "seeds": list(seeds), "data": data}
+
+
+def all_configs(prof, data: dict) -> list:
+    """Every run of the exported search and of the two readings (for `data/runs.json`)."""
+    search = [config(prof, t["reading"], "passive", s) for t in data["trials"] for s in data["validation_seeds"]]
+    readings = {"default": DEFAULT_READING, "calibrated": data["chosen"]["reading"]}
+    out = search + [config(prof, readings[r["reading"]], "passive" if r["model"] == "uwm" else "counterfactual",
+                           r["seed"]) for r in data["rows"]]
+    if "universe" in data:
+        u = calibrated_universe(prof.name, data["chosen"]["reading"])
+        with protocols.reading(data["chosen"]["reading"]), protocols.use(u):
+            out += [c for name in UNIVERSE_EXPERIMENTS for c in ex.planned_runs(name, prof.name, data["universe"]["seeds"])]
+    return list(dict.fromkeys(out))
+
+
+def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+    import optuna
+
+    prof = ex.get_profile(profile)
+    seeds = list(seeds or prof.seeds3)
+    validation = list(ex.VALIDATION_SEEDS if prof.name == "paper" else ex.VALIDATION_SEEDS[:1])  # smoke: proves it runs
+    if set(seeds) & set(validation):
+        raise ValueError("the regime's reporting seeds must be disjoint from the validation seeds")
+    jobs = max(1, jobs or train.RUNNER["jobs"])
+    authors = authors_fingerprints()
+    found = search(prof, validation, jobs, authors)
+    trials = found["trials"]
+    ok = [t for t in trials if not t["diverged"]]
+    best = min(ok, key=lambda t: (t["objective"], t["number"]))
+    readings = {"default": DEFAULT_READING, "calibrated": best["reading"]}
+    cfgs = [(name, target, config(prof, r, target, s)) for name, r in readings.items()
+            for target in ("passive", "counterfactual") for s in seeds]
+    runs = train.train_many([c for *_, c in cfgs], jobs)
+    rows = []
+    for (name, target, cfg), (model, rec) in zip(cfgs, runs):
+        f = fingerprint(model, cfg, prof, readings[name])
+        row = {"reading": name, "model": "uwm" if target == "passive" else "uwm_cf", "seed": cfg.seed,
+               "final_loss": rec["final_loss"], **f}
+        if target == "passive":
+            row["objective"] = objective_values(f)
+        rows.append(row)
+    summary = {}
+    for name in readings:
+        obj = [r["objective"] for r in rows if r["reading"] == name and "objective" in r]
+        mean = {k: sum(o[k] for o in obj) / len(obj) for k in OBJECTIVE_FINGERPRINTS}
+        summary[name] = {"mean": mean, **distance(mean, authors["objective"], 1 / prof.n_candidates)}
+    universe = universe_data(prof, best["reading"], seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS], jobs)
+    return {"config": {"objective": OBJECTIVE, "objective_fingerprints": list(OBJECTIVE_FINGERPRINTS),
+                       "floors": {k: (v if v is not None else "chance") for k, v in FLOORS.items()},
+                       "tolerance": "every objective fingerprint within a factor 2 of the authors' "
+                                    "(|log ratio| ≤ log 2)",
+                       "space": SPACE, "n_trials": N_TRIALS[prof.name], "study": found["study"],
+                       "sampler": f"TPE (optuna {optuna.__version__}), seed {SAMPLER_SEED} + trial "
+                                  f"number, {N_STARTUP} random start-up trials, no pruning",
+                       "default_reading": DEFAULT_READING,
+                       "train": config(prof, DEFAULT_READING, "passive", seeds[0]).to_dict(),
+                       "n_states": fp.N_STATES, "rollout_steps": fp.ROLLOUT_STEPS,
+                       "n_candidates": prof.n_candidates},
+            "seeds": seeds, "validation_seeds": validation,
+            "authors": authors, "objective": {"authors": authors["objective"], **summary},
+            "trials": trials,
+            "chosen": {"trial": best["number"], "reading": best["reading"],
+                       "objective": best["objective"], "within_tolerance": best["within_tolerance"],
+                       "default_objective": trials[0].get("objective")},
+            "rows": rows, "universe": universe,
+            "committed": committed_fingerprints(protocols.current_data_dir(prof.name))}
