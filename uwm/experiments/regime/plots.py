@@ -200,21 +200,25 @@ def fig_regime(data):
     lines = series(data)
     keys = list(FIGURE_KEYS)
     fig, (ax,) = P._figure(style.TEXT_WIDTH, 0.3 * len(keys) + 1.0)
-    ax.axvspan(-math.log10(2), math.log10(2), color="0.88", zorder=0, label="within a factor 2")
-    ax.axvline(0, color="0.4", lw=0.8)
-    colours = {"default reading": P.color("uwm"), "calibrated reading": "0.0"}
+    ax.axvspan(-math.log10(2), math.log10(2), color=style.GREYS["band"], lw=0, zorder=0, label="within a factor 2")
+    ax.axvline(0, color=style.GREYS["dark"], lw=0.8)
+    # both readings are UWM-JEPA, so both in its colour and marker; the calibrated one is ringed
+    # in ink (a diamond is the paper's value everywhere else, an open marker a teacher-forced model)
+    uwm = style.model_style("uwm")
+    readings_drawn = {"default reading": dict(s=22, edgecolors="none"),
+                      "calibrated reading": dict(s=34, edgecolors=style.GREYS["ink"], linewidths=1.2)}
     first_committed = True
     for lab, ratios in lines:
         pts = [(ratios[k], j) for j, k in enumerate(keys) if k in ratios]
         if not pts:
             continue
-        if lab in colours:
-            ax.scatter([a for a, _ in pts], [b for _, b in pts], s=22, zorder=3,
-                       marker="o" if lab.startswith("default") else "D",
-                       color=colours[lab], label=lab)
+        if lab in readings_drawn:
+            style.tag(ax.scatter([a for a, _ in pts], [b for _, b in pts], zorder=3, marker=uwm["marker"],
+                                 color=uwm["color"], label=f"UWM-JEPA, {lab}" + (" (ringed)" if "calibrated" in lab else ""),
+                                 **readings_drawn[lab]), "uwm")
         else:
             ax.scatter([a for a, _ in pts], [b + 0.25 for _, b in pts], s=6, zorder=2, marker="|",
-                       color="0.45", label="committed data, each universe" if first_committed else None)
+                       color=style.GREYS["mid"], label="committed data, each universe" if first_committed else None)
             first_committed = False
     ax.set_yticks(range(len(keys)))
     ax.set_yticklabels([FIGURE_KEYS[k] for k in keys])
