@@ -97,6 +97,23 @@ def base_config(prof: Profile, **overrides) -> train.TrainConfig:
     return protocols.apply(cfg, universe)
 
 
+def optuna_study(kind: str, profile: str, direction: str):
+    """The Optuna study of search `kind` (the vector-protocol search, the regime search) in its
+    SQLite file under the run cache, and its name: one study per profile and code version, so a
+    search resumes from its own history and a code edit starts a new one."""
+    import optuna
+
+    from .. import train
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    folder = train.cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    name = f"{kind}-{profile}-{train.code_version()}"
+    study = optuna.create_study(study_name=name, storage=f"sqlite:///{folder / f'{kind}.sqlite3'}",
+                                direction=direction, load_if_exists=True)
+    return study, name
+
+
 @dataclass(frozen=True)
 class Experiment:
     name: str

@@ -113,19 +113,6 @@ def evaluate(prof, cfgs, runs) -> tuple[float, list]:
     return score, per_seed
 
 
-def _study(profile: str):
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    folder = train.cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    storage = f"sqlite:///{folder / 'lstm_tuning.sqlite3'}"
-    name = f"lstm_tuning-{profile}-{train.code_version()}"
-    study = optuna.create_study(study_name=name, storage=storage, direction="maximize",
-                                load_if_exists=True)
-    return study, name
-
-
 def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     import optuna
     from optuna.trial import TrialState
@@ -134,7 +121,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     seeds = list(seeds or ex.VALIDATION_SEEDS)
     if set(seeds) & set(ex.REPORTING_SEEDS):
         raise ValueError("the tuning must run on validation seeds, disjoint from the reporting seeds")
-    study, name = _study(prof.name)
+    study, name = ex.optuna_study("lstm_tuning", prof.name, "maximize")
     n_trials, jobs = N_TRIALS[prof.name], max(1, jobs or train.RUNNER["jobs"])
     if not study.trials:
         study.enqueue_trial({k: AUTHORS[k] for k in ("lr", "warmup", "tau", "tau_schedule", "loss_norm",

@@ -255,17 +255,6 @@ def committed_fingerprints(data_dir) -> list:
 
 # ------------------------------------------------------------------ the search
 
-def _study(profile: str):
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    folder = train.cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    storage = f"sqlite:///{folder / 'regime.sqlite3'}"
-    name = f"regime-{profile}-{train.code_version()}"
-    return optuna.create_study(study_name=name, storage=storage, direction="minimize",
-                               load_if_exists=True), name
-
 
 def _diverged(e: Exception) -> bool:
     """A run that diverged: its loss became NaN or infinite (`train.TrainingDiverged`), or it ended
@@ -312,7 +301,7 @@ def search(prof, seeds, jobs, authors) -> dict:
     import optuna
     from optuna.trial import TrialState
 
-    study, name = _study(prof.name)
+    study, name = ex.optuna_study("regime", prof.name, "minimize")
     n_trials = N_TRIALS[prof.name]
     if not study.trials:
         study.enqueue_trial({**{k: v for k, v in DEFAULT_READING.items() if k not in ("k_strength", "reg_weight")},
