@@ -301,9 +301,6 @@ class Universes:
                         "file": self.regime, "row": True, "regime": True})
         return out
 
-    def worlds(self) -> list[dict]:
-        return self._worlds
-
     def mapped(self, cid: str) -> bool:
         c = REGISTRY[cid]
         if c.is_rung:
