@@ -85,7 +85,7 @@ def smoke_validation(_smoke_validation_once, tmp_path):
 def smoke_validation_runs(_smoke_validation_once, tmp_path):
     """A copy, for this test alone, of the shared smoke validation's run cache only (its trained
     runs and the search's study) as tmp_path/runs, without its data files: an experiment started
-    from an empty data folder still runs the validation experiments first (`protocols.default`),
+    from an empty data folder still runs the validation experiments first (`experiments.default_universe`),
     and they find their runs trained and the search finished."""
     import shutil
 

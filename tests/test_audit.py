@@ -14,7 +14,8 @@ import tokenize
 
 import pytest
 
-from uwm import audit, cli, datafile, paths, rules
+from uwm import audit, cli, datafile, paths
+from uwm.audit import rules
 from uwm.env import ACTIONS
 from uwm.train import TrainConfig
 
@@ -711,8 +712,7 @@ OURS_CONVENTIONS = {0.1: "the 'not decodable' R² bound and the per-third calibr
 """Bounds of our own claims that happen to equal a number of the paper. Our claims compare with
 no paper value (their `paper` cell is a note), so only these exact values are let through, and
 only in our claims' files."""
-AUDIT_FILES = sorted([paths.ROOT / "uwm" / "rules.py", paths.ROOT / "uwm" / "rules_ours.py",
-                      *(paths.ROOT / "uwm" / "audit").glob("*.py"),
+AUDIT_FILES = sorted([*(paths.ROOT / "uwm" / "audit").glob("*.py"),
                       *(paths.ROOT / "uwm" / "experiments").glob("*/claims.py")])
 
 
@@ -955,7 +955,7 @@ def test_a_regime_file_without_the_regime_in_its_universe_is_refused(tmp_path):
 def test_our_claims_read_in_their_own_words_and_are_counted_apart():
     """ours-* claims (docs/protocol.md §10): holds / partly / does not hold, a table of their own,
     and counts apart from the paper's claims."""
-    from uwm.rules import NOT_REPRODUCED, PARTLY, REPRODUCED
+    from uwm.audit.rules import NOT_REPRODUCED, PARTLY, REPRODUCED
 
     base = {"claim": "c", "paper": {"text": "p"}, "ours": {"text": "o"}, "rule": "r", "reason": "why",
             "n_seeds": 10, "paper_seeds": [42, 123, 456], "profile": "paper"}

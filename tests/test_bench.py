@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import torch
 
+from uwm import runs as R
 from uwm import bench, provenance
 from uwm import train as T
 
@@ -31,7 +32,7 @@ def test_ensemble_bench_rows_feed_the_planner(monkeypatch):
     rows = bench.measure_ensembles(repeats=1, steps=2, sizes=(1, 2))
     assert {(r["model"], r["size"]) for r in rows} == {(m, n) for m in ("uwm", "lstm") for n in (1, 2)}
     assert all(r["ms_per_run_step"] > 0 and len(r["samples"]) == 1 for r in rows)
-    monkeypatch.setattr(T, "_bench_rows", lambda: rows)
+    monkeypatch.setattr(R, "_bench_rows", lambda: rows)
     best = {m: min((r for r in rows if r["model"] == m), key=lambda r: r["ms_per_run_step"])["size"]
             for m in ("uwm", "lstm")}
-    assert T.ensemble_size("uwm") == best["uwm"] and T.ensemble_size("gru") == best["lstm"]
+    assert R.ensemble_size("uwm") == best["uwm"] and R.ensemble_size("gru") == best["lstm"]

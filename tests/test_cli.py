@@ -73,7 +73,7 @@ def test_plan_counts_cached_and_missing_runs(tmp_path, monkeypatch, capsys):
     """`uwm plan` on the committed data: with an empty cache every run of notebook 01 is still
     to train, and the estimate comes from runs.json; one cached run moves one row over."""
     from uwm import cli, experiments, paths
-    from uwm import train as T
+    from uwm import runs as R
 
     monkeypatch.setenv("UWM_RUNS", str(tmp_path / "runs"))
     p = experiments.plan(["invariants"], "paper", data_dir=paths.DATA)
@@ -81,7 +81,7 @@ def test_plan_counts_cached_and_missing_runs(tmp_path, monkeypatch, capsys):
     assert row["runs"] == row["to_train"] == len(experiments.REPORTING_SEEDS) and row["cached"] == 0
     assert row["estimate_s"] > 0 and p["total"]["to_train"] == row["runs"]
     cfg = experiments.planned_runs("invariants", "paper")[0]
-    folder = tmp_path / "runs" / T.run_key(cfg)
+    folder = tmp_path / "runs" / R.run_key(cfg)
     folder.mkdir(parents=True)
     (folder / "record.json").write_text("{}")
     row = experiments.plan(["invariants"], "paper", data_dir=paths.DATA)["rows"][0]

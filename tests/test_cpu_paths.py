@@ -35,6 +35,7 @@ import pytest
 import torch
 
 import tolerances as tol
+from uwm import runs as R
 from uwm import paths
 
 PATHS = {
@@ -251,7 +252,7 @@ RETRAIN = {
     "lstm-teacher": {"model": "lstm", "target": "teacher", "seed": 42, "steps": 12},
 }
 """Smoke-size runs of the invariants' and the collapse dashboard's kinds (12 steps, 6 for the
-ill-conditioned log-det run), trained through `train.train_many` into a run cache."""
+ill-conditioned log-det run), trained through `runs.train_many` into a run cache."""
 
 RETRAIN_PATH = "portable"
 """The other machine of the retrain: the path furthest from the native one."""
@@ -273,10 +274,10 @@ def _evaluate(cfg, model, record) -> dict:
     from uwm.experiments.invariants.compute import N_STEPS, _trajectory
 
     prof = get_profile("smoke")
-    with protocols.use(protocols.Universe()):  # an explicit universe: no validation run
-        out = {**_state((model, record)), **collapse.diagnose(model, cfg.env, prof, cfg.seed)}
-        out["Z_train"] = torch.from_numpy(context_latents(model, cfg.env, prof.n_train, seed=0)[0])
-        out["Z_eval"] = torch.from_numpy(context_latents(model, cfg.env, prof.n_eval, seed=1)[0])
+    # an explicit universe: no validation run
+    out = {**_state((model, record)), **collapse.diagnose(model, cfg.env, prof, protocols.Universe())}
+    out["Z_train"] = torch.from_numpy(context_latents(model, cfg.env, prof.n_train, seed=0)[0])
+    out["Z_eval"] = torch.from_numpy(context_latents(model, cfg.env, prof.n_eval, seed=1)[0])
     if cfg.model == "uwm" and cfg.target == "counterfactual":
         rng = np.random.default_rng(EVAL_SEED + 30 + cfg.seed)
         b = trajectories(cfg.env, 16, cfg.env.context_len, rng)
@@ -299,14 +300,14 @@ def retrain(out: str, cache: str, other_cache: str = "") -> None:
 
     torch.set_num_threads(1)
     cfgs = _retrain_cfgs()
-    runs = T.train_many(list(cfgs.values()), jobs=1, cache=Path(cache))
+    runs = R.train_many(list(cfgs.values()), jobs=1, cache=Path(cache))
     res = {"trained": {n: _evaluate(c, *r) for (n, c), r in zip(cfgs.items(), runs)}}
     if other_cache:
         def refuse(*a, **k):
             raise AssertionError("a cached run was trained again")
 
         T.train = E.train_ensemble = refuse
-        res["loaded"] = {n: _evaluate(c, *T.get_or_train(c, Path(other_cache))) for n, c in cfgs.items()}
+        res["loaded"] = {n: _evaluate(c, *R.get_or_train(c, Path(other_cache))) for n, c in cfgs.items()}
     torch.save(res, out)
 
 
@@ -391,8 +392,8 @@ def test_a_cached_run_loads_and_evaluates_alike_elsewhere(retrained):
         _compare(other["loaded"][name], native["trained"][name], cfg,
                  f"{name} cached, evaluated on {RETRAIN_PATH}", cached=True)
     for name, cfg in list(cfgs.items())[:2]:  # here, in this (native) process
-        assert T.is_cached(cfg, folder / "runs-native")
-        again = _evaluate(cfg, *T.get_or_train(cfg, folder / "runs-native"))
+        assert R.is_cached(cfg, folder / "runs-native")
+        again = _evaluate(cfg, *R.get_or_train(cfg, folder / "runs-native"))
         mine = native["trained"][name]
         assert _devs(again, mine) == (0.0, 0.0)
         assert (again["probe_r2"], again["effective_rank"]) == (mine["probe_r2"], mine["effective_rank"])

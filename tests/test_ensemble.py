@@ -16,6 +16,7 @@ import pytest
 import torch
 
 import tolerances as tol
+from uwm import runs as R
 from uwm import ensemble as E
 from uwm import provenance
 from uwm import train as T
@@ -180,7 +181,7 @@ def test_stacked_cells_match_torch(kind):
 
 
 def test_plan_groups_runs_equal_up_to_the_seed(monkeypatch):
-    monkeypatch.setattr(T, "_bench_rows", lambda: [
+    monkeypatch.setattr(R, "_bench_rows", lambda: [
         {"model": "uwm", "size": 1, "ms_per_run_step": 5.0},
         {"model": "uwm", "size": 4, "ms_per_run_step": 3.0},
         {"model": "uwm", "size": 16, "ms_per_run_step": 3.5},
@@ -189,7 +190,7 @@ def test_plan_groups_runs_equal_up_to_the_seed(monkeypatch):
     uwm = [_cfg("uwm", seed=s) for s in range(10)]
     lstm = [_cfg("lstm", seed=s) for s in range(5)]
     ortho = [_cfg("ortho", target="teacher", seed=s) for s in range(2)]
-    tasks = T.plan(uwm + lstm + ortho)
+    tasks = R.plan(uwm + lstm + ortho)
     sizes = sorted(len(t) for t in tasks)
     assert sizes == [1, 1, 3, 3, 4, 5]  # UWM: size 4 measured best, 10 runs split evenly
     for t in tasks:
@@ -199,10 +200,10 @@ def test_plan_groups_runs_equal_up_to_the_seed(monkeypatch):
 
 def test_task_passes_over_runs_another_process_trains(tmp_path):
     cfgs = [_cfg("lstm", seed=s, steps=4) for s in (1, 2)]
-    with T._lock(cfgs[0], tmp_path):  # held elsewhere
-        done = T._train_task(cfgs, tmp_path)
-    assert [k for k, _ in done] == [T.run_key(cfgs[1])]
-    assert T.is_cached(cfgs[1], tmp_path) and not T.is_cached(cfgs[0], tmp_path)
+    with R.lock(cfgs[0], tmp_path):  # held elsewhere
+        done = R.train_task(cfgs, tmp_path)
+    assert [k for k, _ in done] == [R.run_key(cfgs[1])]
+    assert R.is_cached(cfgs[1], tmp_path) and not R.is_cached(cfgs[0], tmp_path)
 
 
 def test_incompatible_configs_are_refused():

@@ -4,37 +4,54 @@ import json
 
 import pytest
 
+from uwm import runs as R
 from uwm import experiments as ex
-from uwm import train as T
 
 
 def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path, smoke_validation):
-    from uwm import protocols
-
+    """Planning is a plain call of the experiment's `configs` (no training, no interception), and
+    it lists exactly what `compute` asks the runner for."""
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
     asked = []
-    real = T.train_many
-    monkeypatch.setattr(T, "train_many", lambda cfgs, *a, **k: asked.extend(cfgs) or real(cfgs, *a, **k))
-    protocols.forget_defaults()
-    with protocols.data_dir(tmp_path / "data"):
-        protocols.default("smoke")  # the validated defaults first (they train on the validation seeds)
-        asked.clear()
-        plan = ex.planned_runs("invariants", "smoke")
+    real = R.Runner.train_many
+    monkeypatch.setattr(R.Runner, "train_many", lambda self, cfgs: asked.extend(cfgs) or real(self, cfgs))
+    ex.default_universe(ex.get_profile("smoke"), tmp_path / "data")  # the validations first (they train)
+    asked.clear()
+    plan = ex.planned_runs("invariants", "smoke", data_dir=tmp_path / "data")
     assert asked == [] and len(plan) == 2  # planning trains nothing
     ex.run_experiment("invariants", "smoke", out_dir=tmp_path / "data")
     assert asked == plan
-    protocols.forget_defaults()
     assert ex.planned_runs("theorem", "smoke") == []  # trains nothing, and is not even run
+
+
+def test_every_compute_takes_the_universe_it_is_handed():
+    """The command resolves the profile and the universe once and hands them down: every
+    experiment's `compute` and `configs` take them as parameters, none reads a global."""
+    import inspect
+
+    for name, e in ex.REGISTRY.items():
+        module = e.load_module()
+        assert list(inspect.signature(module.compute).parameters) == \
+            ["prof", "seeds", "universe", "runner", "data_dir"], name
+        if e.trains:
+            assert list(inspect.signature(module.configs).parameters)[:3] == ["prof", "seeds", "universe"], name
+
+
+def test_an_experiment_plans_in_the_universe_it_is_given():
+    from uwm import protocols
+
+    prof = ex.get_profile("smoke")
+    module = ex.REGISTRY["invariants"].load_module()
+    phase2 = module.configs(prof, None, protocols.Universe(obs_phase=2))
+    plain = module.configs(prof, None, protocols.Universe())
+    assert {c.env.obs_phase for c in phase2} == {2} and {c.env.obs_phase for c in plain} == {0}
 
 
 @pytest.mark.slow
 def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path, smoke_validation):
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))  # the validations' runs are there already
-    from uwm import protocols
-
     keep = ("invariants", "blind_rollout", *ex.VALIDATION)
     monkeypatch.setattr(ex, "REGISTRY", {k: ex.REGISTRY[k] for k in keep})
-    protocols.forget_defaults()
     first = json.loads(ex.run_all("smoke", out_dir=tmp_path / "a").read_text())
     n = first["summary"]["runs"]
     validated = [r for r in first["rows"] if set(r["used_by"]) & set(ex.VALIDATION)]
@@ -43,10 +60,8 @@ def test_run_all_trains_once_and_resumes(monkeypatch, tmp_path, smoke_validation
     used = {tuple(r["used_by"]) for r in first["rows"]}
     assert {("invariants",), ("blind_rollout",)} <= used and used <= {(k,) for k in keep}
     assert all(not r["cached"] and r["wall_time_s"] > 0 for r in first["rows"] if r not in validated)
-    protocols.forget_defaults()
     second = json.loads(ex.run_all("smoke", out_dir=tmp_path / "b").read_text())
     assert second["summary"]["trained"] == 0 and second["summary"]["cached"] == n
-    protocols.forget_defaults()
     for name in ("invariants", "blind_rollout"):
         a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
         a.pop("provenance"), b.pop("provenance")
@@ -63,3 +78,42 @@ def test_run_experiment_evaluates_at_one_fixed_thread_count(tmp_path, monkeypatc
     ex.run_experiment("lstm_tuning", "smoke", out_dir=tmp_path)
     assert seen == [ex.EVAL_THREADS]
     assert json.loads((tmp_path / "lstm_tuning.json").read_text())["provenance"]["torch_threads"] == ex.EVAL_THREADS
+
+
+def test_stages_put_an_experiment_after_what_it_reads():
+    order = [n for stage in ex.stages(list(ex.REGISTRY)) for n in stage]
+    assert sorted(order) == sorted(ex.REGISTRY)
+    for name, e in ex.REGISTRY.items():
+        for dep in e.reads:
+            assert order.index(dep) < order.index(name), (dep, name)
+    assert ex.stages(["regime", "multiverse"]) == [["multiverse"], ["regime"]]
+
+
+def test_stages_refuse_a_circle(monkeypatch):
+    from dataclasses import replace
+
+    reg = dict(ex.REGISTRY)
+    reg["invariants"] = replace(reg["invariants"], reads=("collapse",))
+    reg["collapse"] = replace(reg["collapse"], reads=("invariants",))
+    monkeypatch.setattr(ex, "REGISTRY", reg)
+    with pytest.raises(ValueError, match="in a circle"):
+        ex.stages(["invariants", "collapse"])
+
+
+@pytest.mark.slow
+def test_parallel_evaluation_writes_the_files_of_a_serial_one(monkeypatch, tmp_path, smoke_validation):
+    """`evaluate_all` with two processes writes byte for byte the files one process writes,
+    but for the provenance block (wall times)."""
+    import shutil
+
+    monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
+    names = ["invariants", "blind_rollout", "context_probe"]
+    for d in "ab":
+        shutil.copytree(smoke_validation[0], tmp_path / d)
+    ex.evaluate_all(names, "smoke", None, tmp_path / "a", jobs=1)
+    walls = ex.evaluate_all(names, "smoke", None, tmp_path / "b", jobs=2)
+    assert set(walls) == set(names) and all(w > 0 for w in walls.values())
+    for name in names:
+        a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
+        assert a.pop("provenance")["command"] == b.pop("provenance")["command"]
+        assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True), name

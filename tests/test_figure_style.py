@@ -13,7 +13,7 @@ lays it out (layout frozen), drawn once with Agg at a low dpi, and then checked:
   colour, an untagged artist never has a colour that looks like a model's, a legend entry that
   names a model shows that model's colour, and across all figures no model has two colours.
 
-Figure functions are called without their bad-value guard (`uwm.schemas.guard_module`): the
+Figure functions are called without their bad-value guard (`uwm.schemas.guarded`): the
 committed data are checked by `uwm check-data`, and this test is about what is drawn.
 
 The slots below are where the paper places its figures (`\\includegraphics[width=...]`: Fig. 1a

@@ -1,7 +1,8 @@
 import json
 import re
 
-from uwm import htmlreport, style
+from uwm import style
+from uwm.build import htmlreport
 
 
 def executed_nb(path, params, exception=False):

@@ -137,7 +137,7 @@ def test_the_import_check_sees_torch():
 
 
 def test_a_claims_module_imported_first_still_gives_the_whole_registry():
-    """The rules' vocabulary (`uwm.rules`) is apart from the audit's evaluation, so importing one
+    """The rules' vocabulary (`uwm.audit.rules`) is apart from the audit's evaluation, so importing one
     experiment's claims before the audit registers every claim, in the experiments' order."""
     code = ("import uwm.experiments.action_binding.claims\n"
             "from uwm import audit\n"
@@ -146,3 +146,69 @@ def test_a_claims_module_imported_first_still_gives_the_whole_registry():
             "assert list(audit.NOTEBOOK_CLAIMS)[0] == '00_theorem_check'\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=paths.ROOT)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+# ------------------------------------------------------------------ the import graph (uwm.build.imports)
+
+def test_the_package_has_no_import_cycle_and_no_import_up_a_layer():
+    """What each layer may import (`uwm.build.imports.LAYERS`, CONTRIBUTING.md's map): its own
+    layer and the ones below; lazy imports inside functions count like the others."""
+    from uwm.build import imports
+
+    g = imports.graph()
+    assert g.cycles() == []
+    assert g.upward() == [], "\n".join(f"{a} -> {b}" for a, b in g.upward())
+
+
+def test_every_module_stands_on_a_declared_layer():
+    from uwm.build import imports
+
+    for name in imports.modules():
+        imports.layer_of(name)  # raises, naming the module, when it is on no layer
+
+
+def test_no_experiment_uses_another_modules_private_names():
+    """The helpers experiments share have public names (uwm.plots, uwm.prose, the audit's
+    vocabulary, the engine): an underscore means 'this module only'."""
+    from uwm.build import imports
+
+    used = [p for p in imports.graph().private if p[0].startswith("uwm.experiments.")]
+    assert used == [], "\n".join(f"{a}:{line} uses {b}.{n}" for a, line, b, n in used)
+
+
+def test_the_training_loop_stands_alone():
+    """nanoGPT's train.py is the loop: the run cache and the planner stand above the loop and
+    the engine, and import them; neither imports them back."""
+    from uwm.build import imports
+
+    g = imports.graph()
+    assert "uwm.runs" not in g.edges["uwm.train"] | g.edges["uwm.ensemble"]
+    assert "uwm.ensemble" not in g.edges["uwm.train"]
+    assert {"uwm.train", "uwm.ensemble"} <= g.edges["uwm.runs"]
+
+
+def _tree(tmp_path, files: dict):
+    for rel, text in files.items():
+        p = tmp_path / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text, encoding="utf-8")
+    return tmp_path
+
+
+def test_the_graph_sees_a_lazy_cycle_an_upward_import_and_a_private_name(tmp_path):
+    from uwm.build import imports
+
+    root = _tree(tmp_path, {
+        "uwm/__init__.py": "",
+        "uwm/train.py": "def f():\n    from . import ensemble\n",  # lazy: still an arrow
+        "uwm/ensemble.py": "from . import train\nx = train._secret\n",
+        "uwm/paths.py": "from .experiments import plots\n",  # ground -> experiments: up
+        "uwm/experiments/__init__.py": "",
+        "uwm/experiments/plots.py": "from ..train import _helper\n",
+    })
+    (root / "uwm/train.py").write_text("_secret = 1\ndef _helper():\n    pass\ndef f():\n    from . import ensemble\n")
+    g = imports.graph(root)
+    assert g.cycles() == [["uwm.ensemble", "uwm.train"]]
+    assert ("uwm.paths", "uwm.experiments.plots") in g.upward()
+    assert {(a, b, n) for a, _, b, n in g.private} == {("uwm.ensemble", "uwm.train", "_secret"),
+                                                       ("uwm.experiments.plots", "uwm.train", "_helper")}

@@ -32,8 +32,8 @@ def test_figures_with_paper_markers_depend_on_the_paper_numbers(nb):
 
 def test_notebooks_run_through_the_quiet_runner():
     cmd = _eval("$(RUN_NOTEBOOK)")
-    assert "uwm.staging" in cmd and "--log-output" not in cmd
+    assert "uwm.build.staging" in cmd and "--log-output" not in cmd
     import inspect
 
-    from uwm import staging
+    from uwm.build import staging
     assert "papermill_runner.run" in inspect.getsource(staging.run)  # staged runs go over IPC

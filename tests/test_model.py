@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 import tolerances as tol
 from uwm import density as dm
 from uwm.env import EnvConfig, N_ACTIONS
-from uwm.model import UWMConfig, UWMJEPA, _chain
+from uwm.model import UWMConfig, UWMJEPA, chain
 
 ENV = EnvConfig()
 C64 = torch.complex64
@@ -106,7 +106,7 @@ def test_chain_orders_products():
     # either order of 4 chained length-4 products is within γ_16 |G4|⋯|G0| of the exact one
     # (Higham §3.5, entrywise); a wrong order errs by O(|G|⁵)
     atol = tol.rounding(torch.complex128, n=4 * 4, scale=float(bound.max()))
-    assert torch.allclose(_chain(G), ref, rtol=0, atol=atol)
+    assert torch.allclose(chain(G), ref, rtol=0, atol=atol)
 
 
 def test_predictor_gathers_per_action_unitaries(model):

@@ -61,7 +61,7 @@ def paper_numbers() -> set[float]:
 
 
 def config_constants() -> set[float]:
-    from uwm import experiments, probes
+    from uwm import experiments, probes, profiles
     from uwm.experiments.ablations import compute as ablations
     from uwm.experiments.belief import compute as belief
     from uwm.experiments.blind_rollout import compute as blind_rollout
@@ -71,7 +71,7 @@ def config_constants() -> set[float]:
     from uwm.train import TrainConfig
 
     out = {float(n) for n in range(0, max(blind_rollout.HORIZONS) + 1)}
-    out |= {float(s) for s in experiments.SEEDS_3 + experiments.SEEDS_5}
+    out |= {float(s) for s in profiles.PAPER_SEEDS_3 + profiles.PAPER_SEEDS_5}
     out |= {float(s) for s in experiments.REPORTING_SEEDS + experiments.VALIDATION_SEEDS}
     out |= {100 * ustats.CONFIDENCE, ustats.FRAGILE, float(ustats.SUBSET_SIZE)}  # the statistics' settings
     out |= {float(math.comb(len(experiments.REPORTING_SEEDS), ustats.SUBSET_SIZE))}  # how many subsets that makes

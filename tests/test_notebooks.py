@@ -94,7 +94,7 @@ def test_make_dry_run_lists_every_notebook(target):
     assert out.returncode == 0, out.stderr
     for nb in NOTEBOOKS:
         assert f"notebooks/{nb.name}" in out.stdout, f"`make -n {target}` skips {nb.name}"
-    runs = [ln for ln in out.stdout.splitlines() if "uwm.staging" in ln]  # papermill, staged
+    runs = [ln for ln in out.stdout.splitlines() if "uwm.build.staging" in ln]  # papermill, staged
     assert len(runs) == len(NOTEBOOKS)
     assert "uwm run" not in out.stdout, f"`make {target}` must never chain to training"
     if target == "smoke":
@@ -126,7 +126,7 @@ def _run(names, folder, runs) -> list[str]:
     copy written once) into folder/{data,figures,executed}; one line per failure."""
     import papermill as pm
 
-    from uwm import papermill_runner
+    from uwm.build import papermill_runner
 
     data, figures, executed = folder / "data", folder / "figures", folder / "executed"
     for d in (data, figures, executed):

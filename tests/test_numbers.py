@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from uwm import numbers, plots, prose, rules
+from uwm import numbers, plots, prose
+from uwm.audit import rules
 
 
 @pytest.mark.parametrize("x, expected", [
@@ -27,9 +28,9 @@ def test_single_value_has_no_std_everywhere():
     # One seed has no spread: every helper says so the same way (std None, no "±").
     assert numbers.mean_std([0.5]) == (0.5, None)
     assert plots.mean_std([0.5]) == (0.5, None)
-    assert rules._ms([0.5]) == (0.5, None)
+    assert rules.mean_std([0.5]) == (0.5, None)
     assert numbers.pm([0.5]) == "0.500"
-    assert plots._pm([0.5]) == prose._pm([0.5]) == rules._pm([0.5]) == "0.500"
+    assert plots.pm_cell([0.5]) == prose.pm([0.5]) == rules.pm([0.5]) == "0.500"
     assert numbers.fmt_pm(0.5, None) == "0.500"
 
 
@@ -42,17 +43,17 @@ def test_mean_std_over_seeds_ddof_1_and_drops_missing():
 
 def test_tables_prose_and_audit_agree():
     vals = [-6.9e36, -1.2e37, -1.5e36]
-    assert prose._pm(vals) == rules._pm(vals) == "-6.8e+36 ± 5.3e+36"
+    assert prose.pm(vals) == rules.pm(vals) == "-6.8e+36 ± 5.3e+36"
     # a table cell is the same text, then the 95 % bootstrap interval of the mean (#14)
-    assert plots._pm(vals).startswith("-6.8e+36 ± 5.3e+36 [")
+    assert plots.pm_cell(vals).startswith("-6.8e+36 ± 5.3e+36 [")
 
 
 def test_audit_keeps_a_diverged_seed():
     # A table skips a missing metric; the audit must not drop an infinite (diverged) seed.
     vals = [0.1, float("-inf"), 0.3]
     assert numbers.mean_std(vals)[0] == pytest.approx(0.2)
-    assert rules._ms(vals)[0] == float("-inf")
-    assert math.isnan(rules._ms([0.1, math.nan])[0])
+    assert rules.mean_std(vals)[0] == float("-inf")
+    assert math.isnan(rules.mean_std([0.1, math.nan])[0])
 
 
 @pytest.mark.parametrize("args, expected", [

@@ -7,7 +7,7 @@ import sys
 import nbformat
 import pytest
 
-from uwm import papermill_runner
+from uwm.build import papermill_runner
 
 
 def _nb(path, src):
@@ -20,7 +20,7 @@ def _nb(path, src):
 
 def _run(tmp_path, src, *params):
     _nb(tmp_path / "in.ipynb", src)
-    return subprocess.run([sys.executable, "-m", "uwm.papermill_runner", "-k", "python3", "--cwd", str(tmp_path),
+    return subprocess.run([sys.executable, "-m", "uwm.build.papermill_runner", "-k", "python3", "--cwd", str(tmp_path),
                            str(tmp_path / "in.ipynb"), str(tmp_path / "out.ipynb"), *params],
                           capture_output=True, text=True, timeout=180)
 

@@ -152,6 +152,36 @@ def test_report_table_is_markdown():
     assert md.splitlines()[0] == "**cap**" and md.count("\n") == len(rows) + 3
 
 
+def test_show_table_writes_the_table_and_returns_what_the_cell_shows(tmp_path):
+    """`prose.show_table` is a notebook's table cell: the files `style.write_table` writes (the
+    paper's tables with their best cells in bold) and the captioned Markdown table it shows."""
+    from IPython.display import Markdown
+
+    header, rows = blind_rollout_plots.table3_delta_r2(blind_rollout())
+    shown, expected = tmp_path / "shown", tmp_path / "expected"
+    shown.mkdir()
+    expected.mkdir()
+    cell = prose.show_table("table3_delta_r2", (header, rows), shown, "cap", after="more")
+    bold = plots.best_cells("table3_delta_r2", header, rows)
+    assert bold
+    style.write_table("table3_delta_r2", header, rows, expected, "cap", bold=bold)
+    for ext in ("md", "tex"):
+        assert (shown / f"table3_delta_r2.{ext}").read_bytes() == (expected / f"table3_delta_r2.{ext}").read_bytes()
+    assert isinstance(cell, Markdown) and cell.data == prose.table(header, rows, "cap") + "\n\nmore"
+    assert prose.show_table("ours_table_x", (header, rows), shown, "cap").data == prose.table(header, rows, "cap")
+    assert "**" not in (shown / "ours_table_x.md").read_text(encoding="utf-8").split("\n", 2)[2]  # no bold
+
+
+@pytest.mark.parametrize("exp", list(SUMMARIES))
+def test_an_experiments_caption_is_the_shared_rule_on_its_own_words(exp):
+    own, data = _module(exp, "prose"), BUILDERS[exp]()
+    for name, template in own.CAPTIONS.items():
+        assert own.caption(name, data) == prose.caption(template, data, getattr(_module(exp, "plots"), name, None))
+    assert own.caption("no_such_table", data) == ""
+    paper_matched = [n for n in own.CAPTIONS if getattr(getattr(_module(exp, "plots"), n, None), "paper_vs_all", 0)]
+    assert all("on the paper's seeds" in own.caption(n, data) for n in paper_matched)
+
+
 def test_plotting_code_never_shows_saves_or_picks_a_backend():
     src = "".join(inspect.getsource(m) for m in [plots, *(_module(e, "plots") for e in BUILDERS)])
     for bad in ("plt.", "savefig", "matplotlib.use(", "import matplotlib.pyplot", "from matplotlib import pyplot"):

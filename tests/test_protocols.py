@@ -5,6 +5,7 @@ import pytest
 
 from uwm import experiments as ex
 from uwm import protocols, train
+from uwm import runs as R
 from uwm.experiments.lstm_tuning import compute as lstm_tuning
 from uwm.experiments.multiverse import compute as multiverse
 
@@ -19,24 +20,22 @@ def test_a_universe_refuses_unknown_values():
 def test_universe_reaches_the_config():
     prof = ex.get_profile("smoke")
     u = protocols.Universe(obs_phase=2, filter_tying="unitary", teacher_fed="random")
-    with protocols.use(u):
-        teacher = ex.base_config(prof, model="uwm", target="teacher", seed=1)
-        cf = ex.base_config(prof, model="uwm", target="counterfactual", seed=1)
-        lstm = ex.base_config(prof, model="lstm", target="teacher", seed=1)
+    teacher = ex.base_config(prof, u, model="uwm", target="teacher", seed=1)
+    cf = ex.base_config(prof, u, model="uwm", target="counterfactual", seed=1)
+    lstm = ex.base_config(prof, u, model="lstm", target="teacher", seed=1)
     assert teacher.env.obs_phase == 2 and teacher.uwm.filter_tying == "unitary"
     assert teacher.fed_actions == "random" and cf.fed_actions == "true"  # only the teacher target
     assert lstm.env.obs_phase == 2 and lstm.vector == train.TrainConfig().vector  # authors' recipe
 
 
-def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings(monkeypatch):
+def test_the_tuned_recipe_gives_way_to_an_experiments_own_settings():
     recipe = {"lr": 1e-3, "weight_decay": 1e-4, "regulariser": "ema_barlow", "head_norm": "layernorm"}
-    monkeypatch.setattr(protocols, "vector_recipe", lambda profile: recipe)
     prof = ex.get_profile("smoke")
-    with protocols.use(protocols.Universe(vector_protocol="tuned")):
-        plain = ex.base_config(prof, model="lstm", target="teacher", seed=1)
-        table_s2 = ex.base_config(prof, model="lstm", target="counterfactual", seed=1, lr=3e-4)
-        passive = ex.base_config(prof, model="gru", target="passive", seed=1, weight_decay=0.0)
-        uwm = ex.base_config(prof, model="uwm", target="teacher", seed=1)
+    u = protocols.Universe(vector_protocol="tuned").with_resolved(recipe)
+    plain = ex.base_config(prof, u, model="lstm", target="teacher", seed=1)
+    table_s2 = ex.base_config(prof, u, model="lstm", target="counterfactual", seed=1, lr=3e-4)
+    passive = ex.base_config(prof, u, model="gru", target="passive", seed=1, weight_decay=0.0)
+    uwm = ex.base_config(prof, u, model="uwm", target="teacher", seed=1)
     assert (plain.lr, plain.weight_decay, plain.regulariser, plain.vector.head_norm) == (1e-3, 1e-4, "ema_barlow", "layernorm")
     assert table_s2.lr == 3e-4 and table_s2.regulariser == "ema_barlow"
     assert passive.weight_decay == 0.0 and passive.vector.head_norm == "layernorm"
@@ -50,12 +49,10 @@ READING = {"k_form": "weak", "k_init_scale": 0.01, "k_strength": 0.2, "head": "m
 
 def test_the_calibrated_universe_applies_the_reading_to_uwm_only():
     prof = ex.get_profile("smoke")
-    u = protocols.Universe(regime="calibrated", obs_phase=2)
-    with protocols.reading(READING), protocols.use(u):
-        passive = ex.base_config(prof, model="uwm", target="passive", seed=1, weight_decay=0.0)
-        lstm = ex.base_config(prof, model="lstm", target="passive", seed=1)
-    with protocols.use(protocols.Universe(obs_phase=2)):
-        plain_lstm = ex.base_config(prof, model="lstm", target="passive", seed=1)
+    u = protocols.Universe(regime="calibrated", obs_phase=2).with_resolved(reading=READING)
+    passive = ex.base_config(prof, u, model="uwm", target="passive", seed=1, weight_decay=0.0)
+    lstm = ex.base_config(prof, u, model="lstm", target="passive", seed=1)
+    plain_lstm = ex.base_config(prof, protocols.Universe(obs_phase=2), model="lstm", target="passive", seed=1)
     assert (passive.uwm.k_form, passive.uwm.k_strength, passive.uwm.head, passive.uwm.target_head) == ("weak", 0.2, "mlp", "ema")
     assert (passive.lr, passive.tau, passive.weight_decay, passive.regulariser, passive.loss_norm) == \
         (1.5e-4, 0.999, 1e-5, "ema_vicreg", "l2")  # the reading wins over the experiment's own weight decay
@@ -64,8 +61,13 @@ def test_the_calibrated_universe_applies_the_reading_to_uwm_only():
 
 
 def test_the_calibrated_universe_needs_the_regime_search(tmp_path):
-    with protocols.data_dir(tmp_path), pytest.raises(ValueError, match="regime.json is absent; run `make data-regime`"):
-        protocols.calibrated_reading("smoke")
+    u = protocols.Universe(regime="calibrated").with_resolved({"lr": 1e-3})  # no file needed for the recipe
+    with pytest.raises(ValueError, match="regime.json is absent; run `make data-regime`"):
+        ex.resolve(u, ex.get_profile("smoke"), tmp_path)
+    with pytest.raises(ValueError, match="no reading: resolve it first"):  # never trained unresolved
+        ex.base_config(ex.get_profile("smoke"), protocols.Universe(regime="calibrated"), model="uwm")
+    with pytest.raises(ValueError, match="no recipe: resolve it first"):
+        ex.base_config(ex.get_profile("smoke"), protocols.Universe(vector_protocol="tuned"), model="lstm")
 
 
 def test_the_regime_universe_recomputes_the_multiverses_experiments():
@@ -89,18 +91,18 @@ def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():
 
 def test_validation_never_runs_on_a_reporting_seed():
     with pytest.raises(ValueError, match="validation seeds"):
-        lstm_tuning.compute("smoke", seeds=[42, 9001])
+        lstm_tuning.compute(ex.get_profile("smoke"), [42, 9001], protocols.Universe(), R.Runner(), None)
     assert not set(ex.VALIDATION_SEEDS) & set(ex.REPORTING_SEEDS)
     assert ex.REPORTING_SEEDS[:5] == ex.PAPER_SEEDS_5 and len(ex.REPORTING_SEEDS) >= 10
 
 
-def test_a_validation_experiment_cannot_ask_for_the_universe_it_decides(tmp_path, monkeypatch):
-    monkeypatch.setattr(protocols, "_validated", lambda name, profile: protocols.default(profile))
-    protocols.forget_defaults()
-    with protocols.data_dir(tmp_path):
-        with pytest.raises(RuntimeError, match="explicit universe"):
-            protocols.default("smoke")
-    protocols.forget_defaults()
+def test_a_validation_experiment_runs_in_the_texts_reading(tmp_path):
+    """A validation experiment decides the default universe, so it is handed the text's reading,
+    never the default it decides (which would need its own file first)."""
+    prof = ex.get_profile("smoke")
+    for name in ex.VALIDATION:
+        assert ex.universe_for(name, prof, tmp_path) == protocols.Universe()
+    assert not list(tmp_path.iterdir())  # and nothing was run to find it
 
 
 @pytest.mark.slow
@@ -111,7 +113,7 @@ def test_the_search_is_a_function_of_its_history(tmp_path, monkeypatch):
 
     def search(cache, jobs):
         monkeypatch.setenv("UWM_RUNS", str(cache))
-        return lstm_tuning.compute("smoke", jobs=jobs)
+        return lstm_tuning.compute(ex.get_profile("smoke"), None, protocols.Universe(), R.Runner(jobs=jobs), None)
 
     one = search(tmp_path / "a", 1)
     two = search(tmp_path / "b", 2)

@@ -8,7 +8,8 @@ import re
 import nbformat
 import pytest
 
-from uwm import paths, reading
+from uwm import paths
+from uwm.build import reading
 
 SOURCES = sorted(paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
 COPIES = paths.NOTEBOOKS / "executed"

@@ -9,6 +9,7 @@ import torch
 from uwm import density as dm
 from uwm import ensemble as E
 from uwm import fingerprints as fp
+from uwm import runs
 from uwm import train as T
 from uwm.audit import findings
 from uwm.env import EnvConfig
@@ -145,16 +146,16 @@ def test_a_run_that_diverges_is_recorded_as_such_and_the_others_are_kept(monkeyp
     kept; an unrelated error is raised, never taken for a divergence."""
     cfgs = [T.TrainConfig(seed=s) for s in (1, 2)]
 
-    def fake(cs, jobs):
+    def fake(self, cs):
         if len(cs) > 1 or cs[0].seed == 2:
             raise error
         return [("model", {"seed": cs[0].seed})]
 
-    monkeypatch.setattr(T, "train_many", fake)
-    assert R._train(cfgs, 2) == [("model", {"seed": 1}), None]
-    monkeypatch.setattr(T, "train_many", lambda cs, jobs: (_ for _ in ()).throw(ValueError("bad input")))
+    monkeypatch.setattr(runs.Runner, "train_many", fake)
+    assert R._train(cfgs, runs.Runner(jobs=2)) == [("model", {"seed": 1}), None]
+    monkeypatch.setattr(runs.Runner, "train_many", lambda self, cs: (_ for _ in ()).throw(ValueError("bad input")))
     with pytest.raises(ValueError, match="bad input"):
-        R._train(cfgs, 2)
+        R._train(cfgs, runs.Runner(jobs=2))
 
 
 def test_findings_name_the_closest_reading_and_the_fingerprints_no_reading_moves():

@@ -29,7 +29,8 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
-from uwm import htmlreport, paths
+from uwm import paths
+from uwm.build import htmlreport
 
 CHROMIUM = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
                  if shutil.which(n)), None)

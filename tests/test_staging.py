@@ -1,4 +1,4 @@
-"""All-or-nothing notebook runs (uwm.staging): a failed notebook changes nothing it writes."""
+"""All-or-nothing notebook runs (uwm.build.staging): a failed notebook changes nothing it writes."""
 from __future__ import annotations
 
 import subprocess
@@ -7,7 +7,8 @@ import sys
 import nbformat
 import pytest
 
-from uwm import paths, staging
+from uwm import paths
+from uwm.build import staging
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -41,7 +42,7 @@ def tree(tmp_path):
 
 
 def _run(tmp_path, nb, figs, readme):
-    out = subprocess.run([sys.executable, "-m", "uwm.staging", str(nb), str(tmp_path / "out" / "nb.ipynb"),
+    out = subprocess.run([sys.executable, "-m", "uwm.build.staging", str(nb), str(tmp_path / "out" / "nb.ipynb"),
                           "--figures", str(figs), "--readme", str(readme), "--no-log-output",
                           "-p", "PROFILE", "paper"], capture_output=True, text=True, cwd=paths.ROOT, timeout=240)
     return out
@@ -94,7 +95,7 @@ def test_datafile_error_is_reported_as_its_sentence(tree, tmp_path):
 
 
 def test_missing_notebook_is_exit_2(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "uwm.staging", str(tmp_path / "nope.ipynb"), str(tmp_path / "x.ipynb"),
+    out = subprocess.run([sys.executable, "-m", "uwm.build.staging", str(tmp_path / "nope.ipynb"), str(tmp_path / "x.ipynb"),
                           "--figures", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and out.stderr.strip() == f"{tmp_path / 'nope.ipynb'} is not a notebook file."
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from uwm import runs as R
 from uwm import train as T
 
 
@@ -44,9 +45,9 @@ def test_record_has_provenance_and_ratio():
 
 def test_checkpoint_roundtrip_is_weights_only(tmp_path):
     model, rec = T.train(_cfg(model="uwm"), quiet=True)
-    T.save_run(model, rec, tmp_path)
+    R.save_run(model, rec, tmp_path)
     torch.load(tmp_path / "model.pt", weights_only=True)  # no pickled code inside
-    loaded, rec2 = T.load_run(tmp_path)
+    loaded, rec2 = R.load_run(tmp_path)
     assert rec2["loss_curve"] == rec["loss_curve"]
     for (k, v), (k2, v2) in zip(model.state_dict().items(), loaded.state_dict().items()):
         assert k == k2 and torch.equal(v, v2)
@@ -62,19 +63,19 @@ def test_run_cache_trains_once(tmp_path, monkeypatch, model):
     monkeypatch.setattr(ensemble, "train_ensemble",
                         lambda cfgs, quiet=True: calls.extend(cfgs) or real_ens(cfgs, quiet))
     cfg = _cfg(model=model)
-    T.get_or_train(cfg, tmp_path)
-    T.get_or_train(cfg, tmp_path)
+    R.get_or_train(cfg, tmp_path)
+    R.get_or_train(cfg, tmp_path)
     assert len(calls) == 1
-    assert T.run_key(cfg) != T.run_key(replace(cfg, seed=cfg.seed + 1))
+    assert R.run_key(cfg) != R.run_key(replace(cfg, seed=cfg.seed + 1))
 
 
 def test_code_version_ignores_documentation_but_not_code(tmp_path):
     import shutil
 
     src = Path(T.__file__).parent
-    for name in T._CODE:
+    for name in R.HASHED:
         shutil.copy(src / name, tmp_path / name)
-    assert T.code_version(tmp_path) == T.code_version()
+    assert R.code_version(tmp_path) == R.code_version()
     model = tmp_path / "model.py"
     text = model.read_text(encoding="utf-8")
     doc = '"""UWM-JEPA: a density-matrix latent'
@@ -82,17 +83,17 @@ def test_code_version_ignores_documentation_but_not_code(tmp_path):
     edited = text.replace(doc, '"""A reworded docstring.\n\n' + doc[3:], 1)
     edited = edited.replace("\n\nclass ", "\n\n# a new comment\n\n\nclass ", 1)
     model.write_text(edited, encoding="utf-8")
-    assert T.code_version(tmp_path) == T.code_version()  # documentation, comments, blank lines
+    assert R.code_version(tmp_path) == R.code_version()  # documentation, comments, blank lines
     model.write_text(text.replace("0.5", "0.50001", 1), encoding="utf-8")
-    assert "0.5" in text and T.code_version(tmp_path) != T.code_version()  # one constant
+    assert "0.5" in text and R.code_version(tmp_path) != R.code_version()  # one constant
     model.write_text(text.replace("\n\nclass ", "\n\nx = 1\n\n\nclass ", 1), encoding="utf-8")
-    assert T.code_version(tmp_path) != T.code_version()  # one statement
+    assert R.code_version(tmp_path) != R.code_version()  # one statement
 
 
 def test_parallel_runs_equal_serial(tmp_path):
     cfgs = [_cfg(model="lstm", seed=s, steps=6) for s in (1, 2)]
-    serial = [r["loss_curve"] for _, r in T.train_many(cfgs, jobs=1, cache=tmp_path / "a")]
-    parallel = [r["loss_curve"] for _, r in T.train_many(cfgs, jobs=2, cache=tmp_path / "b")]
+    serial = [r["loss_curve"] for _, r in R.train_many(cfgs, jobs=1, cache=tmp_path / "a")]
+    parallel = [r["loss_curve"] for _, r in R.train_many(cfgs, jobs=2, cache=tmp_path / "b")]
     assert serial == parallel
 
 
@@ -115,10 +116,10 @@ def test_dask_cluster_runs_equal_serial(tmp_path):
     """The same run list on a Dask cluster (joblib's Dask backend) gives the same records."""
     distributed = pytest.importorskip("dask.distributed")
     cfgs = [_cfg(model="lstm", seed=s, steps=6) for s in (5, 6)]
-    serial = [r["loss_curve"] for _, r in T.train_many(cfgs, jobs=1, cache=tmp_path / "a")]
+    serial = [r["loss_curve"] for _, r in R.train_many(cfgs, jobs=1, cache=tmp_path / "a")]
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
-        remote = T.train_many(cfgs, cache=tmp_path / "b", scheduler=cluster.scheduler_address)
+        remote = R.train_many(cfgs, cache=tmp_path / "b", scheduler=cluster.scheduler_address)
     assert serial == [r["loss_curve"] for _, r in remote]
 
 
@@ -153,11 +154,11 @@ def test_chunked_batches_cover_every_step():
 
 def test_unloadable_cached_run_is_trained_again(tmp_path, caplog):
     cfg = _cfg(model="lstm", steps=4)
-    T.get_or_train(cfg, tmp_path)
-    (tmp_path / T.run_key(cfg) / "model.pt").write_bytes(b"truncated")
-    _, rec = T.get_or_train(cfg, tmp_path)
+    R.get_or_train(cfg, tmp_path)
+    (tmp_path / R.run_key(cfg) / "model.pt").write_bytes(b"truncated")
+    _, rec = R.get_or_train(cfg, tmp_path)
     assert "could not be loaded" in caplog.text
-    T.load_run(tmp_path / T.run_key(cfg))  # the cache holds a good run again
+    R.load_run(tmp_path / R.run_key(cfg))  # the cache holds a good run again
 
 
 def test_train_many_says_what_it_reuses(tmp_path, caplog):
@@ -165,10 +166,10 @@ def test_train_many_says_what_it_reuses(tmp_path, caplog):
 
     caplog.set_level(logging.INFO, logger="uwm")
     cfgs = [_cfg(model="lstm", seed=s, steps=4) for s in (1, 2)]
-    T.train_many(cfgs[:1], cache=tmp_path)
+    R.train_many(cfgs[:1], cache=tmp_path)
     caplog.clear()
-    T.train_many(cfgs, cache=tmp_path)
+    R.train_many(cfgs, cache=tmp_path)
     assert "1 of 2 runs cached; training 1" in caplog.text and caplog.text.count("trained ") == 1
     caplog.clear()
-    T.train_many(cfgs, cache=tmp_path)  # all cached: still said
+    R.train_many(cfgs, cache=tmp_path)  # all cached: still said
     assert "2 of 2 runs cached; training 0" in caplog.text

@@ -98,7 +98,7 @@ def _rollout_timer(model, n: int = 64, steps: int = 30):
 
 
 ENSEMBLE_SIZES = (1, 4, 16, 64)
-"""Ensemble sizes the bench measures; the planner (`train.ensemble_size`) takes the cheapest."""
+"""Ensemble sizes the bench measures; the planner (`runs.ensemble_size`) takes the cheapest."""
 
 
 def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):

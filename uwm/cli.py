@@ -78,9 +78,9 @@ def _probe_scheduler(address: str) -> None:
 
 def _writable_cache() -> Path:
     """The run cache ($UWM_RUNS or runs/), created and write-tested before any run trains."""
-    from . import provenance, train
+    from . import provenance, runs
 
-    cache = train.cache_dir()
+    cache = runs.cache_dir()
     try:
         cache.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=cache):
@@ -94,7 +94,7 @@ def _writable_cache() -> Path:
 
 
 def _cmd_train(args) -> int:
-    from . import train
+    from . import runs, train
 
     _at_least_one("--threads", args.threads)
     try:
@@ -110,7 +110,7 @@ def _cmd_train(args) -> int:
         model, record = train.train(cfg, quiet=args.quiet)
     except train.TrainingDiverged as e:
         raise UsageError(f"training diverged: {e}")
-    train.save_run(model, record, out)
+    runs.save_run(model, record, out)
     ratio = f", ‖H1‖/‖H0‖ {record['h1_h0_ratio']:.3f}" if "h1_h0_ratio" in record else ""
     log.info("wrote %s and %s: final loss %.4g, %s parameters, %.1f s%s", out / "record.json",
              out / "model.pt", record["final_loss"], record["parameters"]["total"], record["wall_time_s"], ratio)

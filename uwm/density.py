@@ -38,8 +38,6 @@ D_ENV = 2
 """dimension of the environment factor H_env (traced out before the readout)"""
 D_TOTAL = D_SYS * D_ENV
 """dimension of the joint space H_sys (x) H_env = 16"""
-N_FEATURES = D_SYS * D_SYS - 1
-"""real degrees of freedom of a Hermitian unit-trace 8x8 matrix = 63 (the probe's latent_dim)"""
 
 _COMPLEX_OF = {torch.float32: torch.complex64, torch.float64: torch.complex128}
 
@@ -521,8 +519,3 @@ def random_unitary(batch_shape, d: int, dtype: torch.dtype = torch.complex128,
     ph = torch.diagonal(R, dim1=-2, dim2=-1)
     ph = ph / ph.abs()
     return Q * ph[..., None, :]
-
-
-def to_numpy(A: torch.Tensor):
-    """Detached numpy copy (for scipy references and JSON payloads)."""
-    return A.detach().cpu().numpy()

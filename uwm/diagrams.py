@@ -28,7 +28,7 @@ EDGE = "#333333"
 STOP = "#B00000"  # the stop-gradient mark
 
 
-def _figure(figsize) -> Figure:
+def pyplot_figure(figsize) -> Figure:
     """A figure made by pyplot (so the notebook's inline backend can render it when it is the
     cell's value) and at once released by pyplot (so it is shown once, not a second time at the
     end of the cell, and never accumulates). The backend is whatever the caller has."""
@@ -88,7 +88,7 @@ def concept_figure() -> Figure:
     the futures the context allows. Bottom: UWM-JEPA's latent is a mixed state; the unitary
     predictor moves it on its isospectral orbit (a sphere of fixed radius in the Bloch ball),
     steered by the action a."""
-    fig = _figure(figsize=(style.SUBFIGURE_WIDTH, 3.45))
+    fig = pyplot_figure(figsize=(style.SUBFIGURE_WIDTH, 3.45))
     ax_v = fig.add_axes(style.inset(fig, 0.0, 0.52, 1.0, 0.40))
     ax_b = fig.add_axes(style.inset(fig, 0.0, 0.0, 1.0, 0.45))
     note, tick = style.FONT["note"], style.FONT["tick"]
@@ -200,7 +200,7 @@ def architecture_figure(head: str = "none") -> Figure:
     grey, dark = style.GREYS["mid"], style.GREYS["dark"]
     g_text = r"$g_\phi$" + (" (optional)" if optional else "")
     g_kw = dict(ls=(0, (3, 2)), ec=grey, color=dark) if optional else {}
-    fig = _figure(figsize=(style.SUBFIGURE_WIDTH, 3.45))
+    fig = pyplot_figure(figsize=(style.SUBFIGURE_WIDTH, 3.45))
     ax = fig.add_axes(style.inset(fig))
     ax.set_xlim(0, 10)
     ax.set_ylim(0, 10.5)

@@ -33,7 +33,7 @@ from . import density as dm
 from . import provenance
 from . import train as T
 from .env import A0, ACTIONS
-from .model import _chain, filter_state, measurement_generators
+from .model import chain, filter_state, measurement_generators
 
 log = logging.getLogger(__name__)
 
@@ -209,7 +209,7 @@ class UWMStack(_Stack):
         return filter_state(K, U, tokens, actions, self.template.encoder.mask_token, _gather)
 
     def predict(self, rho, actions, U):
-        W = _chain(_gather(U, actions))
+        W = chain(_gather(U, actions))
         return W @ rho @ W.mH
 
     def latent(self, rho):
@@ -306,7 +306,7 @@ def jepa_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
     losses = T.jepa_loss(h_hat, h_plus, cfg.loss_norm)
     reg = T.REG_TERMS.get(cfg.regulariser)
     if reg is not None:
-        losses = losses + cfg.reg_weight * reg(*T._reg_inputs(cfg.regulariser, stack, z_t, z_hat,
+        losses = losses + cfg.reg_weight * reg(*T.reg_inputs(cfg.regulariser, stack, z_t, z_hat,
                                                                z_plus, h_hat, h_plus, cfg.reg_on))
     return losses
 
@@ -349,7 +349,7 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
     curves = [[] for _ in cfgs]
     ratio = [[[0, r]] for r in stack.action_ratio()] if cfg.model == "uwm" else None
     t0 = time.perf_counter()
-    bar = T._progress(cfg, quiet, desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser} ×{len(cfgs)}")
+    bar = T.progress(cfg, quiet, desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser} ×{len(cfgs)}")
     with bar:
         for step, parts in enumerate(_stacked_batches(cfgs, rngs)):
             while alive:
@@ -392,7 +392,11 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
     for pos, i in enumerate(alive):
         model = models[i]
         model.load_state_dict(stack.member_state(pos))
-        record = T._record(cfgs[i], model, curves[i], wall / len(cfgs))
+        if not T.weights_finite(model):  # the last update, after the last loss check
+            log.warning("ensemble member seed %d: the weights became NaN or infinite in the last "
+                        "update; no record is written", cfgs[i].seed)
+            continue
+        record = T.run_record(cfgs[i], model, curves[i], wall / len(cfgs))
         record["ensemble"] = {"size": len(cfgs), "seeds": [c.seed for c in cfgs],
                               "wall_time_s": wall}
         if cfg.model == "uwm":

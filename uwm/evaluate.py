@@ -40,19 +40,21 @@ def rollout(model, state, actions, h1_scale: float = 1.0):
 
 
 def indicator(model, env: EnvConfig, n_train: int = 1000, n_eval: int = 500, seed: int = 0,
-              conditions=("correct", "none", "shuffled_batch", "shuffled_time", "wrong")) -> dict:
+              conditions=("correct", "none", "shuffled_batch", "shuffled_time", "wrong"), *,
+              readout: str) -> dict:
     """The hidden-velocity indicator (protocol §4 row 05).
 
     A linear readout is fitted on target-encoder latents E_ξ(o≤t+K) of `n_train` trajectories
     (true actions) and evaluated on blind rollouts P_K(E_θ(o≤t), a) of `n_eval` other
     trajectories under each action condition; labels are always 1[v_{t+K} > 0] of the true
     trajectory. Also reports the readout on the eval set's own target latents ("target"),
-    class counts, majority accuracy, margins, and the latent distance predicted ↔ target."""
+    class counts, majority accuracy, margins, and the latent distance predicted ↔ target.
+    `readout` is the universe's (`Universe.readout`)."""
     t, K = env.t_now, env.horizon
     rng = np.random.default_rng(EVAL_SEED + seed)
     tr, ev = indicator_set(env, n_train, rng), indicator_set(env, n_eval, rng)
     Z_tr = latent(model, encode(model, tr.context.tokens, tr.context.actions[:, : t + K], True))
-    clf = probes.logistic_readout(Z_tr, tr.labels)
+    clf = probes.logistic_readout(Z_tr, tr.labels, readout=readout)
     tgt_state = encode(model, ev.context.tokens, ev.context.actions[:, : t + K], True)
     Z_tgt = latent(model, tgt_state)
     ctx = encode(model, ev.context.tokens[:, : t + 1], ev.context.actions[:, :t])
@@ -86,14 +88,14 @@ def oracle_flip_shares(env: EnvConfig, n: int = 2000, seed: int = 0) -> dict:
             for c in CONDITIONS if c != "correct"}
 
 
-def label_diagnostics(env: EnvConfig, n: int = 2000, seed: int = 0) -> dict:
+def label_diagnostics(env: EnvConfig, n: int = 2000, seed: int = 0, *, readout: str) -> dict:
     """Task balance and leakage: class counts and the held-out accuracy of a readout that sees
-    only the last observed token (one-hot)."""
+    only the last observed token (one-hot), with the universe's readout."""
     rng = np.random.default_rng(EVAL_SEED + seed)
     ind = indicator_set(env, n, rng)
     X = np.eye(env.vocab_size)[ind.last_token]
     half = n // 2
-    clf = probes.logistic_readout(X[:half], ind.labels[:half])
+    clf = probes.logistic_readout(X[:half], ind.labels[:half], readout=readout)
     return {"n": n, "class_counts": [int((ind.labels == c).sum()) for c in (0, 1)],
             "last_token_accuracy": float(clf.score(X[half:], ind.labels[half:]))}
 

@@ -101,7 +101,7 @@ def _trace(rho: torch.Tensor) -> torch.Tensor:
     return torch.diagonal(rho, dim1=-2, dim2=-1).sum(-1).real[..., None, None]
 
 
-def _chain(G: torch.Tensor) -> torch.Tensor:
+def chain(G: torch.Tensor) -> torch.Tensor:
     """Ordered product G[..., T−1, :, :] ⋯ G[..., 0, :, :] by a balanced tree of batched matmuls.
 
     No rescaling is needed: every factor has spectral norm ≤ 1 (unitaries, and K(o) normalised
@@ -143,7 +143,7 @@ def filter_state(K, U, tokens, actions, mask_token: int, gather=None) -> torch.T
     gather = gather or (lambda table, idx: table[idx])
     A = gather(K, tokens[..., -1])
     if tokens.shape[-1] > 1:
-        A = A @ _chain(filter_factors(K, U, tokens, actions, mask_token, gather))
+        A = A @ chain(filter_factors(K, U, tokens, actions, mask_token, gather))
     rho = A @ A.mH
     return rho / _trace(rho)  # ρ_0 = I/16 ⇒ ρ_T ∝ A A†
 
@@ -339,7 +339,7 @@ class UWMJEPA(nn.Module):
     def predict(self, rho, actions, h1_scale: float = 1.0, ops=None) -> torch.Tensor:
         """P_k: roll ρ (B,16,16) forward under action indices (B, k)."""
         U = self.predictor(h1_scale) if ops is None else ops["predictor"]
-        W = _chain(U[actions])  # U(a_{t+k−1}) ⋯ U(a_t), gathered per sample per step
+        W = chain(U[actions])  # U(a_{t+k−1}) ⋯ U(a_t), gathered per sample per step
         return W @ rho @ W.mH
 
     def predict_steps(self, rho, actions, h1_scale: float = 1.0) -> list[torch.Tensor]:

@@ -10,7 +10,7 @@ DATA = ROOT / "data"
 FIGURES = ROOT / "figures"
 NOTEBOOKS = ROOT / "notebooks"
 BUILD = ROOT / "build"
-# uwm.staging points this at a staged copy, so that a failed notebook leaves the README as it was.
+# uwm.build.staging points this at a staged copy, so that a failed notebook leaves the README as it was.
 README = Path(os.environ["UWM_README"]) if os.environ.get("UWM_README") else ROOT / "README.md"
 
 

@@ -18,8 +18,9 @@ and the error bars of a plot are that interval (`style.MEAN_LABEL`), except on t
 tables that match one of the paper's give each value column twice: on the paper's seeds and on
 all seeds of the data.
 A metric absent from every row shows as "—" in a table and is skipped in a plot; one
-missing from some rows only, a non-number or a non-finite value raises (never dropped). Call
-``style.apply()`` first so that the shared rcParams are in force.
+missing from some rows only, a non-number or a non-finite value raises (never dropped), and
+every builder that takes a data file's dict is decorated ``@schemas.guarded``, which refuses
+such a file before drawing. Call ``style.apply()`` first so that the shared rcParams are in force.
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import experiments, numbers, schemas, style
+from . import numbers, profiles, schemas, style
 from . import stats as ustats
 
 
@@ -51,7 +52,7 @@ CONDITIONS = {
 }
 MODEL_ORDER = ("uwm", "uwm_cf", "lstm", "lstm_cf", "lstm_mlp", "lstm_residual", "ortho", "gru",
                "mlp", "uwm_teacher", "supervised")
-_LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
+LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
 
 
 # --------------------------------------------------------------------------- data helpers
@@ -59,7 +60,7 @@ _LOG_FLOOR = 1e-17  # exact zeros drawn here on log axes
 _num = numbers.number
 
 
-def _get(d, *path, default=None):
+def lookup(d, *path, default=None):
     """d[p0][p1]…, accepting int or str keys ("5" for horizon 5); `default` when absent."""
     for p in path:
         if not isinstance(d, dict):
@@ -73,24 +74,16 @@ def _get(d, *path, default=None):
     return d
 
 
-_finite = functools.partial(numbers.values, missing="refuse")
+finite_values = functools.partial(numbers.values, missing="refuse")
 """Every value as a float array ([] when the metric is absent from every row); a value missing
 from some rows only, a non-number or a non-finite number raises instead of being dropped."""
 mean_std = functools.partial(numbers.mean_std, missing="refuse")
-"""Mean and sample std of every value (`_finite`); std None below two values."""
-_pm = functools.partial(numbers.pm, missing="refuse", interval=True)
-"""A table cell: "mean ± std [95 % bootstrap interval]" of every value (`_finite`)."""
+"""Mean and sample std of every value (`finite_values`); std None below two values."""
+pm_cell = functools.partial(numbers.pm, missing="refuse", interval=True)
+"""A table cell: "mean ± std [95 % bootstrap interval]" of every value (`finite_values`)."""
 
 
-def _ci_err(v: np.ndarray, m: float) -> tuple[float, float]:
-    """Error-bar lengths (below, above the mean) of the 95 % bootstrap interval; 0 without one."""
-    iv = ustats.interval(v)
-    if iv["low"] is None:
-        return 0.0, 0.0
-    return max(m - iv["low"], 0.0), max(iv["high"] - m, 0.0)
-
-
-def paper_vs_all(paper_seeds=experiments.PAPER_SEEDS_3, keep: int = 1):
+def paper_vs_all(paper_seeds=profiles.PAPER_SEEDS_3, keep: int = 1):
     """Decorator of a paper-matched table: every column after the first `keep` (the row labels)
     that holds a mean (or differs between the two seed sets) appears twice, on the paper's seeds
     and on all seeds of the data; rows are matched by their labels."""
@@ -118,19 +111,20 @@ def paper_vs_all(paper_seeds=experiments.PAPER_SEEDS_3, keep: int = 1):
     return wrap
 
 
-def _sci(x, digits: int = 1) -> str:
+def sci(x, digits: int = 1) -> str:
+    """`x` in scientific notation with `digits` decimals ("1.2e-05"), "—" for a missing value."""
     x = _num(x)
     return MISSING if math.isnan(x) else f"{x:.{digits}e}"
 
 
-def _order(keys, preferred=MODEL_ORDER) -> list:
+def preferred_order(keys, preferred=MODEL_ORDER) -> list:
     """Unique keys, those in `preferred` first (in its order), the rest as they appear."""
     keys = list(dict.fromkeys(keys))
     pref = [k for k in preferred if k in keys]
     return pref + [k for k in keys if k not in pref]
 
 
-def _groups(rows, key) -> dict:
+def group_by(rows, key) -> dict:
     """{value of row[key]: [rows]} in order of appearance (key may be a tuple of keys)."""
     out: dict = {}
     for r in rows:
@@ -139,28 +133,21 @@ def _groups(rows, key) -> dict:
     return out
 
 
-def _mean_std_by(rows, key, *path) -> dict:
-    """{group: (mean, std, per-seed values)} of the metric at `path` in each row."""
-    out = {}
-    for g, rs in _groups(rows, key).items():
-        vals = [_get(r, *path) for r in rs]
-        out[g] = (*mean_std(vals), vals)
-    return out
-
-
-def _params(p):
+def parameter_count(p):
     """Total parameter count from an int or a {"total": …} dict."""
-    return _get(p, "total") if isinstance(p, dict) else p
+    return lookup(p, "total") if isinstance(p, dict) else p
 
 
-def _count_cell(values) -> str:
+def count_cell(values) -> str:
+    """A table cell of counts (parameters, latent sizes): the one value, or "lowest–highest"."""
     vals = sorted({int(v) for v in values if v is not None})
     if not vals:
         return MISSING
     return str(vals[0]) if len(vals) == 1 else f"{vals[0]}–{vals[-1]}"
 
 
-def _seeds(data) -> list:
+@schemas.unguarded("it reads the seeds only; captions and guarded builders call it")
+def row_seeds(data) -> list:
     """The seeds of the rows (in the file's `seeds` order): what every "n seeds" label counts."""
     have = {r.get("seed") for r in data.get("rows", []) if isinstance(r, dict)}
     return [s for s in data.get("seeds") or [] if s in have] or sorted(have - {None})
@@ -213,15 +200,13 @@ def color(key) -> str:
     return style.model_style(key)["color"]
 
 
-_is_teacher = style.is_teacher
-
-
-def _fmt_lr(lr) -> str:
+def fmt_lr(lr) -> str:
+    """A learning rate as a configuration names it: "1e-3", "3e-4"."""
     m, e = f"{_num(lr):.0e}".split("e")
     return f"{m}e{int(e)}"
 
 
-def _fmt_p(p) -> str:
+def fmt_p(p) -> str:
     """A p-value as the prose and the audit print it (`numbers.fmt`); n/a when there is none."""
     p = _num(p)
     return "n/a" if math.isnan(p) else numbers.fmt(p)
@@ -293,16 +278,15 @@ def best_cells(name: str, header, rows) -> set:
 
 # --------------------------------------------------------------------------- plot helpers
 
-def _figure(width, height, nrows=1, ncols=1, **kw):
+def subplots(width, height, nrows=1, ncols=1, **kw):
+    """A figure of `width` × `height` inches (constrained layout, no pyplot) and its grid of axes,
+    as a flat array; `kw` goes to `Figure.subplots` (width_ratios, sharey, …)."""
     fig = Figure(figsize=(width, height), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     return fig, axes.ravel()
 
 
-_panel = style.panel
-
-
-def _offsets(n: int, width: float) -> np.ndarray:
+def offsets(n: int, width: float) -> np.ndarray:
     """Centres of n side-by-side items in a group of total `width` around 0."""
     return (np.arange(n) - (n - 1) / 2) * (width / max(n, 1))
 
@@ -310,7 +294,7 @@ def _offsets(n: int, width: float) -> np.ndarray:
 def summary(values, how: str = "mean") -> tuple[float, float, float]:
     """(centre, low, high) of the seeds: the mean and its 95 % bootstrap interval (`uwm.stats`),
     or the median and the interquartile range (how="median", the unbounded quantities)."""
-    v = _finite(values)
+    v = finite_values(values)
     if v.size == 0:
         return math.nan, math.nan, math.nan
     if how == "median":
@@ -339,12 +323,12 @@ def points(ax, x, values, key, width=0.5, how="mean", size=4.5, seeds=True, hori
     """Model `key` at x: every seed (small, spread over `width`) and the summary with its bar
     (`summary`): its colour, marker and fill from the style table, every artist tagged as the
     model's. horizontal: values along x at position y = x. Returns the centre (nan: no data)."""
-    v = _finite(values)
+    v = finite_values(values)
     if v.size == 0:
         return math.nan
     c, lo, hi = summary(v, how)
     if seeds:
-        jit = _offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
+        jit = offsets(v.size, width * 0.6) if v.size > 1 else np.zeros(1)
         xy = (v, x + jit) if horizontal else (x + jit, v)
         style.tag(ax.scatter(*xy, **_seed_kw(key)), key)
     err = [[c - lo], [hi - c]]
@@ -499,7 +483,7 @@ def symlog_axis(ax, values, which="y", include=(0.0,)):
     (10², 10⁴, … when there are many) beyond."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
 
-    v = np.concatenate([_finite(np.ravel(values)), np.asarray(include, float)])
+    v = np.concatenate([finite_values(np.ravel(values)), np.asarray(include, float)])
     lo, hi = float(v.min()), float(v.max())
     # the linear part (±1, where the paper's values and most seeds lie) keeps about a third of the
     # axis however many decades the outliers add
@@ -573,24 +557,11 @@ def decade_axis(ax, which="y", every=None, lo=None, hi=None, anchor="top"):
     axis.set_minor_locator(NullLocator())
 
 
-def _log_axis(ax, which, lo, hi):
-    """Log scale with plain-number ticks (1, 2, 5, 10, …) between lo and hi."""
-    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
-
-    getattr(ax, f"set_{which}scale")("log")
-    getattr(ax, f"set_{which}lim")(lo, hi)
-    ticks = [m * 10 ** e for e in range(-4, 5) for m in (1, 2, 5) if lo <= m * 10 ** e <= hi]
-    axis = getattr(ax, f"{which}axis")
-    axis.set_major_locator(FixedLocator(ticks))
-    axis.set_major_formatter(ScalarFormatter())
-    axis.set_minor_formatter(NullFormatter())
-
-
 def log_axis(ax, values, which="y", pad=1.6, marks=(1, 2, 5)):
     """A log axis spanning `values` (times / divided by `pad`), ticks at plain numbers."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
-    v = _finite(np.ravel(values))
+    v = finite_values(np.ravel(values))
     v = v[v > 0]
     lo, hi = float(v.min()) / pad, float(v.max()) * pad
     getattr(ax, f"set_{which}scale")("log")
@@ -605,11 +576,11 @@ def log_axis(ax, values, which="y", pad=1.6, marks=(1, 2, 5)):
 
 def grouped_axis(ax, groups, members, width, member_labels=None, rotation=90, group_pad=None):
     """A categorical x axis of `groups` (tick labels below), each holding `members` at
-    `_offsets(len(members), width)`; member_labels: also name each member under its position
+    `offsets(len(members), width)`; member_labels: also name each member under its position
     (small, rotated), the group names then below them."""
-    offs = _offsets(len(members), width)
+    offs = offsets(len(members), width)
     if not member_labels:
-        _categorical(ax, groups)
+        categorical_axis(ax, groups)
         return offs
     xs = [i + o for i in range(len(groups)) for o in offs]
     ax.set_xticks(xs)
@@ -623,26 +594,14 @@ def grouped_axis(ax, groups, members, width, member_labels=None, rotation=90, gr
     return offs
 
 
-def _plain_log_labels(axis):
-    """Plain numbers on a log axis: decades, and 2 and 5 times them as minor labels."""
-    from matplotlib.ticker import FuncFormatter
-
-    def fmt(v, _pos, minor=False):
-        if v <= 0:
-            return ""
-        mant = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
-        return f"{v:g}" if (mant in (2.0, 5.0) if minor else True) else ""
-
-    axis.set_major_formatter(FuncFormatter(fmt))
-    axis.set_minor_formatter(FuncFormatter(lambda v, p: fmt(v, p, minor=True)))
-
-
-def _categorical(ax, labels, rotation=0):
+def categorical_axis(ax, labels, rotation=0):
+    """An x axis of categories at 0, 1, …, labelled (rotated labels end at their tick)."""
     ax.set_xticks(range(len(labels)))
     ax.set_xticklabels(labels, rotation=rotation, ha="right" if rotation else "center")
 
 
-def _horizon_axis(ax, ks):
+def horizon_axis(ax, ks):
+    """An x axis of rollout horizons, ticked at each k."""
     ax.set_xticks(list(ks))
     ax.set_xlabel("rollout horizon $k$")
 
@@ -652,19 +611,16 @@ def indicator_label(K="K") -> str:
     return f"indicator accuracy on $v_{{t+{K}}} > 0$"
 
 
-def _indicator_horizon(data, *sections) -> object:
+@schemas.unguarded("an axis label, asked for by figures whose data are already checked")
+def indicator_horizon(data, *sections) -> object:
     """The indicator horizon K of a data file: `config.SECTION.env.horizon` of the first section that has it."""
     for sec in sections:
-        k = _get(data, "config", sec, "env", "horizon")
+        k = lookup(data, "config", sec, "env", "horizon")
         if k is not None:
             return k
     return "K"
 
 
-def _indicator_acc(r, c):
-    return _get(r, "target", "accuracy") if c == "target" else _get(r, "conditions", c, "accuracy")
-
-
-# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
-# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
-schemas.guard_module(globals())
+def indicator_accuracy(r, c):
+    """The indicator accuracy of row `r` in column `c`: the target-latent readout or a condition."""
+    return lookup(r, "target", "accuracy") if c == "target" else lookup(r, "conditions", c, "accuracy")

@@ -21,12 +21,21 @@ RIDGE_CV_ALPHAS = tuple(10.0 ** np.arange(-6, 4))
 """The α grid of the raw probe (`probe = raw_cv`): efficient leave-one-out CV over 1e-6…1e3."""
 
 
-def settings() -> dict:
-    """The probes of the active universe (`uwm.protocols`: the probe and readout axes), as
-    recorded in each data file's config."""
-    from . import protocols
+PROBES = ("standardised", "raw_cv")
+"""The regression probes (`uwm.protocols.AXES["probe"]`)."""
+READOUTS = ("standardised", "raw")
+"""The classification readouts (`uwm.protocols.AXES["readout"]`)."""
 
-    u = protocols.active()
+
+def _check(kind: str, known: tuple, what: str) -> None:
+    if kind not in known:
+        raise ValueError(f"unknown {what} {kind!r}; choose one of {', '.join(known)}")
+
+
+def settings(universe) -> dict:
+    """The probes of `universe` (a `uwm.protocols.Universe`: its probe and readout axes), as
+    recorded in each data file's config."""
+    u = universe
     reg = (f"StandardScaler + Ridge(alpha={RIDGE_ALPHA})" if u.probe == "standardised"
            else f"RidgeCV(alphas=1e-6…1e3) on raw features")
     cls = ("StandardScaler + " if u.readout == "standardised" else "raw features + ") + \
@@ -34,12 +43,12 @@ def settings() -> dict:
     return {"regression": reg, "classification": cls}
 
 
-def ridge_probe(X_train, y_train):
-    """A fitted linear regression probe: standardise → ridge (α = 1), or, in the `raw_cv`
-    universe, ridge on the raw features with α chosen by leave-one-out cross-validation."""
-    from . import protocols
-
-    if protocols.active().probe == "raw_cv":
+def ridge_probe(X_train, y_train, *, probe: str):
+    """A fitted linear regression probe: standardise → ridge (α = 1), or (`probe` raw_cv) ridge
+    on the raw features with α chosen by leave-one-out cross-validation. `probe` is the
+    universe's (`Universe.probe`), always passed: a probe never guesses its universe."""
+    _check(probe, PROBES, "probe")
+    if probe == "raw_cv":
         return RidgeCV(alphas=RIDGE_CV_ALPHAS).fit(X_train, y_train)
     return make_pipeline(StandardScaler(), Ridge(alpha=RIDGE_ALPHA)).fit(X_train, y_train)
 
@@ -49,17 +58,17 @@ def r2(probe, X, y) -> float:
     return float(r2_score(y, probe.predict(X)))
 
 
-def linear_probe_r2(X_train, y_train, X_test, y_test) -> float:
-    return r2(ridge_probe(X_train, y_train), X_test, y_test)
+def linear_probe_r2(X_train, y_train, X_test, y_test, *, probe: str) -> float:
+    """Held-out R² of `ridge_probe` fitted on the training split."""
+    return r2(ridge_probe(X_train, y_train, probe=probe), X_test, y_test)
 
 
-def logistic_readout(X_train, y_train):
-    """A fitted linear classifier: standardise → logistic regression, or (the `raw` readout
-    universe) logistic regression on the raw features."""
-    from . import protocols
-
+def logistic_readout(X_train, y_train, *, readout: str):
+    """A fitted linear classifier: standardise → logistic regression, or (`readout` raw)
+    logistic regression on the raw features (`Universe.readout`, always passed)."""
+    _check(readout, READOUTS, "readout")
     clf = LogisticRegression(C=LOGISTIC_C, max_iter=2000)
-    if protocols.active().readout == "raw":
+    if readout == "raw":
         return make_pipeline(clf).fit(X_train, y_train)
     return make_pipeline(StandardScaler(), clf).fit(X_train, y_train)
 

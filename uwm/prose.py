@@ -6,13 +6,14 @@ a Markdown string; notebooks display it with ``IPython.display.Markdown``. Means
 computed from the per-seed rows (sample std, ddof = 1), like the figures and tables
 (``uwm.plots``). The paper's own numbers are quoted in the notebooks' prose and compared in
 the audit (``uwm.audit``), not here. This module holds what they share: the profile and probe
-notes, Markdown tables and the caption rule.
+notes, Markdown tables, the caption rule (`captioner` gives each experiment its `caption`) and
+the notebooks' table cell (`show_table`).
 """
 from __future__ import annotations
 
 import functools
 
-from . import numbers, schemas
+from . import numbers, schemas, style
 from . import plots as P
 
 
@@ -21,19 +22,22 @@ SMOKE_WARNING = "**Smoke profile: smoke-profile numbers prove only that the code
 
 # --------------------------------------------------------------------------- helpers
 
-_pm = functools.partial(numbers.pm, empty="n/a")
+pm = functools.partial(numbers.pm, empty="n/a")
 """Mean ± std of the finite values, "n/a" when there is none."""
 
 
-def _mean(values) -> float:
+def mean(values) -> float:
+    """The mean of every value; a missing or non-finite one raises (never skipped)."""
     return numbers.mean_std(values, missing="refuse")[0]
 
 
-def _bullets(lines) -> str:
+def bullets(lines) -> str:
+    """A Markdown bullet list of the non-empty lines."""
     return "\n".join(f"- {x}" for x in lines if x)
 
 
-def _join(items) -> str:
+def join_and(items) -> str:
+    """"a, b and c": the items joined as a sentence lists them."""
     items = list(items)
     return ", ".join(items[:-1]) + f" and {items[-1]}" if len(items) > 1 else "".join(items)
 
@@ -47,11 +51,12 @@ def _steps(data) -> int | None:
 
 
 def _data_seeds(data: dict) -> list:
-    """The seeds of the data: those of its per-seed rows (`plots._seeds`), else the file's
+    """The seeds of the data: those of its per-seed rows (`plots.row_seeds`), else the file's
     top-level `seeds` (a file without per-seed rows, such as the multiverse's, keeps them there)."""
-    return P._seeds(data) or list(data.get("seeds") or [])
+    return P.row_seeds(data) or list(data.get("seeds") or [])
 
 
+@schemas.guarded
 def profile_note(data: dict) -> str:
     """Which profile, seeds and budget produced the data (a bold warning for smoke)."""
     prof = data.get("profile", "unknown")
@@ -65,6 +70,7 @@ def profile_note(data: dict) -> str:
     return f"{SMOKE_WARNING} {s}" if prof == "smoke" else s
 
 
+@schemas.guarded
 def probe_note(data: dict) -> str:
     """Which probe / readout (and regularisation strength), on how many examples, predicting what."""
     cfg = data.get("config") or {}
@@ -112,5 +118,26 @@ def caption(template: str, data: dict, table=None) -> str:
     return text
 
 
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())
+def captioner(captions: dict, plots=None):
+    """An experiment's `caption(name, data)`: the caption of its table or figure `name`, from its
+    template in `captions` (the experiment's words; empty when it has none) by the rule of
+    `caption`. `plots`: the experiment's plots module, where the builder called `name`, if any,
+    tells a paper-matched table (`plots.paper_vs_all`)."""
+    def experiment_caption(name: str, data: dict) -> str:
+        """The caption of table or figure `name` of this experiment, with the seed count from the data."""
+        return caption(captions.get(name, ""), data, getattr(plots, name, None))
+
+    return experiment_caption
+
+
+def show_table(name: str, contents, figures_dir, caption: str = "", after: str = ""):
+    """A notebook's table cell: write table `name` from a builder's `contents`, its (header,
+    rows), into `figures_dir` (`style.write_table`, the best cells of the paper's tables in bold,
+    `plots.best_cells`) and return what the cell shows, an `IPython.display.Markdown` of the
+    captioned table (`table`), followed by the Markdown `after` when there is one."""
+    from IPython.display import Markdown  # a notebook's display class: imported only where one is shown
+
+    header, rows = contents
+    style.write_table(name, header, rows, figures_dir, caption, bold=P.best_cells(name, header, rows))
+    text = table(header, rows, caption)
+    return Markdown(text + "\n\n" + after if after else text)

@@ -15,20 +15,19 @@ The paper fixes the architecture's shapes and the budgets but not these (docs/pr
   defines it, or Corollary S2's orbit-projected target (ours: the paper proves it removes the
   unitary loss floor and never trains with it).
 
-An experiment reads the active universe through `experiments.base_config` (training axes) and
-`uwm.probes` (evaluation axes). The default universe is the package's reading: its values
-come from the paper where the text decides, from a rule fixed before any run otherwise
-(`DEFAULT_RULES`), applied on the validation seeds by `uwm.experiments.protocol_validation`
-and `uwm.experiments.lstm_tuning`. `uwm.experiments.multiverse` runs the claims' experiments in the other universes.
+This module is the vocabulary only: the axes, the universe, and how a universe changes a
+training config (`apply`, `recipe`). It reads no file and holds no state. The command that
+runs an experiment resolves its universe once (`uwm.experiments.resolve`, `default_universe`)
+and hands it down: to `experiments.base_config` (training axes) and to the probes
+(`uwm.probes`, evaluation axes). The default universe is the package's reading: its values come
+from the paper where the text decides, from a rule fixed before any run otherwise
+(`DEFAULT_RULES`), applied on the validation seeds by `uwm.experiments.protocol_validation` and
+`uwm.experiments.lstm_tuning`. `uwm.experiments.multiverse` runs the claims' experiments in the
+other universes.
 """
 from __future__ import annotations
 
-import contextlib
-import logging
 from dataclasses import asdict, dataclass, fields, replace
-from pathlib import Path
-
-log = logging.getLogger(__name__)
 
 AXES = {
     "obs_phase": (0, 2),
@@ -53,7 +52,7 @@ DEFAULT_RULES = {
     "probe": "the paper's text: 'a frozen linear probe'; standardised ridge (α = 1) as the "
              "package has always used, the raw cross-validated ridge mapped",
     "readout": "standardised, as the probes; the raw readout mapped",
-    "vector_protocol": "the Optuna study's objective on the validation seeds (uwm.lstm_tuning): "
+    "vector_protocol": "the Optuna study's objective on the validation seeds (uwm.experiments.lstm_tuning): "
                        "tuned when its best trial beats the authors' recorded recipe, else authors",
     "teacher_fed": "the paper's text: teacher forcing feeds the true actions",
     "target_projection": "the paper's text: the target is the EMA encoder's latent h⁺; the "
@@ -93,12 +92,24 @@ class Universe:
     protocol_rows: bool = True
     """whether experiments add their single-seed protocol rows (off outside the default
     universe: the multiverse maps the claims, not the investigations)"""
+    vector_recipe: tuple = ()
+    """the tuned vector recipe as (key, value) pairs, when `vector_protocol` is tuned: not an
+    axis, but what that value means, read once from `lstm_tuning`'s data file by the command
+    that resolves the universe (`uwm.experiments.resolve`)"""
+    reading: tuple = ()
+    """the calibrated reading as (key, value) pairs, when `regime` is calibrated: read once
+    from the regime search (`uwm.experiments.resolve`, or the search itself)"""
 
     def __post_init__(self):
         for f, values in AXES.items():
             if getattr(self, f) not in values:
                 raise ValueError(f"unknown {f} {getattr(self, f)!r}; choose one of "
                                  f"{', '.join(map(str, values))}")
+
+    def with_resolved(self, vector_recipe: dict | None = None, reading: dict | None = None) -> "Universe":
+        """This universe with what its tuned and calibrated values mean (sorted pairs: hashable)."""
+        return replace(self, vector_recipe=tuple(sorted((vector_recipe or {}).items())),
+                       reading=tuple(sorted((reading or {}).items())))
 
     def choices(self) -> dict:
         return {f: getattr(self, f) for f in AXES}
@@ -111,102 +122,10 @@ class Universe:
         return "default" if not diff else ", ".join(f"{k}={v}" for k, v in diff.items())
 
 
-_ACTIVE: list = []
-_DATA: list = []
-
-
-def active(profile: str | None = None) -> Universe:
-    """The universe experiments run in now (the default one when none is set)."""
-    return _ACTIVE[-1] if _ACTIVE else default(profile)
-
-
-@contextlib.contextmanager
-def use(universe: Universe):
-    _ACTIVE.append(universe)
-    try:
-        yield universe
-    finally:
-        _ACTIVE.pop()
-
-
-@contextlib.contextmanager
-def data_dir(path):
-    """Where the validation results that fix the default universe are read and written."""
-    _DATA.append(Path(path))
-    try:
-        yield
-    finally:
-        _DATA.pop()
-
-
-def current_data_dir(profile: str = "paper") -> Path:
-    """The folder of the validation files: the one set by `data_dir`, else the committed data/
-    for the paper profile and build/smoke/data for any other (a smoke run never writes data/)."""
-    from . import paths
-
-    if _DATA:
-        return _DATA[-1]
-    return paths.DATA if profile == "paper" else paths.ROOT / "build" / "smoke" / "data"
-
-
-def _validated(name: str, profile: str) -> dict:
-    """The payload of validation experiment `name` in the current data folder, computed first
-    if absent (so any experiment can start from an empty folder)."""
-    from . import datafile, experiments
-
-    folder = current_data_dir(profile)
-    path = folder / f"{name}.json"
-    if path.exists():
-        data = datafile.load(name, folder)
-        if data.get("profile") == profile:
-            return data
-        log.info("protocols: %s is of profile %s; validating for %s again",
-                 path, data.get("profile"), profile)
-    log.info("protocols: %s is not in %s yet; running it first", name, folder)
-    experiments.run_experiment(name, profile, None, folder)
-    return datafile.load(name, folder)
-
-
-_DEFAULTS: dict = {}
-_RESOLVING: set = set()
-
-
-def default(profile: str | None = None) -> Universe:
-    """The default universe: the validated choices of `uwm.experiments.protocol_validation`
-    (filter tying) and `uwm.experiments.lstm_tuning` (vector protocol), the rest from the text (`DEFAULT_RULES`)."""
-    from . import experiments
-
-    if profile is None:
-        profile = experiments.CURRENT_PROFILE[-1] if experiments.CURRENT_PROFILE else "paper"
-    key = (str(current_data_dir(profile)), profile)
-    if key not in _DEFAULTS:
-        if key in _RESOLVING:  # a validation experiment asked for the universe it decides
-            raise RuntimeError("a validation experiment must run inside an explicit universe "
-                               "(protocols.use)")
-        _RESOLVING.add(key)
-        try:
-            tying = _validated("protocol_validation", profile)["chosen"]["filter_tying"]
-            vector = _validated("lstm_tuning", profile)["chosen"]["protocol"]
-        finally:
-            _RESOLVING.discard(key)
-        _DEFAULTS[key] = Universe(filter_tying=tying, vector_protocol=vector)
-    return _DEFAULTS[key]
-
-
-def forget_defaults() -> None:
-    """Drop the cached defaults (after a validation file was rewritten)."""
-    _DEFAULTS.clear()
-
-
-def vector_recipe(profile: str) -> dict:
-    """The tuned vector protocol: TrainConfig and VectorConfig overrides (`lstm_tuning`)."""
-    return _validated("lstm_tuning", profile)["chosen"]["overrides"]
-
-
 VECTOR_JEPAS = ("lstm", "gru", "ortho", "mlp")
 
 
-def recipe(model: str, universe: Universe, profile: str) -> tuple[dict, dict]:
+def recipe(model: str, universe: Universe) -> tuple[dict, dict]:
     """(TrainConfig, VectorConfig) defaults of `model` in this universe: the tuned recipe for a
     vector JEPA when the universe's vector protocol is `tuned`, else nothing. An experiment's
     own explicit settings (Table S2's learning rates, the action-free runs' weight decay) are
@@ -215,8 +134,11 @@ def recipe(model: str, universe: Universe, profile: str) -> tuple[dict, dict]:
 
     if model not in VECTOR_JEPAS or universe.vector_protocol != "tuned":
         return {}, {}
+    if not universe.vector_recipe:
+        raise ValueError("the universe vector_protocol=tuned has no recipe: resolve it first "
+                         "(uwm.experiments.resolve reads lstm_tuning's chosen recipe)")
     vec_keys = {f.name for f in fields(VectorConfig)}
-    r = vector_recipe(profile)
+    r = dict(universe.vector_recipe)
     return ({k: v for k, v in r.items() if k not in vec_keys},
             {k: v for k, v in r.items() if k in vec_keys})
 
@@ -225,34 +147,6 @@ READING_UWM_KEYS = ("k_form", "k_init_scale", "k_strength", "head", "target_head
 """The keys of a regime reading that are `UWMConfig` fields; `probe` is an evaluation axis and
 the rest (lr, τ and its schedule, weight decay, the regulariser and its weight, the loss's
 normalisation) are `TrainConfig` fields."""
-
-_READING: list = []
-
-
-@contextlib.contextmanager
-def reading(r: dict):
-    """The calibrated reading a `regime=calibrated` universe applies, while the regime experiment
-    that chose it is still running (its data file is written only at its end)."""
-    _READING.append(dict(r))
-    try:
-        yield
-    finally:
-        _READING.pop()
-
-
-def calibrated_reading(profile: str = "paper") -> dict:
-    """The reading of the universe `regime=calibrated`: the one set by `reading`, else the regime
-    experiment's `chosen.reading` in the current data folder."""
-    from . import datafile
-
-    if _READING:
-        return _READING[-1]
-    folder = current_data_dir(profile)
-    if not (folder / "regime.json").exists():
-        raise ValueError(f"the universe regime=calibrated needs the regime search's reading, and "
-                         f"{datafile.display_path(folder / 'regime.json')} is absent; run `make data-regime` first")
-    return datafile.load("regime", folder)["chosen"]["reading"]
-
 
 def apply_reading(cfg, r: dict):
     """UWM-JEPA run `cfg` with a regime reading's settings (its `probe` is not a training setting)."""
@@ -265,9 +159,10 @@ def apply(cfg, universe: Universe):
     cfg = replace(cfg, env=replace(cfg.env, obs_phase=universe.obs_phase))
     if cfg.model == "uwm":
         if universe.regime == "calibrated":  # first: the universe's other axes still apply on top
-            from . import experiments
-            profile = experiments.CURRENT_PROFILE[-1] if experiments.CURRENT_PROFILE else "paper"
-            cfg = apply_reading(cfg, calibrated_reading(profile))
+            if not universe.reading:
+                raise ValueError("the universe regime=calibrated has no reading: resolve it first "
+                                 "(uwm.experiments.resolve reads the regime search's chosen reading)")
+            cfg = apply_reading(cfg, dict(universe.reading))
         cfg = replace(cfg, uwm=replace(cfg.uwm, filter_tying=universe.filter_tying))
         if cfg.target == "teacher" and universe.teacher_fed == "random":
             cfg = replace(cfg, fed_actions="random")
@@ -285,7 +180,9 @@ def with_recipe(cfg, overrides: dict):
                    **{k: v for k, v in overrides.items() if k not in vec_keys})
 
 
-def record() -> dict:
-    """The active universe, for a data file's config."""
-    u = active()
-    return {**asdict(u), "rules": DEFAULT_RULES}
+def record(universe: Universe) -> dict:
+    """The universe's choices, for a data file's config (what its values mean is in the files
+    that chose them: lstm_tuning's recipe, the regime's reading)."""
+    out = asdict(universe)
+    del out["vector_recipe"], out["reading"]
+    return {**out, "rules": DEFAULT_RULES}

@@ -23,7 +23,6 @@ path and the allowed range, in the same one sentence as every other problem.
 from __future__ import annotations
 
 import functools
-import inspect
 import math
 from collections.abc import Callable
 
@@ -1100,10 +1099,17 @@ def refuse_bad_values(fn):
     return guarded
 
 
-def guard_module(namespace: dict) -> None:
-    """Apply `refuse_bad_values` to every public function of a module whose first parameter
-    is `data` (call at the end of the module: `guard_module(globals())`)."""
-    for name, fn in list(namespace.items()):
-        if (inspect.isfunction(fn) and not name.startswith("_") and fn.__module__ == namespace["__name__"]
-                and next(iter(inspect.signature(fn).parameters), None) == "data"):
-            namespace[name] = refuse_bad_values(fn)
+guarded = refuse_bad_values
+"""The decorator of every figure, table and prose builder that takes a data file's dict first
+(`@schemas.guarded`, outermost): it draws, tabulates or writes nothing around a bad value."""
+
+
+def unguarded(reason: str):
+    """Mark a public `fn(data, ...)` as deliberately left without the guard, and say why: a
+    helper that guarded builders call on data they have checked, where a second check would
+    walk the whole file again at every call. The mark changes nothing at run time; the test of
+    the guards accepts an unguarded builder only with it."""
+    def mark(fn):
+        fn.unguarded = reason
+        return fn
+    return mark

@@ -1,29 +1,25 @@
 """One training loop for every JEPA in the package, and the supervised control's loop.
 
 A run is fully described by a frozen `TrainConfig`. `train(cfg)` returns the trained model and a
-JSON-able record; `get_or_train(cfg)` caches both on disk under a key made from the config
-and the source code of the modules the result depends on, so an unchanged run is never
-trained twice and an interrupted `make data` resumes where it stopped. `train_many` plans the
-runs it is asked for into ensembles (`uwm.ensemble`) of runs that differ only in their seed.
+JSON-able record. This module is the loop and nothing else: the run cache and the planner that
+trains many runs as ensembles stand above it, in `uwm.runs`, and the ensemble engine that
+stacks runs reuses its parts (`uwm.ensemble`).
 "protocol §N" refers to the package's protocol document, docs/protocol.md.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import math
 import sys
 import time
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from . import paths, provenance
+from . import provenance
 from .baselines import SupervisedControl, VectorConfig, VectorJEPA, parameter_counts
 from .env import EnvConfig, counterfactual, sample_actions, trajectories
 from .model import UWMConfig, UWMJEPA
@@ -95,7 +91,7 @@ class TrainConfig:
     UWM-JEPA only; the paper never trains with it)"""
     reg_on: str = "default"
     """where the regulariser acts: default (VICReg and log-det on the online context latent,
-    Barlow on predicted vs target latent, InfoNCE in the loss space; see `_reg_inputs`) |
+    Barlow on predicted vs target latent, InfoNCE in the loss space; see `reg_inputs`) |
     latent (the predicted and target latents) | projection (ĥ and h⁺) (choose; a tuning axis)"""
     warmup: int = 0
     """linear learning-rate warm-up over this many steps; 0: none (choose; a tuning axis)"""
@@ -225,7 +221,7 @@ def _infonce(h, h_plus, temperature=0.1):
                            reduction="none").reshape(logits.shape[:-1]).mean(-1)
 
 
-def _reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus, where: str = "default"):
+def reg_inputs(name, model, z_t, z_hat, z_plus, h_hat, h_plus, where: str = "default"):
     """What each regulariser sees. By default VICReg and log-det act on the online context
     latent (its variance and covariance across the batch); Barlow Twins correlates the
     predicted and the target latent; InfoNCE contrasts ĥ with the batch's h⁺ in the loss
@@ -317,7 +313,8 @@ def optimiser(cfg: TrainConfig, params) -> torch.optim.Adam:
                             lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
 
 
-def _progress(cfg: TrainConfig, quiet: bool, desc: str | None = None):
+def progress(cfg: TrainConfig, quiet: bool, desc: str | None = None):
+    """The progress bar of one run (or ensemble): a step count on stderr, off when quiet."""
     return tqdm(total=cfg.steps, desc=desc or f"{cfg.model}/{cfg.target}/{cfg.regulariser}/s{cfg.seed}",
                 file=sys.stderr, disable=quiet or None, leave=False, mininterval=1.0)
 
@@ -368,7 +365,7 @@ def jepa_step(cfg: TrainConfig, model, opt, batch, step: int = 0) -> torch.Tenso
     loss = jepa_loss(h_hat, h_plus, cfg.loss_norm)
     reg = REG_TERMS.get(cfg.regulariser)
     if reg is not None:
-        loss = loss + cfg.reg_weight * reg(*_reg_inputs(cfg.regulariser, model, z_t, z_hat,
+        loss = loss + cfg.reg_weight * reg(*reg_inputs(cfg.regulariser, model, z_t, z_hat,
                                                         z_plus, h_hat, h_plus, cfg.reg_on))
     _update(cfg, opt, loss, step, f"{cfg.model}, lr {cfg.lr}")
     # Step 4. move the target encoder: ξ ← τξ + (1−τ)θ (τ = 0 copies θ)
@@ -387,7 +384,7 @@ def train(cfg: TrainConfig, quiet: bool = False):
     curve, t0 = [], time.perf_counter()
     # ‖H1‖/‖H0‖ against the number of updates applied: 0 (the initialisation), then logged steps
     ratio_curve = [[0, model.action_ratio()]] if cfg.model == "uwm" else []
-    with _progress(cfg, quiet) as bar:
+    with progress(cfg, quiet) as bar:
         for step, batch in enumerate(batches(cfg, rng)):
             try:
                 loss = jepa_step(cfg, model, opt, batch, step)
@@ -399,7 +396,10 @@ def train(cfg: TrainConfig, quiet: bool = False):
                 curve.append([step, loss.item()])
                 if cfg.model == "uwm":
                     ratio_curve.append([step + 1, model.action_ratio()])
-    record = _record(cfg, model, curve, time.perf_counter() - t0)
+    if not weights_finite(model):
+        raise TrainingDiverged(f"the weights became NaN or infinite in the last update (step "
+                               f"{cfg.steps - 1}); no record was written")
+    record = run_record(cfg, model, curve, time.perf_counter() - t0)
     if cfg.model == "uwm":
         record["h1_h0_ratio"] = model.action_ratio()
         record["commutator_ratio"] = model.commutator_ratio()
@@ -423,298 +423,31 @@ def supervised_batch(cfg: TrainConfig, rng, n: int | None = None, actions: str =
 def _train_supervised(cfg, model, rng, quiet):
     opt = optimiser(cfg, model)
     curve, t0 = [], time.perf_counter()
-    with _progress(cfg, quiet) as bar:
+    with progress(cfg, quiet) as bar:
         for step, (tok, act, y) in enumerate(batches(cfg, rng, supervised_batch)):
             loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
             _update(cfg, opt, loss, step, f"supervised, step {step}")
             bar.update()
             if step % cfg.log_every == 0 or step == cfg.steps - 1:
                 curve.append([step, loss.item()])
-    return model, _record(cfg, model, curve, time.perf_counter() - t0)
+    if not weights_finite(model):
+        raise TrainingDiverged("the supervised control's weights became NaN or infinite in the "
+                               "last update; no record was written")
+    return model, run_record(cfg, model, curve, time.perf_counter() - t0)
 
 
-def _record(cfg, model, curve, wall):
+def weights_finite(model) -> bool:
+    """Whether every floating tensor of the model's state is finite. The loss is checked before
+    each update, so only the last update can leave non-finite weights unseen; such a model's
+    record (its ratios, its latents) would hold NaN."""
+    return all(bool(torch.isfinite(t).all()) for t in model.state_dict().values()
+               if t.is_floating_point() or t.is_complex())
+
+
+def run_record(cfg, model, curve, wall):
+    """The JSON-able record of a trained run: its config, parameter counts, loss curve and wall
+    time, with provenance (the ensemble writes the same record for each member)."""
     return {"config": cfg.to_dict(), "seed": cfg.seed, "parameters": parameter_counts(model),
             "loss_curve": curve, "final_loss": curve[-1][1], "wall_time_s": wall,
             "provenance": provenance.provenance(cfg.to_dict(), [cfg.seed], "run", wall,
                                                 "uwm.train")}
-
-
-# -- checkpoints and the run cache ------------------------------------------------------------
-_CODE = ("env.py", "density.py", "model.py", "baselines.py", "train.py", "ensemble.py")
-
-
-def _code_text(source: str) -> str:
-    """What a source computes: its syntax tree without comments and docstrings (every statement
-    that is a bare string), so a documentation edit keeps the run cache while any code edit,
-    down to a constant, invalidates it."""
-    import ast
-
-    tree = ast.parse(source)
-    for node in ast.walk(tree):
-        body = getattr(node, "body", None)
-        if isinstance(body, list):
-            kept = [s for s in body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant)
-                                            and isinstance(s.value.value, str))]
-            node.body = kept or [ast.Pass()]
-    return ast.dump(tree, include_attributes=False)
-
-
-_VERSIONS: dict = {}
-"""code_version's results by the sources' bytes: parsing and dumping six syntax trees took 0.3 s,
-and every run key asked for it (most of a smoke experiment's time). Keyed by the bytes, not by the
-path, so an edited source is hashed again."""
-
-
-def code_version(folder: Path | None = None) -> str:
-    """Hash of the sources a trained run depends on (`_CODE`): editing their code invalidates the
-    cache; editing their comments or docstrings does not. The tree's dump can differ between
-    Python versions, so the cache is also per Python version."""
-    folder = Path(__file__).parent if folder is None else Path(folder)
-    sources = [(folder / name).read_bytes() for name in _CODE]
-    key = hashlib.sha256(b"\0".join(sources)).digest()
-    if key not in _VERSIONS:
-        h = hashlib.sha256()
-        for name, src in zip(_CODE, sources):
-            h.update(name.encode() + b"\0" + _code_text(src.decode("utf-8")).encode())
-        _VERSIONS[key] = h.hexdigest()[:12]
-    return _VERSIONS[key]
-
-
-def run_key(cfg: TrainConfig) -> str:
-    blob = json.dumps(cfg.to_dict(), sort_keys=True) + code_version()
-    return f"{cfg.model}-{cfg.target}-{cfg.regulariser}-s{cfg.seed}-" + hashlib.sha256(
-        blob.encode()).hexdigest()[:12]
-
-
-def save_run(model, record: dict, out: Path) -> None:
-    """Write `model.pt` (tensors only) and `record.json` atomically into folder `out`."""
-    import io
-
-    out.mkdir(parents=True, exist_ok=True)
-    buf = io.BytesIO()
-    torch.save({"state_dict": model.state_dict(), "config": record["config"]}, buf)
-    provenance.atomic_write_bytes(out / "model.pt", buf.getvalue())
-    provenance.atomic_write_json(out / "record.json", record)  # written last: marks completion
-
-
-def load_run(out: Path):
-    """Load a saved run. `weights_only=True`: a checkpoint can never execute code."""
-    ckpt = torch.load(Path(out) / "model.pt", weights_only=True)
-    cfg = TrainConfig.from_dict(ckpt["config"])
-    model = build_model(cfg)
-    model.load_state_dict(ckpt["state_dict"])
-    record = json.loads((Path(out) / "record.json").read_text())
-    return model.eval(), record
-
-
-def cache_dir() -> Path:
-    """The run cache: `runs/` at the repo root, or $UWM_RUNS (smoke runs and tests use their
-    own folder so they never mix with paper-profile runs)."""
-    import os
-
-    return Path(os.environ.get("UWM_RUNS") or paths.ROOT / "runs")
-
-
-def _lock(cfg: TrainConfig, cache: Path | None, timeout: float = -1):
-    """A file lock per run key (`filelock`): two processes sharing a cache never train the same
-    run twice; the second waits (timeout −1) or, with timeout 0, passes the run over."""
-    from filelock import FileLock
-
-    folder = cache or cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    return FileLock(str(folder / f"{run_key(cfg)}.lock"), timeout=timeout)
-
-
-def _load_cached(folder: Path):
-    """The cached (model, record) in `folder`, or None when absent or damaged (a damaged run, or
-    one removed by another process between the check and the load, is trained again)."""
-    if not (folder / "record.json").exists():
-        return None
-    try:
-        return load_run(folder)
-    except Exception as e:  # torch.load and json raise many types on a damaged file
-        log.warning("run cache: %s could not be loaded (%s); training it again",
-                    folder.name, type(e).__name__)
-        return None
-
-
-def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True):
-    """The trained (model, record) for `cfg`, from the run cache when it is there.
-
-    Runs the ensemble engine can stack are trained by it even alone (an ensemble of one), so a
-    run's numbers never depend on which other runs happened to need training with it."""
-    model, record, _ = _get_or_train(cfg, cache, quiet)
-    return model, record
-
-
-def _get_or_train(cfg: TrainConfig, cache: Path | None, quiet: bool):
-    """`get_or_train`, and whether this call trained the run (False: it was cached, or another
-    process trained it while this one waited on the lock)."""
-    from . import ensemble
-
-    folder = (cache or cache_dir()) / run_key(cfg)
-    with _lock(cfg, cache):
-        hit = _load_cached(folder)
-        if hit is not None:
-            return (*hit, False)
-        if ensemble.compatible(cfg):
-            result = ensemble.train_ensemble([cfg], quiet=quiet)[0]
-            if result is None:
-                raise TrainingDiverged(f"{cfg.model} seed {cfg.seed}: the loss became NaN or "
-                                       "infinite; no record was written")
-            model, record = result
-        else:
-            model, record = train(cfg, quiet=quiet)
-        save_run(model, record, folder)
-    return model.eval(), record, True
-
-
-def _train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, float]]:
-    """Train one planned task: a lone run, or an ensemble of runs equal up to the seed. Members
-    another process is training (their lock is held) or has finished are passed over."""
-    from contextlib import ExitStack
-
-    from . import ensemble
-
-    logging.basicConfig(level=logging.INFO, format="%(message)s")  # a worker process's status lines
-    t0 = time.perf_counter()
-    if len(cfgs) == 1:
-        done = cfgs if _get_or_train(cfgs[0], cache, True)[2] else []
-    else:
-        with ExitStack() as held:
-            mine = []
-            for c in cfgs:
-                lock = _lock(c, cache, timeout=0)
-                try:
-                    held.enter_context(lock)
-                except Exception:  # filelock.Timeout: another process has it
-                    continue
-                if not is_cached(c, cache):
-                    mine.append(c)
-            results = ensemble.train_ensemble(mine) if mine else []
-            for c, res in zip(mine, results):
-                if res is not None:
-                    save_run(*res, (cache or cache_dir()) / run_key(c))
-        done = [c for c, res in zip(mine, results) if res is not None]
-    wall = time.perf_counter() - t0
-    for c in done:
-        log.info("run cache: trained %s in %.0f s (task of %d)", run_key(c), wall, len(cfgs))
-    return [(run_key(c), wall) for c in done]
-
-
-def expected_ms_per_step(cfg: TrainConfig, size: int = 1) -> float:
-    """Cost model for ordering tasks (never affects results): ms per step of one run alone,
-    rough figures from this package's runs on one core, times `size` × the measured per-run
-    share of an ensemble of that size (`ensemble_cost`)."""
-    base = {"uwm": 9.0, "mlp": 5.0, "supervised": 5.0}.get(cfg.model, 6.0)
-    if cfg.model != "uwm":
-        base *= {"ode": 3.0, "lie": 1.2}.get(cfg.vector.predictor, 1.0)
-    alone = base + (0.0 if cfg.model == "uwm" else 2e-5 * cfg.batch * cfg.vector.hidden**2)
-    return alone * size * ensemble_cost(cfg.model, size)
-
-
-ENSEMBLE_FALLBACK = {"uwm": 16, "vector": 64}
-"""Ensemble sizes used only when `data/bench.json` holds no ensemble measurement (a checkout
-that never ran `make bench`): the sizes the committed bench chose on the reference machine."""
-
-
-def _bench_rows() -> list:
-    path = paths.DATA / "bench.json"
-    try:
-        return json.loads(path.read_text()).get("ensemble", [])
-    except (OSError, ValueError):
-        return []
-
-
-def _family(model: str) -> str:
-    return "uwm" if model == "uwm" else "vector"
-
-
-def ensemble_size(model: str) -> int:
-    """The ensemble size the planner uses for `model`: the size with the lowest measured ms per
-    run-step in `data/bench.json` (UWM-JEPA's for UWM, LSTM-JEPA's for every vector model)."""
-    rows = [r for r in _bench_rows() if _family(r["model"]) == _family(model)]
-    if not rows:
-        return ENSEMBLE_FALLBACK[_family(model)]
-    return min(rows, key=lambda r: r["ms_per_run_step"])["size"]
-
-
-def ensemble_cost(model: str, size: int) -> float:
-    """Measured ms per run-step at `size` over ms at size 1 (1.0 without a measurement)."""
-    rows = {r["size"]: r["ms_per_run_step"] for r in _bench_rows() if _family(r["model"]) == _family(model)}
-    if 1 not in rows or not rows:
-        return 1.0
-    near = min(rows, key=lambda s: abs(s - size))
-    return rows[near] / rows[1]
-
-
-def plan(cfgs: list[TrainConfig]) -> list[list[TrainConfig]]:
-    """Tasks for `train_many`: runs equal up to the seed are grouped into ensembles of at most
-    `ensemble_size` members (split evenly), the rest stay alone; most expensive task first."""
-    from . import ensemble
-
-    groups: dict = {}
-    tasks = []
-    for c in cfgs:
-        key = ensemble.group_key(c)
-        if key is None:
-            tasks.append([c])
-        else:
-            groups.setdefault(key, []).append(c)
-    for members in groups.values():
-        n = math.ceil(len(members) / ensemble_size(members[0].model))
-        tasks += [members[i::n] for i in range(n)]
-    return sorted(tasks, key=lambda t: -t[0].steps * expected_ms_per_step(t[0], len(t)))
-
-
-def is_cached(cfg: TrainConfig, cache: Path | None = None) -> bool:
-    return ((cache or cache_dir()) / run_key(cfg) / "record.json").exists()
-
-
-RUNNER = {"jobs": 1, "scheduler": None}
-"""Defaults of `train_many`, set once per experiment by `uwm.experiments.run_experiment`."""
-
-
-def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | None = None,
-               scheduler: str | None = None) -> list:
-    """Train every config not yet cached, and return the (model, record) pairs in order,
-    loaded from the cache.
-
-    The runs are planned into tasks (`plan`: ensembles of runs equal up to the seed, most
-    expensive first), run `jobs` at a time (joblib, one torch thread each) or on a Dask
-    cluster through joblib's Dask backend when `scheduler` is an address. One log line says how
-    many runs were found cached and how many are trained, a progress bar counts finished runs,
-    and one line per finished run says what it cost: an interrupted `make data` shows, when
-    started again, what it reused."""
-    jobs = RUNNER["jobs"] if jobs is None else jobs
-    scheduler = RUNNER["scheduler"] if scheduler is None else scheduler
-    unique = list(dict.fromkeys(cfgs))
-    todo = [c for c in unique if not is_cached(c, cache)]
-    tasks = plan(todo)
-    where = f"on the Dask scheduler {scheduler}" if scheduler else f"with {jobs} job(s)"
-    log.info("run cache: %d of %d runs cached; training %d in %d task(s) %s",
-             len(unique) - len(todo), len(unique), len(todo), len(tasks), where)
-    with tqdm(total=len(todo), desc="runs", unit="run", file=sys.stderr, disable=not todo or None,
-              mininterval=2.0) as bar:
-        if tasks and (jobs > 1 or scheduler):
-            import joblib
-
-            def run(backend_kwargs):
-                gen = joblib.Parallel(return_as="generator_unordered", **backend_kwargs)(
-                    joblib.delayed(_train_task)(t, cache) for t in tasks)
-                for done in gen:
-                    bar.update(len(done))
-
-            if scheduler:
-                from dask.distributed import Client
-
-                # one client: joblib's Dask backend uses the current default client
-                with Client(scheduler), joblib.parallel_config(backend="dask"):
-                    run({})
-            else:
-                run({"n_jobs": jobs, "backend": "loky"})
-        else:
-            for t in tasks:
-                bar.update(len(_train_task(t, cache)))
-    return [get_or_train(c, cache) for c in cfgs]

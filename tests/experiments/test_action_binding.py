@@ -61,7 +61,7 @@ def test_lstm_one_class_collapse_is_reported():
 
 
 def _commutator_finding(ratio: float):
-    from uwm import rules
+    from uwm.audit import rules
     from uwm.experiments.action_binding import claims  # noqa: F401  (registers the rule)
 
     data = action_binding()
@@ -74,7 +74,8 @@ def test_the_commutator_claim_compares_in_the_authors_convention():
     """The paper's value is the authors' comm_relative, ‖[H0,H1]‖/(2‖H0‖‖H1‖) (protocol §4): our
     ratio is divided by the factor their records imply before the comparison, and both
     conventions are shown."""
-    from uwm import authors, rules
+    from uwm import authors
+    from uwm.audit import rules
 
     n = authors.commutator_scale()
     f = _commutator_finding(0.6)

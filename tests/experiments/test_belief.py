@@ -12,7 +12,7 @@ def test_gaussian_readout_is_calibrated_on_heteroscedastic_data_and_a_constant_o
     Z = rng.normal(size=(n, 3))
     sd = np.exp(0.8 * Z[:, 0])  # the noise scale is read off the first feature
     v = Z @ np.array([1.0, -0.5, 0.2]) + sd * rng.normal(size=n)
-    mu, s = compute.gaussian_readout(Z[:4000], v[:4000], Z[4000:])
+    mu, s = compute.gaussian_readout(Z[:4000], v[:4000], Z[4000:], "standardised")
     inside = np.abs(v[4000:] - mu) <= compute.Z_90 * s
     cov = compute.coverage(inside, sd[4000:])
     assert abs(cov["all"] - 0.90) < 0.03

@@ -12,16 +12,16 @@ from uwm.experiments.predictors import compute
 
 def test_configs_are_matched_and_share_the_uwm_runs_of_04_and_05():
     prof = ex.get_profile("smoke")
-    with ex.protocols.use(ex.protocols.Universe()):  # an explicit universe: no validation run needed
-        plan = compute.configs(prof, [42])
-        uwm = train.build_model(plan["uwm", "passive"][0])
-        n_uwm = parameter_counts(uwm)["total"]
-        for (m, target), (cfg,) in plan.items():
-            n = parameter_counts(train.build_model(cfg))["total"]
-            assert abs(n / n_uwm - 1) <= 0.15, (m, target, n, n_uwm)
-            if not m.startswith("uwm"):
-                assert cfg.vector.predictor == compute.VECTOR[m] and cfg.vector.mlp_hidden == 12
-        assert plan["uwm", "passive"][0] == blind_rollout._config(prof, "uwm", 42)
-        assert plan["uwm", "counterfactual"][0] == action_binding._uwm(prof, "counterfactual", 42)
-        assert plan["uwm_orbit", "passive"][0].target_projection == "orbit"
-        assert plan["uwm", "passive"][0].target_projection == "none"
+    u = ex.protocols.Universe()  # an explicit universe: no validation run needed
+    plan = compute.by_model(prof, [42], u)
+    uwm = train.build_model(plan["uwm", "passive"][0])
+    n_uwm = parameter_counts(uwm)["total"]
+    for (m, target), (cfg,) in plan.items():
+        n = parameter_counts(train.build_model(cfg))["total"]
+        assert abs(n / n_uwm - 1) <= 0.15, (m, target, n, n_uwm)
+        if not m.startswith("uwm"):
+            assert cfg.vector.predictor == compute.VECTOR[m] and cfg.vector.mlp_hidden == 12
+    assert plan["uwm", "passive"][0] == blind_rollout.config(prof, u, "uwm", 42)
+    assert plan["uwm", "counterfactual"][0] == action_binding.uwm_config(prof, u, "counterfactual", 42)
+    assert plan["uwm_orbit", "passive"][0].target_projection == "orbit"
+    assert plan["uwm", "passive"][0].target_projection == "none"

@@ -21,7 +21,7 @@ from uwm.experiments.theorem import prose as theorem_prose  # noqa: E402
 
 @pytest.fixture(scope="module")
 def smoke():
-    return theorem.compute("smoke", [0])
+    return theorem.check("smoke", [0])
 
 
 # --------------------------------------------------------------------------------------------

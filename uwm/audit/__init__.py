@@ -70,20 +70,48 @@ and rung 8 (the testbed: the partially observed spring of the paper).
 never shown as a verdict. Smoke numbers are therefore never reported as a reproduction, and
 `--strict` never fails on them. Files of any other non-paper profile give `no data`.
 
-**Where things are.** `uwm.rules` holds the vocabulary (`Claim`, `Finding`, the verdicts,
-`Paper`, `Data`) and the helpers the rules share; each experiment's rules live in its own
-folder (`uwm/experiments/<name>/claims.py`, registered on import through `rules._claim`);
-`uwm.audit.ladder` holds the rungs; `uwm.audit.evaluation` runs the rules (`claims`,
-`Universes`, `SeedSubsets`); `uwm.audit.report` writes claims.md / claims.json and the README
-blocks, and is `python -m uwm audit` (`main`). This package reads data files only: it imports
-neither torch nor the model, the simulator or the training code (tests/test_layout.py).
+**Where things are.** `uwm.audit.rules` holds the vocabulary (`Claim`, `Finding`, the verdicts,
+`Paper`, `Data`) and the helpers the rules share, `uwm.audit.rules_ours` that of our own claims;
+each experiment's rules live in its own folder (`uwm/experiments/<name>/claims.py`, registered on
+import through `rules.register_claim`); `uwm.audit.ladder` holds the rungs; `uwm.audit.evaluation`
+runs the rules (`claims`, `Universes`, `SeedSubsets`); `uwm.audit.report` writes claims.md /
+claims.json and the README blocks, and is `python -m uwm audit` (`main`). This package reads data
+files only: it imports neither torch nor the model, the simulator or the training code
+(tests/test_layout.py).
 """
 from __future__ import annotations
 
-from ..rules import (ALPHA, HALF_DECADE, MARKERS, NO_DATA, NOT_REPRODUCED, ORDER, PARTLY, REGISTRY, REPRODUCED,
-                    SHUFFLED, SMOKE, VERDICTS, Claim, Data, Finding, Missing, Paper, Validated)
-from .evaluation import (LADDER, NOTEBOOK_CLAIMS, NUMBER_CLAIMS, ORDERED, SeedSubsets, Universes, claims,
-                         ledger, paper_checks, paper_seeds)
-from .report import (COST_MARKERS, cost_markdown, is_committed, ledger_markdown, main, markdown, profiles,
-                     published, regime_markdown, replace_readme_block, results_markdown, robustness_markdown, rung_markdown, section,
-                     seed_columns, summary_line, update_readme, write_outputs)
+# This file imports none of the package's modules: each name below loads on its first use
+# (`__getattr__`). Every claims module imports `uwm.audit.rules`, and importing a module of the
+# package runs this file first. Were this file to import the evaluation, which imports every
+# experiment's claims module, a claims module imported before the audit would still be half-done
+# when the evaluation fixes the claims' order, and its claims would be left out. Loaded on first
+# use instead, the evaluation finds that module complete. A name of the vocabulary (`REGISTRY`)
+# waits for the evaluation too, so that the registry read through the package holds every claim.
+_EXPORTS = {
+    "rules": ("ALPHA", "HALF_DECADE", "MARKERS", "NO_DATA", "NOT_REPRODUCED", "ORDER", "PARTLY", "REGISTRY",
+              "REPRODUCED", "SHUFFLED", "SMOKE", "VERDICTS", "Claim", "Data", "Finding", "Missing", "Paper",
+              "Validated"),
+    "evaluation": ("LADDER", "NOTEBOOK_CLAIMS", "NUMBER_CLAIMS", "ORDERED", "SeedSubsets", "Universes", "claims",
+                   "ledger", "paper_checks", "paper_seeds"),
+    "report": ("COST_MARKERS", "cost_markdown", "is_committed", "ledger_markdown", "main", "markdown", "profiles",
+               "published", "regime_markdown", "replace_readme_block", "results_markdown", "robustness_markdown",
+               "rung_markdown", "section", "seed_columns", "summary_line", "update_readme", "write_outputs"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:  # also how `from uwm.audit import ladder` finds that it names a module
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from . import evaluation, report, rules  # the evaluation first: importing it registers every claim
+
+    value = getattr({"rules": rules, "evaluation": evaluation, "report": report}[module], name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MODULE_OF))

@@ -13,7 +13,8 @@ from scipy import stats
 
 from .. import datafile, experiments
 from .. import stats as ustats
-from ..rules import (_dig, AuditError, Claim, Data, Finding, Invalid, Missing, NO_DATA, NOT_REPRODUCED, Paper,
+from ..profiles import PAPER_SEEDS_3, PAPER_SEEDS_5
+from .rules import (dig, AuditError, Claim, Data, Finding, Invalid, Missing, NO_DATA, NOT_REPRODUCED, Paper,
     PARTLY, REGISTRY, REPRODUCED, SMOKE, Validated)
 from . import ladder  # noqa: F401  (registers the rungs)
 
@@ -59,7 +60,7 @@ def _rule_text(c: Claim) -> str:
 def _profile_of(obj: dict) -> str:
     p = obj.get("profile")
     if not isinstance(p, str):
-        p = _dig(obj, "provenance.profile")
+        p = dig(obj, "provenance.profile")
     return p if isinstance(p, str) else "unknown"
 
 
@@ -78,12 +79,12 @@ def _empty_ours() -> dict:
     return {"text": "—", "numbers": {}, "seeds": []}
 
 
-def _clean(x):
+def json_safe(x):
     """JSON-safe: numpy scalars to python, non-finite floats to None, tuple keys to str."""
     if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
+        return {str(k): json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
+        return [json_safe(v) for v in x]
     if isinstance(x, (np.generic,)):
         x = x.item()
     if isinstance(x, float) and not math.isfinite(x):
@@ -158,9 +159,9 @@ def _evaluate(c: Claim, data_dir, P: Paper, cache: dict, done: dict) -> dict:
     parts, profiles, seeds, own = [], [], set(), None  # parts: (name, verdict, what the rule says)
     if c.rule is not None:
         own, profiles = _run_rule(c, data_dir, P, cache)
-        out["ours"] = {"text": own.ours, "numbers": _clean(own.numbers), "seeds": list(own.seeds)}
+        out["ours"] = {"text": own.ours, "numbers": json_safe(own.numbers), "seeds": list(own.seeds)}
         if own.comparison:
-            out["comparison"] = _clean([{**x, "interval": ustats.interval(x.get("values", []))}
+            out["comparison"] = json_safe([{**x, "interval": ustats.interval(x.get("values", []))}
                                         for x in own.comparison])
         seeds |= set(own.seeds)
         parts.append(("implementation check" if c.is_rung else c.id, own.verdict, own.verdict))
@@ -382,7 +383,7 @@ class Universes:
 
 def paper_seeds(c: Claim) -> tuple:
     """The seeds the paper reports a claim on: five for the context probe, three otherwise."""
-    return experiments.PAPER_SEEDS_5 if "context_probe" in c.evidence else experiments.PAPER_SEEDS_3
+    return PAPER_SEEDS_5 if "context_probe" in c.evidence else PAPER_SEEDS_3
 
 
 class SeedSubsets:

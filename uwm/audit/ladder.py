@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..rules import _dig, _rung, Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED
+from .rules import dig, register_rung, Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED
 
 
 # ----------------------------------------------------------------------------- implementation checks
@@ -48,7 +48,7 @@ def _jepa_check(D: Data, P: Paper) -> Finding:
         ema = (isinstance(cfg.get("tau"), (int, float)) and cfg["tau"] > 0
                and cfg.get("regulariser") not in ("none", "contrastive"))
         latent = cfg.get("target") in ("teacher", "counterfactual", "passive")
-        dims = _dig(cfg, "uwm.d_sys") == d_sys and _dig(cfg, "uwm.d_env") == d_env
+        dims = dig(cfg, "uwm.d_sys") == d_sys and dig(cfg, "uwm.d_env") == d_env
         tau_ok = isinstance(cfg.get("tau"), (int, float)) and math.isclose(cfg["tau"], tau)
         name = where.split(".json")[0]
         sg, sg_text = _stop_gradient(D, name)
@@ -56,7 +56,7 @@ def _jepa_check(D: Data, P: Paper) -> Finding:
         core_ok &= ema and latent
         all_ok &= ema and latent and dims and tau_ok and bool(sg) and probes
         items.append(f"{where}: EMA target {'yes' if ema else 'NO'} (τ {cfg.get('tau')}), latent target "
-                     f"{cfg.get('target')}, d_sys × d_env {_dig(cfg, 'uwm.d_sys')} × {_dig(cfg, 'uwm.d_env')}, "
+                     f"{cfg.get('target')}, d_sys × d_env {dig(cfg, 'uwm.d_sys')} × {dig(cfg, 'uwm.d_env')}, "
                      f"{sg_text}, frozen probes {'recorded' if probes else 'not recorded'}")
     verdict = REPRODUCED if all_ok else PARTLY if core_ok else NOT_REPRODUCED
     return Finding(verdict, "; ".join(items), "implementation check: " + ("all items hold" if all_ok else
@@ -81,7 +81,7 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
         "action strength": (env.get("action_strength"), P.num("setup.action_strength")),
         "target": (cfg.get("target"), "counterfactual"),
     }
-    actions = _dig(D.get("action_binding", "config"), "actions")  # recorded by the experiment, from the simulator
+    actions = dig(D.get("action_binding", "config"), "actions")  # recorded by the experiment, from the simulator
     checks["actions"] = (sorted(actions) if isinstance(actions, list) else "not recorded in this data file",
                          sorted(P.row("setup.actions")["value"]))
     same = {k: (a == b if not isinstance(a, float) else math.isclose(a, b)) for k, (a, b) in checks.items()}
@@ -95,26 +95,28 @@ def _testbed_check(D: Data, P: Paper) -> Finding:
 
 # ----------------------------------------------------------------------------- the ladder
 
-_rung("ladder-1", "UWM-JEPA is a JEPA-family model (encoder, EMA target, latent loss, stop-gradient, frozen probes)",
-      supports=(), evidence=("collapse", "action_binding"), check=_jepa_check,
-      paper=(("", "setup.d_sys"), ("", "setup.d_env")),
-      note="definitional (claim ladder rung 1; Table S4 row 'UWM-JEPA')")
-_rung("ladder-2", "its unitary predictor preserves the joint-state spectral invariants under blind rollout",
-      supports=("theorem", "invariants"), paper=(("drift", "invariants.max_drift"),),
-      note="theorem and numerical check (rung 2)")
-_rung("ladder-3", "the exact guarantee does not transfer to useful reduced-state memory; long-horizon reduced "
-      "retention is limited", supports=("reduced-state", "long-horizon"),
-      paper=(("UWM ΔR² k=20", "delta_r2.uwm.k20"),), note="rung 3")
-_rung("ladder-4", "on context representation UWM-JEPA ties LSTM-JEPA", supports=("context-probe",),
-      paper=(("UWM", "context_probe.uwm"), ("vs LSTM", "context_probe.lstm")), note="rung 4")
-_rung("ladder-5", "under blind rollout UWM-JEPA preserves target-nearness better than the tested LSTM-JEPA MLP "
-      "predictors at intermediate horizons", supports=("delta-r2", "retrieval"),
-      paper=(("UWM ΔR² k=1", "delta_r2.uwm.k1"), ("LSTM", "delta_r2.lstm.k1")), note="rung 5")
-_rung("ladder-6", "teacher-forced action JEPA ignores the action pathway", supports=("teacher-forced-inert",),
-      paper=(("‖H1‖/‖H0‖", "h1h0.teacher"),), note="rung 6")
-_rung("ladder-7", "counterfactual targets induce action-sensitive dynamics", 
-      supports=("action-term", "commutator", "action-controls", "indicator-uwm-cf"),
-      paper=(("‖H1‖/‖H0‖", "h1h0.counterfactual"),), note="rung 7, 'with controls'")
-_rung("ladder-8", "UWM-JEPA is a structured testbed for belief-state world models within the studied setting",
-      supports=("context-probe",), evidence=("action_binding",), check=_testbed_check,
-      note="definitional (rung 8; Table S4 row 'Not universal': the probe tie and a scope statement)")
+register_rung("ladder-1",
+              "UWM-JEPA is a JEPA-family model (encoder, EMA target, latent loss, stop-gradient, frozen probes)",
+              supports=(), evidence=("collapse", "action_binding"), check=_jepa_check,
+              paper=(("", "setup.d_sys"), ("", "setup.d_env")),
+              note="definitional (claim ladder rung 1; Table S4 row 'UWM-JEPA')")
+register_rung("ladder-2", "its unitary predictor preserves the joint-state spectral invariants under blind rollout",
+              supports=("theorem", "invariants"), paper=(("drift", "invariants.max_drift"),),
+              note="theorem and numerical check (rung 2)")
+register_rung("ladder-3", "the exact guarantee does not transfer to useful reduced-state memory; long-horizon reduced "
+              "retention is limited", supports=("reduced-state", "long-horizon"),
+              paper=(("UWM ΔR² k=20", "delta_r2.uwm.k20"),), note="rung 3")
+register_rung("ladder-4", "on context representation UWM-JEPA ties LSTM-JEPA", supports=("context-probe",),
+              paper=(("UWM", "context_probe.uwm"), ("vs LSTM", "context_probe.lstm")), note="rung 4")
+register_rung("ladder-5", "under blind rollout UWM-JEPA preserves target-nearness better than the tested LSTM-JEPA MLP "
+              "predictors at intermediate horizons", supports=("delta-r2", "retrieval"),
+              paper=(("UWM ΔR² k=1", "delta_r2.uwm.k1"), ("LSTM", "delta_r2.lstm.k1")), note="rung 5")
+register_rung("ladder-6", "teacher-forced action JEPA ignores the action pathway", supports=("teacher-forced-inert",),
+              paper=(("‖H1‖/‖H0‖", "h1h0.teacher"),), note="rung 6")
+register_rung("ladder-7", "counterfactual targets induce action-sensitive dynamics",
+              supports=("action-term", "commutator", "action-controls", "indicator-uwm-cf"),
+              paper=(("‖H1‖/‖H0‖", "h1h0.counterfactual"),), note="rung 7, 'with controls'")
+register_rung("ladder-8",
+              "UWM-JEPA is a structured testbed for belief-state world models within the studied setting",
+              supports=("context-probe",), evidence=("action_binding",), check=_testbed_check,
+              note="definitional (rung 8; Table S4 row 'Not universal': the probe tie and a scope statement)")

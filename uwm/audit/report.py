@@ -9,9 +9,9 @@ from pathlib import Path
 from .. import datafile, experiments, paths, provenance
 from ..prose import n_seeds as _seeds
 from .. import stats as ustats
-from ..rules import _f, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
-from ..rules_ours import OURS_WORDS
-from .evaluation import _clean, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
+from .rules import fmt, MARKERS, NO_DATA, NOT_REPRODUCED, REPRODUCED, SMOKE, VERDICTS
+from .rules_ours import OURS_WORDS
+from .evaluation import json_safe, claims, ledger, NOTEBOOK_CLAIMS, paper_checks
 
 
 def is_ours(c: dict) -> bool:
@@ -30,7 +30,7 @@ def published(claims: list[dict]) -> list[dict]:
     (`source`: paper or ours) and how its verdicts read (`reads`, `reads_paper_seeds`,
     `reads_all_seeds`), since our claims' verdicts read holds / partly / does not hold."""
     out = []
-    for c in _clean(claims):
+    for c in json_safe(claims):
         c = {**c, "source": "ours" if is_ours(c) else "paper", "reads": word(c)}
         for key in ("verdict_paper_seeds", "verdict_all_seeds"):
             if key in c:
@@ -90,8 +90,8 @@ def _interval_cell(c: dict) -> str:
     if not iv:
         return "—"
     where = "" if iv.get("paper_inside") is None else (" (paper inside)" if iv["paper_inside"] else " (paper outside)")
-    return (f"{_cell(iv['statistic'])}: {_f(iv['mean'])} [{_f(iv['low'])}, {_f(iv['high'])}], {iv['method']}, "
-            f"{iv['n']} seeds; paper {_f(iv['paper'])}{where}")
+    return (f"{_cell(iv['statistic'])}: {fmt(iv['mean'])} [{fmt(iv['low'])}, "
+            f"{fmt(iv['high'])}], {iv['method']}, {iv['n']} seeds; paper {fmt(iv['paper'])}{where}")
 
 
 def seed_columns(claims: list[dict]) -> tuple[int | None, int | None]:
@@ -186,7 +186,8 @@ def regime_markdown(claims: list[dict]) -> str:
     for c, r in judged:
         stat = ""
         if "mean" in r and "default_mean" in r:
-            stat = f" ({_cell(str(r.get('statistic', '')))}: {_f(r['default_mean'])} → {_f(r['mean'])})"
+            stat = (f" ({_cell(str(r.get('statistic', '')))}: {fmt(r['default_mean'])} → "
+                    f"{fmt(r['mean'])})")
         lines.append(f"| `{c['id']}` | {_cell(c['claim'])} | **{r['default_verdict']}** | **{r['verdict']}**{stat} |")
     rank = lambda v: _RANK.get(v, -1)  # noqa: E731
     d, g = (lambda r: rank(r["default_verdict"])), (lambda r: rank(r["verdict"]))  # noqa: E731
@@ -277,11 +278,13 @@ def rung_markdown(claims: list[dict], rung: str) -> str:
     if rows:
         lines += ["| quantity | paper | ours | 95 % interval | seeds | ours − paper |", "|---|---|---|---|---|---|"]
         for x in rows:
-            ours = _f(x["ours_mean"]) + (f" ± {_f(x['ours_std'])}" if x.get("ours_std") is not None else "")
+            ours = fmt(x["ours_mean"]) + (f" ± {fmt(x['ours_std'])}"
+                                                  if x.get("ours_std") is not None else "")
             iv = x.get("interval") or {}
-            ci = f"[{_f(iv['low'])}, {_f(iv['high'])}] ({iv['method']})" if iv.get("low") is not None else "—"
+            ci = (f"[{fmt(iv['low'])}, {fmt(iv['high'])}] ({iv['method']})"
+                  if iv.get("low") is not None else "—")
             lines.append(f"| {_cell(x['quantity'])} | {_cell(x['paper'])} | {ours} | {ci} | {x['n_seeds']} | "
-                         f"{_f(x['difference'])} |")
+                         f"{fmt(x['difference'])} |")
         lines.append("")
     return "\n".join(lines)
 

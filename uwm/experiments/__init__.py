@@ -1,10 +1,12 @@
 """The experiment registry: one entry per data file, each experiment one folder.
 
-`uwm/experiments/<name>/` holds everything of one experiment: `compute.py` (`compute(profile,
-seeds, jobs) -> dict`, a JSON-able payload with `config` and per-seed `rows`, and `REQUIRED`,
-the keys its notebook reads), `plots.py` (its figures and tables), `prose.py` (its generated
+`uwm/experiments/<name>/` holds everything of one experiment: `compute.py` (`configs(prof,
+seeds, universe)`, the runs it trains; `compute(prof, seeds, universe, runner, data_dir) ->
+dict`, a JSON-able payload with `config` and per-seed `rows`; and `REQUIRED`, the keys its
+notebook reads), `plots.py` (its figures and tables), `prose.py` (its generated
 Markdown and captions) and `claims.py` (its claims' rules, registered into `uwm.audit`).
-`run_experiment` adds the provenance block and writes the file atomically.
+`run_experiment` resolves the profile and the universe once, hands them down, adds the
+provenance block and writes the file atomically.
 
 This module imports no training code at import time (`train` is imported where it is used):
 the plots, prose and claims of every experiment import it for the seeds and profiles, and must
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import logging
 import os
 import statistics
 import time
@@ -22,71 +25,22 @@ from pathlib import Path
 
 from .. import datafile, paths, protocols, provenance
 
-PAPER_SEEDS_3 = (42, 123, 456)
-"""The paper's seeds for its 3-seed experiments (the authors' records)."""
-PAPER_SEEDS_5 = (42, 123, 456, 789, 2024)
-"""The paper's seeds for the 5-seed context probe."""
-REPORTING_SEEDS = PAPER_SEEDS_5 + (1, 2, 3, 4, 5)
-"""Every headline experiment (01–06) is reported on these ten seeds: the paper's first, so the
-paper-matched tables can show the paper's seeds beside all seeds, then five more, chosen
-before any run as the smallest positive integers not already used."""
-VALIDATION_SEEDS = (9001, 9002, 9003)
-"""Seeds on which open protocol choices are made, disjoint from every reporting seed: a choice
-is never made on the numbers it is reported with."""
-SEEDS_3 = list(PAPER_SEEDS_3)
-SEEDS_5 = list(PAPER_SEEDS_5)
-assert not set(REPORTING_SEEDS) & set(VALIDATION_SEEDS)
+log = logging.getLogger(__name__)
+
+# The seed sets and profiles live on the ground floor (`uwm.profiles`); re-exported here for
+# the notebooks, which read them as `experiments.REPORTING_SEEDS`.
+from ..profiles import (PAPER_SEEDS_3, PAPER_SEEDS_5, PROFILES, REPORTING_SEEDS,  # noqa: F401
+                        VALIDATION_SEEDS, Profile, get_profile)
 
 
-@dataclass(frozen=True)
-class Profile:
-    """How big a run is. `paper` follows the paper's budgets; `smoke` only proves the code runs."""
-
-    name: str
-    """paper | smoke"""
-    steps: int
-    """JEPA optimisation steps (paper: 5000)"""
-    supervised_steps: int
-    """steps of the supervised control (paper: 3000)"""
-    n_train: int
-    """probe / readout training examples (paper: 1000)"""
-    n_eval: int
-    """held-out evaluation examples (paper: 500 for the indicator, 1000 for the context probe)"""
-    n_candidates: int
-    """retrieval candidates (paper: 500)"""
-    seeds3: tuple
-    """default seeds of the experiments the paper ran on 3 seeds"""
-    seeds5: tuple
-    """default seeds of the context probe (the paper: 5 seeds)"""
-
-
-PROFILES = {
-    "paper": Profile("paper", 5000, 3000, 1000, 1000, 500, REPORTING_SEEDS, REPORTING_SEEDS),
-    # smoke: only proves the code runs end to end; two seeds, the fewest that give every group
-    # of rows a spread and the seed-consistency checks something to compare
-    "smoke": Profile("smoke", 12, 12, 80, 60, 50, (42, 123), (42, 123)),
-}
-
-
-def get_profile(name: str) -> Profile:
-    if name not in PROFILES:
-        raise ValueError(f"unknown profile {name!r}; choose one of {', '.join(PROFILES)}")
-    return PROFILES[name]
-
-
-CURRENT_PROFILE: list = []
-"""The profile of the experiment being computed (`run_experiment`), for `uwm.protocols`."""
-
-
-def base_config(prof: Profile, **overrides) -> train.TrainConfig:
-    """The default training run of a profile, with overrides (model, target, seed, …), as the
-    active universe (`uwm.protocols`) trains it. The learning rate defaults to
+def base_config(prof: Profile, universe: protocols.Universe, **overrides):
+    """The default training run of a profile, with overrides (model, target, seed, …), as
+    `universe` (resolved: `resolve`) trains it. The learning rate defaults to
     `train.default_lr(model)`."""
     from .. import train
 
     model = overrides.get("model", "uwm")
-    universe = protocols.active(prof.name)
-    top, vector = protocols.recipe(model, universe, prof.name)
+    top, vector = protocols.recipe(model, universe)
     overrides = {**top, **overrides}  # the experiment's explicit settings win over the recipe
     overrides.setdefault("lr", train.default_lr(model))
     cfg = train.TrainConfig(steps=prof.steps, **overrides)
@@ -103,12 +57,12 @@ def optuna_study(kind: str, profile: str, direction: str):
     search resumes from its own history and a code edit starts a new one."""
     import optuna
 
-    from .. import train
+    from .. import runs
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    folder = train.cache_dir()
+    folder = runs.cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
-    name = f"{kind}-{profile}-{train.code_version()}"
+    name = f"{kind}-{profile}-{runs.code_version()}"
     study = optuna.create_study(study_name=name, storage=f"sqlite:///{folder / f'{kind}.sqlite3'}",
                                 direction=direction, load_if_exists=True)
     return study, name
@@ -125,7 +79,10 @@ class Experiment:
     module: str
     """the experiment's folder under `uwm/experiments/` (its `compute.py` holds `compute`, `REQUIRED`)"""
     trains: bool = True
-    """whether `compute` trains models (through one `train.train_many` call)"""
+    """whether `compute` trains models (through one `runs.train_many` call)"""
+    reads: tuple = ()
+    """the data files (other experiments) its compute reads, besides the validation files:
+    `run_all` evaluates it after them"""
 
     def load_module(self):
         return importlib.import_module(f"uwm.experiments.{self.module}.compute")
@@ -144,7 +101,8 @@ REGISTRY = {e.name: e for e in [
     Experiment("protocol_validation", "07_multiverse", "default filter tying chosen on the validation seeds", "protocol_validation"),
     Experiment("predictors", "08_predictors", "ours: Lie, Transformer, diagonal-SSM and neural-ODE predictors; the orbit target", "predictors"),
     Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
-    Experiment("regime", "11_regime", "ours: fingerprints against the authors' records, and a search for their regime", "regime"),
+    Experiment("regime", "11_regime", "ours: fingerprints against the authors' records, and a search for their regime", "regime",
+               reads=("invariants", "collapse", "blind_rollout", "action_binding", "multiverse")),
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 EVAL_THREADS = 1
@@ -161,29 +119,77 @@ def required(name: str) -> tuple:
     return tuple(getattr(REGISTRY[name].load_module(), "REQUIRED", ()))
 
 
+def _validated(name: str, prof: Profile, data_dir) -> dict:
+    """The payload of validation experiment `name` in `data_dir`, computed first if absent or of
+    another profile (so any experiment can start from an empty folder)."""
+    folder = Path(data_dir)
+    path = folder / f"{name}.json"
+    if path.exists():
+        data = datafile.load(name, folder)
+        if data.get("profile") == prof.name:
+            return data
+        log.info("%s is of profile %s; validating for %s again", path, data.get("profile"), prof.name)
+    log.info("%s is not in %s yet; running it first", name, folder)
+    run_experiment(name, prof.name, None, folder)
+    return datafile.load(name, folder)
+
+
+def resolve(universe: protocols.Universe, prof: Profile, data_dir) -> protocols.Universe:
+    """`universe` with what its tuned and calibrated values mean, read once from the files that
+    chose them in `data_dir`: lstm_tuning's recipe (always: a universe derived from this one by
+    switching to `vector_protocol=tuned` then knows it too) and, for `regime=calibrated`, the
+    regime search's reading."""
+    recipe = dict(universe.vector_recipe)
+    if not recipe:
+        recipe = _validated("lstm_tuning", prof, data_dir)["chosen"]["overrides"]
+    reading = dict(universe.reading)
+    if universe.regime == "calibrated" and not reading:
+        path = Path(data_dir) / "regime.json"
+        if not path.exists():
+            raise ValueError(f"the universe regime=calibrated needs the regime search's reading, and "
+                             f"{datafile.display_path(path)} is absent; run `make data-regime` first")
+        reading = datafile.load("regime", data_dir)["chosen"]["reading"]
+    return universe.with_resolved(recipe, reading)
+
+
+def default_universe(prof: Profile, data_dir) -> protocols.Universe:
+    """The default universe, resolved: the validated choices of `protocol_validation` (filter
+    tying) and `lstm_tuning` (vector protocol) in `data_dir`, the rest from the text
+    (`protocols.DEFAULT_RULES`). Runs the validation experiments first if their files are absent."""
+    tying = _validated("protocol_validation", prof, data_dir)["chosen"]["filter_tying"]
+    vector = _validated("lstm_tuning", prof, data_dir)["chosen"]["protocol"]
+    return resolve(protocols.Universe(filter_tying=tying, vector_protocol=vector), prof, data_dir)
+
+
+def universe_for(name: str, prof: Profile, data_dir) -> protocols.Universe:
+    """The universe experiment `name` runs in: a validation experiment decides the default, so it
+    gets the text's reading (each chooses its own universes inside); every other experiment
+    the default universe."""
+    return protocols.Universe() if name in VALIDATION else default_universe(prof, data_dir)
+
+
 def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.DATA,
                    jobs: int = 1, scheduler: str | None = None) -> Path:
-    """Run experiment `name` and write `out_dir/<name>.json` (atomically, with provenance)."""
-    from .. import train
+    """Run experiment `name` and write `out_dir/<name>.json` (atomically, with provenance).
+
+    The profile and the universe are resolved here, once, and handed down:
+    `compute(prof, seeds, universe, runner, data_dir)`."""
+    from .. import runs, train
 
     if name not in REGISTRY:
         raise ValueError(f"unknown experiment {name!r}; known: {', '.join(REGISTRY)}")
     prof = get_profile(profile)
     module = REGISTRY[name].load_module()
     seeds = list(seeds) if seeds else None
-    train.RUNNER.update(jobs=jobs, scheduler=scheduler)
+    universe = universe_for(name, prof, out_dir)
+    runner = runs.Runner(jobs=jobs, scheduler=scheduler)
     # Evaluation at one fixed thread count: otherwise it ran at the machine's default when every
     # run came from the cache and at the training's count when one trained in this process.
     train.torch.set_num_threads(EVAL_THREADS)
     t0 = time.perf_counter()
-    CURRENT_PROFILE.append(prof.name)
-    try:
-        with protocols.data_dir(out_dir):
-            payload = module.compute(prof.name, seeds, jobs)
-            if name not in VALIDATION:  # the universe the experiment ran in, recorded
-                payload.setdefault("config", {})["universe"] = protocols.record()
-    finally:
-        CURRENT_PROFILE.pop()
+    payload = module.compute(prof, seeds, universe, runner, Path(out_dir))
+    if name not in VALIDATION:  # the universe the experiment ran in, recorded
+        payload.setdefault("config", {})["universe"] = protocols.record(universe)
     wall = time.perf_counter() - t0
     used = payload.get("seeds") or seeds or []
     out = {"experiment": name, "profile": prof.name,
@@ -196,37 +202,15 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     return path
 
 
-class _Planned(Exception):
-    """Carries the configs an experiment asked `train.train_many` for (see `planned_runs`)."""
-
-
-def planned_runs(name: str, profile: str = "paper", seeds=None) -> list:
-    """Every training config experiment `name` uses, without training or evaluating anything.
-
-    Each `compute` asks `train.train_many` for all its runs at once, before any evaluation;
-    intercepting that one call gives exactly the list `compute` would train, with no second
-    copy of each experiment's config logic to drift out of step."""
-    from .. import train
-
+def planned_runs(name: str, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> list:
+    """Every training config experiment `name` uses, without training or evaluating anything:
+    its `configs(prof, seeds, universe)` in the universe it runs in (a search's: its first batch).
+    The validation experiments are run first if their files are absent (`default_universe`)."""
     if not REGISTRY[name].trains:
         return []
+    prof = get_profile(profile)
     module = REGISTRY[name].load_module()
-    if name not in VALIDATION and all(v in REGISTRY for v in VALIDATION):
-        protocols.default(get_profile(profile).name)  # runs the validation first if its files are absent
-
-    def record(cfgs, *args, **kwargs):
-        raise _Planned(list(cfgs))
-
-    original, train.train_many = train.train_many, record
-    CURRENT_PROFILE.append(get_profile(profile).name)
-    try:
-        module.compute(get_profile(profile).name, list(seeds) if seeds else None, 1)
-    except _Planned as planned:
-        return planned.args[0]
-    finally:
-        train.train_many = original
-        CURRENT_PROFILE.pop()
-    raise RuntimeError(f"experiment {name!r} finished without asking train.train_many for its runs")
+    return list(module.configs(prof, list(seeds) if seeds else None, universe_for(name, prof, data_dir)))
 
 
 def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 1,
@@ -235,45 +219,45 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     cores stay busy to the end), then run each experiment from the run cache. Writes
     `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
     training time, and the total wall time of the whole reproduction."""
-    from .. import train
+    from .. import runs
 
     t0 = time.perf_counter()
     walls, plans, cached = {}, {}, set()
+    cache = runs.cache_dir()
+    empty_at_start = not any(cache.glob("*/record.json")) if cache.exists() else True
     # 1. the validation experiments fix the default universe (on the validation seeds); the
     # Optuna search asks for its runs batch by batch, so its runs are listed from its data
     for name in [n for n in VALIDATION if n in REGISTRY]:
-        before = {p.parent.name for p in train.cache_dir().glob("*/record.json")} if train.cache_dir().exists() else set()
+        before = {p.parent.name for p in cache.glob("*/record.json")} if cache.exists() else set()
         t1 = time.perf_counter()
         run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler)
         walls[name] = time.perf_counter() - t1
         plans[name] = validation_configs(name, profile, out_dir)
-        cached |= {train.run_key(c) for c in plans[name] if train.run_key(c) in before}
-    protocols.forget_defaults()
+        cached |= {runs.run_key(c) for c in plans[name] if runs.run_key(c) in before}
     # 2. every other experiment's runs, planned in that universe, trained as one union
     rest = [n for n in REGISTRY if n not in VALIDATION]
-    with protocols.data_dir(out_dir):
-        for name in [n for n in rest if n not in SEARCHES]:
-            plans[name] = planned_runs(name, profile, seeds)
+    for name in [n for n in rest if n not in SEARCHES]:
+        plans[name] = planned_runs(name, profile, seeds, out_dir)
     todo = list(dict.fromkeys(c for n in rest if n not in SEARCHES for c in plans[n]))
-    cached |= {train.run_key(c) for c in todo if train.is_cached(c)}
+    cached |= {runs.run_key(c) for c in todo if runs.is_cached(c)}
     t1 = time.perf_counter()
-    train.train_many(todo, jobs=jobs, scheduler=scheduler)
+    runs.train_many(todo, jobs=jobs, scheduler=scheduler)
     t_train = time.perf_counter() - t1
-    union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
-    # 3. each experiment from the run cache
+    # 3. each experiment from the run cache, side by side where `jobs` allows (`evaluate_all`)
+    t1 = time.perf_counter()
+    walls.update(evaluate_all(rest, profile, seeds, out_dir, jobs, scheduler))
+    t_eval = time.perf_counter() - t1
     for name in rest:
-        t1 = time.perf_counter()
-        run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
-        walls[name] = time.perf_counter() - t1
         if name in SEARCHES:
             plans[name] = validation_configs(name, profile, out_dir)
+    union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
     wall = time.perf_counter() - t0
     rows = []
     for c in union:
-        rec = json.loads((train.cache_dir() / train.run_key(c) / "record.json").read_text())
-        rows.append({"key": train.run_key(c), "model": c.model, "target": c.target,
+        rec = json.loads((cache / runs.run_key(c) / "record.json").read_text())
+        rows.append({"key": runs.run_key(c), "model": c.model, "target": c.target,
                      "regulariser": c.regulariser, "seed": c.seed, "steps": c.steps,
-                     "cached": train.run_key(c) in cached, "wall_time_s": rec["wall_time_s"],
+                     "cached": runs.run_key(c) in cached, "wall_time_s": rec["wall_time_s"],
                      "ensemble_size": rec.get("ensemble", {}).get("size", 1),
                      "used_by": [n for n, cfgs in plans.items() if c in cfgs]})
     out = {"experiment": "runs", "profile": get_profile(profile).name,
@@ -281,8 +265,10 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                                                get_profile(profile).name, wall,
                                                f"python -m uwm run all --profile {profile} --jobs {jobs}"),
            "summary": {"runs": len(union), "trained": len(union) - len(cached), "cached": len(cached),
+                       "cache_empty_at_start": empty_at_start,
                        "jobs": jobs, "cpu_count": os.cpu_count(),
                        "wall_time_s": wall, "training_wall_time_s": t_train,
+                       "evaluation_wall_time_s": t_eval,
                        "experiment_wall_time_s": walls,
                        "training_time_s_summed": sum(r["wall_time_s"] for r in rows)},
            "rows": rows}
@@ -291,16 +277,61 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     return path
 
 
+def stages(names) -> list[list[str]]:
+    """`names` in stages: each experiment after the ones it reads (`Experiment.reads`), in the
+    registry's order within a stage. Experiments of one stage are independent of each other."""
+    names, done, out = list(names), set(), []
+    while len(done) < len(names):
+        ready = [n for n in names if n not in done and set(REGISTRY[n].reads) & set(names) <= done]
+        if not ready:
+            raise ValueError(f"the experiments {sorted(set(names) - done)} read each other in a circle")
+        out.append(ready)
+        done |= set(ready)
+    return out
+
+
+def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler) -> tuple[str, float]:
+    import logging as _logging
+
+    _logging.basicConfig(level=_logging.INFO, format="%(message)s")  # a worker's status lines
+    t0 = time.perf_counter()
+    run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
+    return name, time.perf_counter() - t0
+
+
+def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: str | None = None) -> dict:
+    """Run every experiment of `names` from the run cache and write its data file; returns each
+    one's wall time. With `jobs` > 1 the experiments of one stage (`stages`) run side by side in
+    `jobs` processes, each at one torch thread, and each gets the jobs left over for training
+    (a search trains as it goes). The files are those of a serial run: every experiment draws
+    from its own seeded generators and reads only the files of earlier stages."""
+    walls = {}
+    for stage in stages(names):
+        width = min(jobs, len(stage))
+        if width <= 1:
+            for name in stage:
+                walls.update([_evaluate_one(name, profile, seeds, out_dir, jobs, scheduler)])
+            continue
+        import concurrent.futures
+        import multiprocessing
+
+        share = max(1, jobs // width)
+        with concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler) for name in stage]
+            walls.update(f.result() for f in futures)
+    return {name: walls[name] for name in names}
+
+
 def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict:
     """What `run` would train, without training: per experiment its planned runs, how many the
     run cache holds, and an estimate of the training time of the rest.
 
     The validation experiments' runs are read from their data files, and every other
     experiment is planned in the universe they chose, so the plan needs those files; it never
-    runs a validation to make one (`protocols.default` would). The estimate sums, per missing
+    runs a validation to make one (`default_universe` would). The estimate sums, per missing
     run, the median training time of the runs of the same model, target and steps recorded in
     `data_dir/runs.json` (None when no such run is recorded)."""
-    from .. import train
+    from .. import runs
 
     prof = get_profile(profile)
     names = list(names)
@@ -318,19 +349,18 @@ def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict
     median = {k: statistics.median(v) for k, v in times.items()}
 
     def summary(cfgs) -> dict:
-        missing = [c for c in cfgs if not train.is_cached(c)]
+        missing = [c for c in cfgs if not runs.is_cached(c)]
         guesses = [median.get((c.model, c.target, c.steps)) for c in missing]
         return {"runs": len(cfgs), "cached": len(cfgs) - len(missing), "to_train": len(missing),
                 "estimate_s": None if None in guesses else sum(guesses)}
 
     rows, union = [], {}
-    with protocols.data_dir(data_dir):
-        for name in names:
-            recorded = name in VALIDATION or (name in SEARCHES and (Path(data_dir) / f"{name}.json").exists())
-            cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if recorded
-                                      else planned_runs(name, prof.name, seeds)))  # a search unrun: its first batch
-            rows.append({"experiment": name, **summary(cfgs)})
-            union.update(dict.fromkeys(cfgs))  # a run two experiments share is trained once
+    for name in names:
+        recorded = name in VALIDATION or (name in SEARCHES and (Path(data_dir) / f"{name}.json").exists())
+        cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if recorded
+                                  else planned_runs(name, prof.name, seeds, data_dir)))  # a search unrun: its first batch
+        rows.append({"experiment": name, **summary(cfgs)})
+        union.update(dict.fromkeys(cfgs))  # a run two experiments share is trained once
     return {"profile": prof.name, "rows": rows, "total": summary(list(union))}
 
 
@@ -339,12 +369,12 @@ def validation_configs(name: str, profile: str, data_dir) -> list:
     data = datafile.load(name, data_dir)
     prof = get_profile(profile)
     module = REGISTRY[name].load_module()
-    return module.all_configs(prof, data)
+    return module.all_configs(prof, data, universe_for(name, prof, data_dir))
 
 
 def load_optional(name: str, data_dir=paths.DATA) -> dict | None:
-    """`load`, or None when the file does not exist yet (a later notebook computes it); a file
-    that exists but is bad still raises."""
+    """`load`, or None when the file does not exist yet (notebook 03 reads the multiverse this
+    way: it is computed after it); a file that exists but is bad still raises."""
     return load(name, data_dir) if (Path(data_dir) / f"{name}.json").exists() else None
 
 

@@ -20,7 +20,6 @@ import torch
 from ... import evaluate
 from ... import experiments as ex
 from ... import probes
-from ... import train
 from ...env import indicator_set
 from ...train import supervised_batch
 
@@ -30,13 +29,13 @@ SUPERVISED_HIDDEN = (12, 63, 255)
 CONDITIONS = ("correct", "wrong", "none", "shuffled_batch")
 
 
-def _lstm_cf(prof, hidden, lr, seed):
-    cfg = ex.base_config(prof, model="lstm", target="counterfactual", seed=seed, lr=lr)
+def _lstm_cf(prof, universe, hidden, lr, seed):
+    cfg = ex.base_config(prof, universe, model="lstm", target="counterfactual", seed=seed, lr=lr)
     return replace(cfg, vector=replace(cfg.vector, hidden=hidden))
 
 
-def _supervised(prof, hidden, seed):
-    cfg = ex.base_config(prof, model="supervised", target="label", seed=seed, batch=64)
+def _supervised(prof, universe, hidden, seed):
+    cfg = ex.base_config(prof, universe, model="supervised", target="label", seed=seed, batch=64)
     return replace(cfg, vector=replace(cfg.vector, hidden=hidden))
 
 
@@ -51,7 +50,7 @@ def supervised_accuracy(model, cfg, n: int, seed: int) -> dict:
 
 
 @torch.no_grad()
-def full_state(model, env, n_train: int, n_eval: int, seed: int) -> dict:
+def full_state(model, env, n_train: int, n_eval: int, seed: int, probe: str) -> dict:
     t, K = env.t_now, env.horizon
     rng = np.random.default_rng(evaluate.EVAL_SEED + 500 + seed)
     sets = [indicator_set(env, n, rng) for n in (n_train, n_eval)]
@@ -63,32 +62,45 @@ def full_state(model, env, n_train: int, n_eval: int, seed: int) -> dict:
         blind = evaluate.latent(model, evaluate.rollout(model, ctx, c.actions[:, t : t + K]))
         lat.append((tgt, blind, np.stack([c.x[:, t + K], c.v[:, t + K]], 1)))
     (tr_t, _, y_tr), (ev_t, ev_b, y_ev) = lat
-    probe = probes.ridge_probe(tr_t, y_tr)
+    fit = probes.ridge_probe(tr_t, y_tr, probe=probe)
     from sklearn.metrics import r2_score
 
-    per = {name: {"target": float(r2_score(y_ev[:, i], probe.predict(ev_t)[:, i])),
-                  "blind": float(r2_score(y_ev[:, i], probe.predict(ev_b)[:, i]))}
+    per = {name: {"target": float(r2_score(y_ev[:, i], fit.predict(ev_t)[:, i])),
+                  "blind": float(r2_score(y_ev[:, i], fit.predict(ev_b)[:, i]))}
            for i, name in enumerate(("position", "velocity"))}
-    v_hat = probe.predict(ev_b)[:, 1]
-    return {"target_mean_r2": probes.r2(probe, ev_t, y_ev), "blind_mean_r2": probes.r2(probe, ev_b, y_ev),
+    v_hat = fit.predict(ev_b)[:, 1]
+    return {"target_mean_r2": probes.r2(fit, ev_t, y_ev), "blind_mean_r2": probes.r2(fit, ev_b, y_ev),
             "per_component": per,
             "blind_velocity_sign_accuracy": float(((v_hat > 0) == (y_ev[:, 1] > 0)).mean()),
-            "target_velocity_sign_accuracy": float(((probe.predict(ev_t)[:, 1] > 0) == (y_ev[:, 1] > 0)).mean())}
+            "target_velocity_sign_accuracy": float(((fit.predict(ev_t)[:, 1] > 0) == (y_ev[:, 1] > 0)).mean())}
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    tuning = [(h, lr, _lstm_cf(prof, h, lr, s)) for h, lr in TUNING for s in seeds]
-    sup = [(h, _supervised(prof, h, s)) for h in SUPERVISED_HIDDEN for s in seeds]
-    uwm_cf = [ex.base_config(prof, model="uwm", target="counterfactual", seed=s) for s in seeds]
-    every = [c for *_, c in tuning] + [c for _, c in sup] + uwm_cf
-    runs = dict(zip(every, train.train_many(every, jobs)))
+def plan(prof, seeds, universe) -> tuple[list, list, list]:
+    """Table S2's runs (hidden, lr, config), the supervised control's (hidden, config) and
+    notebook 05's UWM-JEPA runs."""
+    seeds = list(seeds or prof.seeds)
+    tuning = [(h, lr, _lstm_cf(prof, universe, h, lr, s)) for h, lr in TUNING for s in seeds]
+    sup = [(h, _supervised(prof, universe, h, s)) for h in SUPERVISED_HIDDEN for s in seeds]
+    uwm_cf = [ex.base_config(prof, universe, model="uwm", target="counterfactual", seed=s) for s in seeds]
+    return tuning, sup, uwm_cf
+
+
+def configs(prof, seeds, universe) -> list:
+    tuning, sup, uwm_cf = plan(prof, seeds, universe)
+    return [c for *_, c in tuning] + [c for _, c in sup] + uwm_cf
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    tuning, sup, uwm_cf = plan(prof, seeds, universe)
+    every = configs(prof, seeds, universe)
+    runs = dict(zip(every, runner.train_many(every)))
     n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
     rows = []
     for h, lr, cfg in tuning:
         model, rec = runs[cfg]
-        res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed, conditions=CONDITIONS)
+        res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed, conditions=CONDITIONS,
+                                 readout=universe.readout)
         rows.append({"hidden": h, "lr": lr, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
                      "final_loss": rec["final_loss"], **res})
     supervised = []
@@ -100,10 +112,10 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     for label, cfg in ([("uwm_cf", c) for c in uwm_cf]
                        + [(f"lstm_cf_h{h}", c) for h, lr, c in tuning if h in (12, 63)]):
         model, _ = runs[cfg]
-        fs.append({"model": label, "seed": cfg.seed, **full_state(model, cfg.env, n_tr, n_ev, cfg.seed)})
+        fs.append({"model": label, "seed": cfg.seed, **full_state(model, cfg.env, n_tr, n_ev, cfg.seed, universe.probe)})
     return {"config": {"tuning": [list(t) for t in TUNING], "supervised_hidden": list(SUPERVISED_HIDDEN),
                        "lstm": tuning[0][2].to_dict(), "supervised": sup[0][1].to_dict(),
                        "conditions": list(CONDITIONS), "n_train": n_tr, "n_eval": n_ev,
-                       "readout": probes.settings()["classification"],
-                       "probe": probes.settings()["regression"]},
+                       "readout": probes.settings(universe)["classification"],
+                       "probe": probes.settings(universe)["regression"]},
             "seeds": seeds, "rows": rows, "supervised": supervised, "full_state": fs}

@@ -5,10 +5,9 @@ import inspect
 
 from ... import plots as P
 from ... import prose as shared
-from ... import style
-from ... import schemas
-from ...prose import _bullets, _pm, profile_note
-from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+from ... import schemas, style
+from ...prose import bullets, pm, profile_note
+from ...prose import probe_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 
@@ -30,48 +29,45 @@ CAPTIONS = {
 """The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
-def caption(name: str, data: dict) -> str:
-    """The caption of table `name` of this experiment, with the seed count from the data."""
-    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+caption = shared.captioner(CAPTIONS, plots)
 
 
-
+@schemas.guarded
 def ablations_tuning(data: dict) -> str:
-    groups = P._groups(data["rows"], ("hidden", "lr"))
+    groups = P.group_by(data["rows"], ("hidden", "lr"))
     out = []
-    for h, lr in plots._tuning_configs(data):
+    for h, lr in plots.tuning_configs(data):
         rs = groups[(h, lr)]
         one = sum(1 for r in rs for c in (r.get("conditions") or {}).values()
                   if 0 in (c.get("predicted_counts") or [1, 1]))
         n = sum(len(r.get("conditions") or {}) for r in rs)
-        out.append(f"{plots.tuning_label(h, lr)}: target {_pm([P._get(r, 'target', 'accuracy') for r in rs])}, "
-                   f"blind correct {_pm([P._get(r, 'conditions', 'correct', 'accuracy') for r in rs])}, "
-                   f"wrong {_pm([P._get(r, 'conditions', 'wrong', 'accuracy') for r in rs])} "
-                   f"(majority {_pm([r.get('majority_accuracy') for r in rs])}); one-class predictions in "
+        out.append(f"{plots.tuning_label(h, lr)}: target {pm([P.lookup(r, 'target', 'accuracy') for r in rs])}, "
+                   f"blind correct {pm([P.lookup(r, 'conditions', 'correct', 'accuracy') for r in rs])}, "
+                   f"wrong {pm([P.lookup(r, 'conditions', 'wrong', 'accuracy') for r in rs])} "
+                   f"(majority {pm([r.get('majority_accuracy') for r in rs])}); one-class predictions in "
                    f"{one} of {n} (seed, condition) pairs.")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def ablations_supervised(data: dict) -> str:
     _, rows = inspect.unwrap(plots.table_s3_supervised_control)(data)  # all seeds only: not paper-matched
-    return _bullets(f"{cfg}: correct {c}, wrong {w}, correct − wrong {d}." for cfg, _, c, w, d in rows) \
+    return bullets(f"{cfg}: correct {c}, wrong {w}, correct − wrong {d}." for cfg, _, c, w, d in rows) \
         or "The data hold no supervised control."
 
 
+@schemas.guarded
 def ablations_full_state(data: dict) -> str:
-    groups = P._groups(data.get("full_state") or [], "model")
-    return _bullets(
-        f"{P.label(m)}: mean R² target {_pm([r.get('target_mean_r2') for r in rs])}, blind "
-        f"{_pm([r.get('blind_mean_r2') for r in rs])}; blind velocity-sign accuracy "
-        f"{_pm([r.get('blind_velocity_sign_accuracy') for r in rs])}." for m, rs in groups.items()) \
+    groups = P.group_by(data.get("full_state") or [], "model")
+    return bullets(
+        f"{P.label(m)}: mean R² target {pm([r.get('target_mean_r2') for r in rs])}, blind "
+        f"{pm([r.get('blind_mean_r2') for r in rs])}; blind velocity-sign accuracy "
+        f"{pm([r.get('blind_velocity_sign_accuracy') for r in rs])}." for m, rs in groups.items()) \
         or "The data hold no full-state probe."
 
 
+@schemas.guarded
 def ablations_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**LSTM-CF tuning.**", ablations_tuning(data),
                         "**Supervised control.**", ablations_supervised(data),
                         "**Full-state probe.**", ablations_full_state(data)])
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

@@ -22,7 +22,6 @@ from dataclasses import replace
 from ... import evaluate
 from ... import experiments as ex
 from ... import probes
-from ... import train
 from ...env import ACTIONS
 
 REQUIRED = ("rows", "config", "indicator", "battery", "task")
@@ -41,8 +40,10 @@ and one whose predictor is fed fresh random actions, unrelated to the future the
 encodes, so that the action term has nothing to bind to."""
 
 
-def _uwm(prof, target, seed, overrides=None):
-    cfg = ex.base_config(prof, model="uwm", target=target, seed=seed)
+def uwm_config(prof, universe, target, seed, overrides=None):
+    """A UWM-JEPA run of notebook 05 in `universe`, with a protocol's overrides (its `uwm` key
+    goes to `UWMConfig`)."""
+    cfg = ex.base_config(prof, universe, model="uwm", target=target, seed=seed)
     overrides = dict(overrides or {})
     if "uwm" in overrides:
         cfg = replace(cfg, uwm=replace(cfg.uwm, **overrides.pop("uwm")))
@@ -64,19 +65,25 @@ MATCHED_MLP_HIDDEN = 12
 LSTM's three MLPs to width 12 (2258 parameters, +10 % of UWM) for a comparison within 15 %."""
 
 
-def configs(prof, seeds):
-    """The runs; outside the default universe (`protocols.Universe.protocol_rows` off) only the
-    faithful teacher protocol and no single-seed rows: the multiverse maps claims, not the
-    investigation behind our defaults."""
-    rows = ex.protocols.active(prof.name).protocol_rows
-    cf = [_uwm(prof, "counterfactual", s) for s in seeds]
-    teacher = {v: [_uwm(prof, "teacher", s, o) for s in seeds] for v, o in TEACHER_VARIANTS.items()
-               if rows or v == "teacher"}
-    lstm = [ex.base_config(prof, model="lstm", target="counterfactual", seed=s) for s in seeds]
+def plan(prof, seeds, universe):
+    """The runs, by role; outside the default universe (`protocols.Universe.protocol_rows` off)
+    only the faithful teacher protocol and no single-seed rows: the multiverse maps claims, not
+    the investigation behind our defaults."""
+    seeds = list(seeds or prof.seeds)
+    rows = universe.protocol_rows
+    cf = [uwm_config(prof, universe, "counterfactual", s) for s in seeds]
+    teacher = {v: [uwm_config(prof, universe, "teacher", s, o) for s in seeds]
+               for v, o in TEACHER_VARIANTS.items() if rows or v == "teacher"}
+    lstm = [ex.base_config(prof, universe, model="lstm", target="counterfactual", seed=s) for s in seeds]
     small = [replace(c, vector=replace(c.vector, mlp_hidden=MATCHED_MLP_HIDDEN)) for c in lstm]
-    variants = {v: [_uwm(prof, "counterfactual", seeds[0], o)] for v, o in CF_VARIANTS.items()
+    variants = {v: [uwm_config(prof, universe, "counterfactual", seeds[0], o)] for v, o in CF_VARIANTS.items()
                 if rows}
     return cf, {**teacher, **variants}, lstm, small
+
+
+def configs(prof, seeds, universe) -> list:
+    cf, protocols, lstm, small = plan(prof, seeds, universe)
+    return cf + [c for v in protocols.values() for c in v] + lstm + small
 
 
 def ratio_at_init(record: dict) -> float:
@@ -86,12 +93,11 @@ def ratio_at_init(record: dict) -> float:
     return ratio
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    cf, protocols, lstm, small = configs(prof, seeds)
-    every = cf + [c for v in protocols.values() for c in v] + lstm + small
-    runs = dict(zip(every, train.train_many(every, jobs)))
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    cf, protocols, lstm, small = plan(prof, seeds, universe)
+    every = configs(prof, seeds, universe)
+    runs = dict(zip(every, runner.train_many(every)))
     rows = []
     for name, cfgs in [("counterfactual", cf), *protocols.items()]:
         for cfg in cfgs:
@@ -108,7 +114,8 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
     for label, cfgs in groups + [(f"uwm_{v}", c) for v, c in protocols.items()]:
         for cfg in cfgs:
             model, rec = runs[cfg]
-            res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed, conditions=CONDITIONS)
+            res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed, conditions=CONDITIONS,
+                                     readout=universe.readout)
             Z, _ = evaluate.context_latents(model, cfg.env, prof.n_eval, seed=5, target=True)
             indicator.append({"model": label, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
                               "target_effective_rank": probes.effective_rank(Z), **res})
@@ -118,12 +125,12 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                                 "hs_distance": evaluate.hs_battery(model, cfg.env, n_ev, cfg.seed, BATTERY)})
     env = cf[0].env
     task = {"oracle_flip_share": evaluate.oracle_flip_shares(env),
-            **evaluate.label_diagnostics(env)}
+            **evaluate.label_diagnostics(env, readout=universe.readout)}
     return {"config": {"counterfactual": cf[0].to_dict(), "lstm": lstm[0].to_dict(),
                        "teacher_variants": TEACHER_VARIANTS, "cf_variants": CF_VARIANTS,
                        "matched_mlp_hidden": MATCHED_MLP_HIDDEN, "conditions": list(CONDITIONS),
                        "battery": list(BATTERY), "n_train": n_tr, "n_eval": n_ev,
-                       "readout": probes.settings()["classification"],
+                       "readout": probes.settings(universe)["classification"],
                        "actions": sorted(int(a) for a in ACTIONS)},
             "seeds": seeds, "rows": rows, "indicator": indicator, "battery": battery, "task": task,
             "checks": {"stop_gradient": evaluate.stop_gradient_check([runs[c][0] for c in cf], cf[0].env)}}

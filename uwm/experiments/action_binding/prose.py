@@ -4,12 +4,11 @@ from __future__ import annotations
 import math
 
 from ... import authors
+from ... import numbers, schemas, style
 from ... import plots as P
 from ... import prose as shared
-from ... import style
-from ... import schemas
-from ...prose import _bullets, _mean, _pm, profile_note
-from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, mean, pm, profile_note
+from ...prose import probe_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 
@@ -45,31 +44,30 @@ CAPTIONS = {
 """The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
-def caption(name: str, data: dict) -> str:
-    """The caption of table `name` of this experiment, with the seed count from the data."""
-    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+caption = shared.captioner(CAPTIONS, plots)
 
 
-
+@schemas.guarded
 def action_ratio(data: dict) -> str:
-    groups = P._groups(data["rows"], "protocol")
+    groups = P.group_by(data["rows"], "protocol")
     out = [f"{plots.protocol_label(data, p, sep=', ')}: ‖H1‖/‖H0‖ = "
-           f"{_pm([r.get('h1_h0_ratio') for r in groups[p]])} over {len(groups[p])} seeds "
+           f"{pm([r.get('h1_h0_ratio') for r in groups[p]])} over {len(groups[p])} seeds "
            f"(H1 init scale {groups[p][0].get('h1_init_scale', '?')}, weight decay "
            f"{groups[p][0].get('weight_decay', '?')})." for p in plots.protocols(data)]
     if "teacher" in groups and "counterfactual" in groups:
-        tf = _mean([r.get("h1_h0_ratio") for r in groups["teacher"]])
-        cf = _mean([r.get("h1_h0_ratio") for r in groups["counterfactual"]])
+        tf = mean([r.get("h1_h0_ratio") for r in groups["teacher"]])
+        cf = mean([r.get("h1_h0_ratio") for r in groups["counterfactual"]])
         out.append(f"Counterfactual / teacher-forced ratio of the means: {cf / tf:.2f}." if tf else "")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def action_battery(data: dict) -> str:
-    groups = P._groups(data.get("battery", []), "model")
-    conds = plots._battery_conditions(data)
+    groups = P.group_by(data.get("battery", []), "model")
+    conds = plots.battery_conditions(data)
     out = []
-    for m in P._order(groups):
-        means = {c: _mean([P._get(r, "hs_distance", c) for r in groups[m]]) for c in conds}
+    for m in P.preferred_order(groups):
+        means = {c: mean([P.lookup(r, "hs_distance", c) for r in groups[m]]) for c in conds}
         order = sorted((c for c in conds if not math.isnan(means[c])), key=means.get)
         if not order:
             continue
@@ -78,7 +76,7 @@ def action_battery(data: dict) -> str:
                    + " < ".join(P.cond_label(c) for c in order)
                    + f"; correct actions {smallest} the nearest (correct {means.get('correct', math.nan):.4f}, "
                    f"range {means[order[0]]:.4f}–{means[order[-1]]:.4f}); " + _commutator(groups[m]) + ".")
-    return _bullets(out) or "The data hold no action-control battery."
+    return bullets(out) or "The data hold no action-control battery."
 
 
 def _commutator(rows: list[dict]) -> str:
@@ -86,13 +84,13 @@ def _commutator(rows: list[dict]) -> str:
     (their records' comm_relative, which the paper's value is), with the factor their records
     imply (`uwm.authors.commutator_scale`; protocol §4)."""
     ratios = [r.get("commutator_ratio") for r in rows]
-    text = f"commutator ratio ‖[H0,H1]‖/(‖H0‖‖H1‖) {_pm(ratios, 2)}"
+    text = f"commutator ratio ‖[H0,H1]‖/(‖H0‖‖H1‖) {pm(ratios, 2)}"
     try:
         n = authors.commutator_scale()
     except (OSError, KeyError, LookupError, ValueError):  # no records: our convention only
         return text
     theirs = [None if not isinstance(v, (int, float)) else v / n for v in ratios]
-    return text + f", ‖[H0,H1]‖/({n}‖H0‖‖H1‖) {_pm(theirs, 2)} in the authors' convention"
+    return text + f", ‖[H0,H1]‖/({n}‖H0‖‖H1‖) {pm(theirs, 2)} in the authors' convention"
 
 
 def _ordering(means: dict, chain) -> str:
@@ -101,71 +99,70 @@ def _ordering(means: dict, chain) -> str:
     return (" > ".join(P.cond_label(c) for c in chain) + (": holds" if ok else ": does not hold"))
 
 
+@schemas.guarded
 def action_indicator(data: dict) -> str:
-    groups = P._groups(data.get("indicator", []), "model")
-    conds = plots._indicator_columns(data)[1:]
+    groups = P.group_by(data.get("indicator", []), "model")
+    conds = plots.indicator_columns(data)[1:]
     out = []
-    for m in plots._main_models(data):
+    for m in plots.main_models(data):
         rs = groups[m]
-        means = {c: _mean([P._get(r, "conditions", c, "accuracy") for r in rs]) for c in conds}
-        line = (f"{P.label(m)}: " + ", ".join(f"{P.cond_label(c)} {_pm([P._get(r, 'conditions', c, 'accuracy') for r in rs])}"
+        means = {c: mean([P.lookup(r, "conditions", c, "accuracy") for r in rs]) for c in conds}
+        line = (f"{P.label(m)}: " + ", ".join(f"{P.cond_label(c)} {pm([P.lookup(r, 'conditions', c, 'accuracy') for r in rs])}"
                                               for c in conds) + ".")
         if "correct" in means and "wrong" in means:
-            diff = [P._num(P._get(r, "conditions", "correct", "accuracy"))
-                    - P._num(P._get(r, "conditions", "wrong", "accuracy")) for r in rs]
-            line += f" Correct − wrong: {_pm(diff)}."
+            diff = [numbers.number(P.lookup(r, "conditions", "correct", "accuracy"))
+                    - numbers.number(P.lookup(r, "conditions", "wrong", "accuracy")) for r in rs]
+            line += f" Correct − wrong: {pm(diff)}."
         line += (" Ordering " + _ordering(means, ("correct", "none", "shuffled_batch", "wrong")) + "; with "
                  "time-shuffled actions " + _ordering(means, ("correct", "none", "shuffled_time", "wrong")) + ".")
         one_class = sum(1 for r in rs for c in conds
-                        if 0 in (P._get(r, "conditions", c, "predicted_counts") or [1, 1]))
+                        if 0 in (P.lookup(r, "conditions", c, "predicted_counts") or [1, 1]))
         line += f" One-class predictions in {one_class} of {len(rs) * len(conds)} (seed, condition) pairs."
         out.append(line)
     maj = [r.get("majority_accuracy") for r in data.get("indicator", [])]
-    out.append(f"Majority-class accuracy of the evaluation sets: {_pm(maj)}.")
-    rest = [m for m in plots._indicator_models(data) if m not in plots._main_models(data)]
+    out.append(f"Majority-class accuracy of the evaluation sets: {pm(maj)}.")
+    rest = [m for m in plots.indicator_models(data) if m not in plots.main_models(data)]
     if rest:
         out.append("Protocol variants (table `table_indicator_all`): " + "; ".join(
-            f"{P.label(m)} correct {_pm([P._get(r, 'conditions', 'correct', 'accuracy') for r in groups[m]])}"
+            f"{P.label(m)} correct {pm([P.lookup(r, 'conditions', 'correct', 'accuracy') for r in groups[m]])}"
             for m in rest) + ".")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def action_diagnostics(data: dict) -> str:
     task = data.get("task") or {}
     out = []
     flips = task.get("oracle_flip_share") or {}
     if flips:
         out.append("With the simulator as oracle, replacing the true actions changes the label of "
-                   + ", ".join(f"{100 * P._num(v):.1f}% ({P.cond_label(k)})" for k, v in flips.items())
+                   + ", ".join(f"{100 * numbers.number(v):.1f}% ({P.cond_label(k)})" for k, v in flips.items())
                    + " of the examples: the accuracy a perfect model would lose under each perturbation.")
     cc = task.get("class_counts")
     if cc:
         out.append(f"Class balance {cc[0]}/{cc[1]} (majority {max(cc) / sum(cc):.3f}) on the {sum(cc)} labels of "
                    "one task-diagnostics set, drawn apart from every seed's evaluation set (the tables' "
                    "majority class is each seed's own); a readout of the last observed token alone "
-                   f"reaches {P._num(task.get('last_token_accuracy')):.3f} on its held-out half.")
-    groups = P._groups(data.get("indicator", []), "model")
-    conds = plots._indicator_columns(data)[1:]
-    for m in plots._main_models(data):
+                   f"reaches {numbers.number(task.get('last_token_accuracy')):.3f} on its held-out half.")
+    groups = P.group_by(data.get("indicator", []), "model")
+    conds = plots.indicator_columns(data)[1:]
+    for m in plots.main_models(data):
         rs = groups[m]
-        margin = [P._get(r, "conditions", c, "mean_abs_margin") for r in rs for c in conds]
-        dist = [P._get(r, "conditions", c, "latent_distance_to_target") for r in rs for c in conds]
-        spread = _mean([r.get("target_latent_spread") for r in rs])
-        rel = _mean(dist) / spread if spread else math.nan
-        out.append(f"{P.label(m)}: target-latent readout {_pm([P._get(r, 'target', 'accuracy') for r in rs])} "
-                   f"(|margin| {_pm([P._get(r, 'target', 'mean_abs_margin') for r in rs], 2)}), target "
-                   f"effective rank {_pm([r.get('target_effective_rank') for r in rs], 2)}; after blind "
-                   f"rollout |margin| {_pm(margin, 2)} and predicted↔target distance {_pm(dist)}, "
+        margin = [P.lookup(r, "conditions", c, "mean_abs_margin") for r in rs for c in conds]
+        dist = [P.lookup(r, "conditions", c, "latent_distance_to_target") for r in rs for c in conds]
+        spread = mean([r.get("target_latent_spread") for r in rs])
+        rel = mean(dist) / spread if spread else math.nan
+        out.append(f"{P.label(m)}: target-latent readout {pm([P.lookup(r, 'target', 'accuracy') for r in rs])} "
+                   f"(|margin| {pm([P.lookup(r, 'target', 'mean_abs_margin') for r in rs], 2)}), target "
+                   f"effective rank {pm([r.get('target_effective_rank') for r in rs], 2)}; after blind "
+                   f"rollout |margin| {pm(margin, 2)} and predicted↔target distance {pm(dist)}, "
                    f"{rel:.1f}× the target latents' own spread.")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def action_binding_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**Action term.**", action_ratio(data),
                         "**Action-control battery.**", action_battery(data),
                         "**Indicator.**", action_indicator(data),
                         "**Diagnostics.**", action_diagnostics(data)])
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

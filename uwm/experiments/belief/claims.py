@@ -3,8 +3,8 @@ those of docs/protocol.md §10, committed before the experiment's runs."""
 from __future__ import annotations
 
 from ... import stats as ustats
-from ...rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Finding, Missing, Paper, _claim
-from ...rules_ours import OURS_NOTE, by_seed, paired, side, text
+from ...audit.rules import Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
+from ...audit.rules_ours import by_seed, OURS_NOTE, paired, side, text
 
 NOTEBOOK = "09_belief"
 NOMINAL = 0.90
@@ -25,8 +25,8 @@ def _interval(values: dict) -> dict:
     return {**ustats.interval(list(values.values())), "seeds": sorted(values)}
 
 
-@_claim("ours-belief-mean", "UWM-JEPA's latent carries the posterior mean of v better than the matched "
-        "LSTM-JEPA's", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
+@register_claim("ours-belief-mean", "UWM-JEPA's latent carries the posterior mean of v better than the matched "
+                "LSTM-JEPA's", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
 def _belief_mean(D: Data, P: Paper) -> Finding:
     """Held-out R² of the linear probe from the context latent to the exact posterior mean of v;
     paired interval UWM-JEPA − matched LSTM-JEPA. Holds above 0, does not hold below 0, partly
@@ -39,8 +39,8 @@ def _belief_mean(D: Data, P: Paper) -> Finding:
     return Finding(verdict, f"R²(UWM) − R²(LSTM): {text(iv)}", reason, {"difference": iv}, iv["seeds"])
 
 
-@_claim("ours-belief-std", "UWM-JEPA's latent carries the posterior's uncertainty, not only its mean",
-        NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
+@register_claim("ours-belief-std", "UWM-JEPA's latent carries the posterior's uncertainty, not only its mean",
+                NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
 def _belief_std(D: Data, P: Paper) -> Finding:
     """Held-out R² of the linear probe from the context latent to the posterior standard deviation
     of v. Holds when the interval's lower end is above 0.5; does not hold when its upper end is
@@ -52,8 +52,8 @@ def _belief_std(D: Data, P: Paper) -> Finding:
     return Finding(verdict, f"R² of the posterior std: {text(iv)}", reason, {"r2": iv}, iv["seeds"])
 
 
-@_claim("ours-belief-entropy", "the entropy of UWM-JEPA's reduced state rises and falls with the posterior's "
-        "entropy", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
+@register_claim("ours-belief-entropy", "the entropy of UWM-JEPA's reduced state rises and falls with the posterior's "
+                "entropy", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
 def _belief_entropy(D: Data, P: Paper) -> Finding:
     """Spearman correlation between S(ρ_S) and the entropy of the posterior's covariance, per
     seed. Holds when the interval's lower end is above 0.3; does not hold when it contains 0 or
@@ -66,8 +66,8 @@ def _belief_entropy(D: Data, P: Paper) -> Finding:
                    iv["seeds"])
 
 
-@_claim("ours-belief-calibration", "a Gaussian readout of ρ_S gives calibrated 90 % intervals for v, where the "
-        "posterior is narrow and where it is wide", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
+@register_claim("ours-belief-calibration", "a Gaussian readout of ρ_S gives calibrated 90 % intervals for v, where "
+                "the posterior is narrow and where it is wide", NOTEBOOK, evidence=("belief",), note=OURS_NOTE)
 def _belief_calibration(D: Data, P: Paper) -> Finding:
     """Coverage of the readout's nominal 90 % interval on held-out data, mean over seeds, overall
     and within each third of the posterior's std. Holds when overall is within 0.05 of 0.90 and

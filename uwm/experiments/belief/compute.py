@@ -32,8 +32,7 @@ from scipy import stats
 from sklearn.linear_model import Ridge
 
 from ... import density as dm
-from ... import experiments as ex
-from ... import posterior, probes, train
+from ... import posterior, probes
 from ...env import trajectories
 from ...evaluate import EVAL_SEED, encode, latent
 from ..predictors import compute as predictors
@@ -114,14 +113,14 @@ def coverage(inside: np.ndarray, std: np.ndarray) -> dict:
             **{name: float(inside[third == i].mean()) for i, name in enumerate(("narrow", "middle", "wide"))}}
 
 
-def gaussian_readout(Z_tr, v_tr, Z_ev):
+def gaussian_readout(Z_tr, v_tr, Z_ev, probe: str):
     """Mean and std of v from the latent: the probe fitted on one half of the training set, a
     log-variance ridge fitted on the other half's log squared residuals (bias-corrected)."""
     half = len(Z_tr) // 2
-    probe = probes.ridge_probe(Z_tr[:half], v_tr[:half])
-    resid = v_tr[half:] - probe.predict(Z_tr[half:])
+    fit = probes.ridge_probe(Z_tr[:half], v_tr[:half], probe=probe)
+    resid = v_tr[half:] - fit.predict(Z_tr[half:])
     logvar = Ridge(alpha=1.0).fit(Z_tr[half:], np.log(resid**2 + 1e-12) - LOG_CHI2_MEAN)
-    return probe.predict(Z_ev), np.exp(0.5 * logvar.predict(Z_ev))
+    return fit.predict(Z_ev), np.exp(0.5 * logvar.predict(Z_ev))
 
 
 @torch.no_grad()
@@ -147,7 +146,7 @@ def _spearman(a, b) -> float | None:
     return float(r) if np.isfinite(r) else None
 
 
-def evaluate_run(model, env, sets, post) -> dict:
+def evaluate_run(model, env, sets, post, probe: str) -> dict:
     (tr, ev), (post_tr, post_ev) = sets, post
     t = env.t_now
     S_tr, S_ev = _states(model, tr, env), _states(model, ev, env)
@@ -157,24 +156,32 @@ def evaluate_run(model, env, sets, post) -> dict:
         Z_tr, Z_ev = latent(model, S_tr[k]), latent(model, S_ev[k])
         pt, pe = post_tr[k], post_ev[k]
         v_tr, v_ev = tr.v[:, t + k], ev.v[:, t + k]
-        out["mean_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["mean_v"], Z_ev, pe["mean_v"])
-        out["std_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["std_v"], Z_ev, pe["std_v"])
-        out["v_r2"][k] = probes.linear_probe_r2(Z_tr, v_tr, Z_ev, v_ev)
+        out["mean_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["mean_v"], Z_ev, pe["mean_v"], probe=probe)
+        out["std_v_r2"][k] = probes.linear_probe_r2(Z_tr, pt["std_v"], Z_ev, pe["std_v"], probe=probe)
+        out["v_r2"][k] = probes.linear_probe_r2(Z_tr, v_tr, Z_ev, v_ev, probe=probe)
         ent = _entropies(model, S_ev[k])
         out["entropy_spearman_joint"][k] = _spearman(ent["joint"], pe["entropy"])
         out["entropy_spearman_reduced"][k] = _spearman(ent["reduced"], pe["entropy"])
-        mu, sd = gaussian_readout(Z_tr, v_tr, Z_ev)
+        mu, sd = gaussian_readout(Z_tr, v_tr, Z_ev, probe)
         out["coverage"][k] = coverage(np.abs(v_ev - mu) <= Z_90 * sd, pe["std_v"])
     return {key: {str(k): v for k, v in d.items()} for key, d in out.items()}
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or predictors.default_seeds(prof))  # notebook 08's runs
-    plan = {m: cfgs for (m, target), cfgs in predictors.configs(prof, seeds).items()
+def by_model(prof, seeds, universe) -> dict:
+    """Notebook 08's action-free runs, by model (one training, two uses)."""
+    return {m: cfgs for (m, target), cfgs in predictors.by_model(prof, seeds, universe).items()
             if target == "passive"}
-    every = [c for cfgs in plan.values() for c in cfgs]
-    runs = dict(zip(every, train.train_many(every, jobs)))
+
+
+def configs(prof, seeds, universe) -> list:
+    return [c for cfgs in by_model(prof, seeds, universe).values() for c in cfgs]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or predictors.default_seeds(prof))  # notebook 08's runs
+    plan = by_model(prof, seeds, universe)
+    every = configs(prof, seeds, universe)
+    runs = dict(zip(every, runner.train_many(every)))
     env = every[0].env
     sets = _sets(env, prof)
     log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
@@ -208,11 +215,11 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
             model, rec = runs[cfg]
             rows.append({"model": m, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
                          "latent": "uwm" if model.kind == "uwm" else "vector",
-                         **evaluate_run(model, env, sets, post)})
+                         **evaluate_run(model, env, sets, post, universe.probe)})
     return {"config": {"models": list(plan), "horizons": list(HORIZONS), "nominal": NOMINAL,
                        "n_train": prof.n_train, "n_eval": prof.n_eval,
                        "grid": {"nx": grid.nx, "nv": grid.nv, "x_max": grid.x_max, "v_max": grid.v_max},
-                       "probe": probes.settings()["regression"],
+                       "probe": probes.settings(universe)["regression"],
                        "train": plan["uwm"][0].to_dict(),
                        "entropy": "Spearman of S(ρ) / S(ρ_S) against ½ log((2πe)² det Σ_posterior)",
                        "excluded": {**excluded, "reason": "the grid filter could not resolve the sequence's "

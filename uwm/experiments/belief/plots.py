@@ -5,9 +5,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ... import numbers, style
-from ...plots import (PREDICTOR_COLORS as COLORS, PREDICTOR_LABELS, _categorical, _figure, _get,  # noqa: F401
-                      _groups, _offsets, _panel, figure_legend, model_entries, points, reference_handle, series,
-                      summary_entries, symlog_axis)
+from ...plots import (categorical_axis, figure_legend, group_by, lookup, model_entries, offsets, points,
+    PREDICTOR_COLORS as COLORS, PREDICTOR_LABELS, reference_handle, series, subplots, summary_entries,
+    symlog_axis)  # noqa: F401  (COLORS: the predictors' colours, named as in their plots)
 from ...plots import interval_cell as cell
 from ...plots import predictor_label as label
 
@@ -33,7 +33,7 @@ def _horizons(data: dict) -> list:
 
 
 def _vals(rows, key, k, *sub):
-    return [_get(r, key, k, *sub) for r in rows]
+    return [lookup(r, key, k, *sub) for r in rows]
 
 
 def fig_belief(data: dict) -> Figure:
@@ -43,39 +43,39 @@ def fig_belief(data: dict) -> Figure:
     range, symlog axis, `style.UNBOUNDED_RULE`); C, coverage of the latent readout's 90 % interval
     for v, overall and by third of the posterior's std, against the nominal rate and the exact
     posterior's own coverage."""
-    fig, (a, b, c) = _figure(style.TEXT_WIDTH, 2.9, 1, 3, width_ratios=[1.0, 1.0, 1.25])
-    ms, groups = _models(data), _groups(data["rows"], "model")
-    offs = _offsets(len(ms), 0.84)
+    fig, (a, b, c) = subplots(style.TEXT_WIDTH, 2.9, 1, 3, width_ratios=[1.0, 1.0, 1.25])
+    ms, groups = _models(data), group_by(data["rows"], "model")
+    offs = offsets(len(ms), 0.84)
     for j, key in enumerate(("mean_v_r2", "std_v_r2")):
         for m, off in zip(ms, offs):
             points(a, j + off, _vals(groups[m], key, "0"), m, width=0.09, size=3.5)
     a.axhline(0, **style.REFERENCE["zero"])
-    _categorical(a, ["posterior mean\nof $v$", "posterior std\nof $v$"])
+    categorical_axis(a, ["posterior mean\nof $v$", "posterior std\nof $v$"])
     a.set_ylabel("held-out $R^2$ of the linear probe")
-    _panel(a, "A", "the posterior of $v$, decoded")
+    style.panel(a, "A", "the posterior of $v$, decoded")
     ks = [int(k) for k in _horizons(data)]
-    offs_k = dict(zip(ms, _offsets(len(ms), 0.6)))
-    drawn = [series(b, ks, [[_get(r, "std_v_r2", str(k)) for k in ks] for r in groups[m]], m, how="median",
+    offs_k = dict(zip(ms, offsets(len(ms), 0.6)))
+    drawn = [series(b, ks, [[lookup(r, "std_v_r2", str(k)) for k in ks] for r in groups[m]], m, how="median",
                     offset=offs_k[m]) for m in ms]
     b.axhline(0, **style.REFERENCE["zero"])
     symlog_axis(b, np.concatenate([d.ravel() for d in drawn]) if drawn else [0.0])
     b.set_xticks(ks)
     b.set_xlabel("rollout step $k$ (0: context end)")
     b.set_ylabel("$R^2$ of the posterior std of $v$")
-    _panel(b, "B", "std along the rollout")
+    style.panel(b, "B", "std along the rollout")
     cols = ("all", *THIRDS)
-    offs = _offsets(len(ms), 0.84)
+    offs = offsets(len(ms), 0.84)
     for m, off in zip(ms, offs):
         for j, t in enumerate(cols):
             points(c, j + off, _vals(groups[m], "coverage", "0", t), m, width=0.09, size=3.0)
-    post = _get(data, "posterior", "0", "coverage_90") or {}
+    post = lookup(data, "posterior", "0", "coverage_90") or {}
     c.plot(range(len(cols)), [post.get(t) for t in cols], ls="none", marker="_", ms=22, mew=1.2,
            color=style.GREYS["ink"], zorder=5)
     c.axhline(data["config"].get("nominal", 0.9), **style.REFERENCE["nominal"])
-    _categorical(c, list(cols))
+    categorical_axis(c, list(cols))
     c.set_xlabel("third of the posterior std")
     c.set_ylabel("coverage of the 90 % interval for $v$")
-    _panel(c, "C", "readout calibration")
+    style.panel(c, "C", "readout calibration")
     entries = model_entries(ms, PREDICTOR_LABELS) + [(_posterior_handle(), "exact posterior"),
                                                       (reference_handle("nominal"), "nominal coverage")]
     figure_legend(fig, entries + summary_entries("mean", "median"), ncols=4)
@@ -95,7 +95,7 @@ def table_belief(data: dict):
     interval] over seeds."""
     header = ["latent", "R² mean(v)", "R² std(v)", "R² v", "Spearman S(ρ)", "Spearman S(ρ_S)",
               "coverage, all", "coverage, narrow", "coverage, wide"]
-    groups = _groups(data["rows"], "model")
+    groups = group_by(data["rows"], "model")
     out = []
     for m in models(data):
         g = groups[m]
@@ -115,7 +115,7 @@ def table_posterior(data: dict):
               "R² of the posterior mean"]
     out = []
     for k in horizons(data):
-        p = _get(data, "posterior", k) or {}
+        p = lookup(data, "posterior", k) or {}
         cov = p.get("coverage_90") or {}
         out.append([k, *(numbers.fmt(cov.get(t)) for t in ("all", *THIRDS)), numbers.fmt(p.get("mean_std_v")),
                     numbers.fmt(p.get("mean_entropy")), numbers.fmt(p.get("posterior_mean_v_r2"))])

@@ -4,7 +4,8 @@ from __future__ import annotations
 from ... import numbers, schemas
 from ... import prose as shared
 from ... import style
-from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, probe_note, profile_note, show_table  # noqa: F401  (the notebook's shared cells)
+from ...plots import group_by, lookup
 from ...plots import predictor_label as label
 from . import plots
 
@@ -28,18 +29,18 @@ CAPTIONS = {
 }
 
 
-def caption(name: str, data: dict) -> str:
-    return shared.caption(CAPTIONS.get(name, ""), data)
+caption = shared.captioner(CAPTIONS, plots)
 
 
 def _mean(rows, key, *sub) -> float:
-    return numbers.mean_std([plots._get(r, key, "0", *sub) for r in rows])[0]
+    return numbers.mean_std([lookup(r, key, "0", *sub) for r in rows])[0]
 
 
+@schemas.guarded
 def belief_reading(data: dict) -> str:
-    groups = plots._groups(data["rows"], "model")
-    post = plots._get(data, "posterior", "0") or {}
-    exc = plots._get(data, "config", "excluded") or {}
+    groups = group_by(data["rows"], "model")
+    post = lookup(data, "posterior", "0") or {}
+    exc = lookup(data, "config", "excluded") or {}
     gone = [f"{e['n']} of {e['of']} {split}" for split, e in exc.items() if isinstance(e, dict) and e.get("n")]
     why = {}
     for e in exc.values():
@@ -52,7 +53,7 @@ def belief_reading(data: dict) -> str:
         "mass at the grid's border or a non-positive variance"
     out = ([f"Excluded, for every model alike: {' and '.join(gone)} sequences, whose posterior the grid filter "
             f"could not resolve ({said})."] if gone else [])
-    out += [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(plots._get(post, 'coverage_90', 'all'))} "
+    out += [f"The exact posterior's own 90 % interval covers v in {numbers.fmt(lookup(post, 'coverage_90', 'all'))} "
            f"of held-out examples (the filter's check); its mean std of v is {numbers.fmt(post.get('mean_std_v'))}."]
     for m in plots.models(data):
         g = groups[m]
@@ -63,7 +64,4 @@ def belief_reading(data: dict) -> str:
                    + f"; 90 % coverage {numbers.fmt(_mean(g, 'coverage', 'all'))} overall, "
                    f"{numbers.fmt(_mean(g, 'coverage', 'narrow'))} where the posterior is narrow and "
                    f"{numbers.fmt(_mean(g, 'coverage', 'wide'))} where it is wide.")
-    return _bullets(out)
-
-
-schemas.guard_module(globals())
+    return bullets(out)

@@ -1,8 +1,8 @@
 """Experiment 04 · blind rollout: its claims' rules, registered into the audit (`uwm.audit`)."""
 from __future__ import annotations
 
-from ...rules import (_claim, _cmp, _f, _ms, _pm, _seeds_text, _value, Data, Finding,
-    Missing, NOT_REPRODUCED, Paper, PARTLY, REPRODUCED)
+from ...audit.rules import (compare, Data, Finding, finite_value, fmt, mean_std, Missing, NOT_REPRODUCED, Paper,
+    PARTLY, pm, register_claim, REPRODUCED, seeds_text)
 
 
 # ----------------------------------------------------------------------------- 04 blind rollout
@@ -15,13 +15,13 @@ def _blind(D: Data, key: str) -> dict:
         if "model" not in r or not isinstance(d, dict):
             continue
         for k, v in d.items():
-            out.setdefault(r["model"], {}).setdefault(str(k), {})[r.get("seed")] = _value(v, f"`{key}.{k}`")
+            out.setdefault(r["model"], {}).setdefault(str(k), {})[r.get("seed")] = finite_value(v, f"`{key}.{k}`")
     return out
 
 
-@_claim("delta-r2", "under blind rollout UWM-JEPA loses less probe R² than the matched LSTM-JEPA at the "
-        "short horizons k = 1 and k = 3", "04_blind_rollout", evidence=("blind_rollout",),
-        paper=(("UWM k=1", "delta_r2.uwm.k1"), ("k=3", "delta_r2.uwm.k3"), ("LSTM k=1", "delta_r2.lstm.k1"),
+@register_claim("delta-r2", "under blind rollout UWM-JEPA loses less probe R² than the matched LSTM-JEPA at the "
+                "short horizons k = 1 and k = 3", "04_blind_rollout", evidence=("blind_rollout",),
+                paper=(("UWM k=1", "delta_r2.uwm.k1"), ("k=3", "delta_r2.uwm.k3"), ("LSTM k=1", "delta_r2.lstm.k1"),
                ("k=3", "delta_r2.lstm.k3"), ("abstract: UWM loses", "abstract.delta_r2.uwm_bound")))
 def _delta_r2(D: Data, P: Paper) -> Finding:
     """Reproduced when UWM's mean ΔR² (teacher − blind) is below the plain-MLP LSTM-JEPA's at both
@@ -36,7 +36,7 @@ def _delta_r2(D: Data, P: Paper) -> Finding:
     for m in ("uwm", "lstm_mlp"):
         if not all(k in dr[m] for k in ks):
             raise Missing(f"blind_rollout.json has no ΔR² of {m} at k = {', '.join(ks)}")
-    mean = {m: {k: _ms(v.values())[0] for k, v in h.items()} for m, h in dr.items()}
+    mean = {m: {k: mean_std(v.values())[0] for k, v in h.items()} for m, h in dr.items()}
     main = all(mean["uwm"][k] < mean["lstm_mlp"][k] for k in ks)
     bound = P.num("abstract.delta_r2.uwm_bound")
     small = all(mean["uwm"][k] < bound for k in ks)
@@ -52,18 +52,19 @@ def _delta_r2(D: Data, P: Paper) -> Finding:
                             "below the paper's bound" if small else "not below the paper's bound",
                             ("below residual LSTM" if below_resid else "not below residual LSTM") if resid
                             else "residual LSTM not in the data"])
-    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {_pm(dr[m][k].values())}" for k in sorted(dr[m], key=int))
+    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {pm(dr[m][k].values())}" for k in sorted(dr[m], key=int))
                      for m in dr)
     seeds = sorted({s for h in dr.values() for v in h.values() for s in v})
-    comparison = [_cmp(P, f"delta_r2.{pm}.k{k}", dr[m][str(k)]) for pm, m in (("uwm", "uwm"), ("lstm", "lstm_mlp"))
-                  for k in sorted((int(x) for x in dr[m]), key=int) if f"delta_r2.{pm}.k{k}" in P.rows]
-    return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason, {"mean_delta_r2": mean}, seeds, comparison)
+    comparison = [compare(P, f"delta_r2.{theirs}.k{k}", dr[m][str(k)])
+                  for theirs, m in (("uwm", "uwm"), ("lstm", "lstm_mlp"))
+                  for k in sorted((int(x) for x in dr[m]), key=int) if f"delta_r2.{theirs}.k{k}" in P.rows]
+    return Finding(verdict, f"{ours} ({seeds_text(seeds)})", reason, {"mean_delta_r2": mean}, seeds, comparison)
 
 
-@_claim("retrieval", "UWM-JEPA's predicted latents retrieve the right future target better than LSTM-JEPA "
-        "with plain and residual MLP predictors at every retrieval horizon", "04_blind_rollout",
-        evidence=("blind_rollout",), paper=(("horizons", "setup.retrieval_horizons"),),
-        note="Fig. 3A only (no values stated): UWM far above both LSTM-JEPA variants")
+@register_claim("retrieval", "UWM-JEPA's predicted latents retrieve the right future target better than LSTM-JEPA "
+                "with plain and residual MLP predictors at every retrieval horizon", "04_blind_rollout",
+                evidence=("blind_rollout",), paper=(("horizons", "setup.retrieval_horizons"),),
+                note="Fig. 3A only (no values stated): UWM far above both LSTM-JEPA variants")
 def _retrieval(D: Data, P: Paper) -> Finding:
     """Reproduced when UWM's mean top-1 retrieval exceeds both LSTM-JEPA variants' at every
     retrieval horizon in the data and exceeds its own no-predictor baseline at every horizon.
@@ -74,9 +75,9 @@ def _retrieval(D: Data, P: Paper) -> Finding:
     if "uwm" not in ret or not lstms:
         raise Missing("blind_rollout.json has no `retrieval` rows for uwm and an LSTM variant")
     ks = sorted(ret["uwm"], key=int)
-    mean = {m: {k: _ms(v.values())[0] for k, v in h.items()} for m, h in ret.items()}
+    mean = {m: {k: mean_std(v.values())[0] for k, v in h.items()} for m, h in ret.items()}
     wins = [k for k in ks if all(k in mean[m] and mean["uwm"][k] > mean[m][k] for m in lstms)]
-    bmean = {k: _ms(v.values())[0] for k, v in base.get("uwm", {}).items()}
+    bmean = {k: mean_std(v.values())[0] for k, v in base.get("uwm", {}).items()}
     beats_base = bool(bmean) and all(k in bmean and mean["uwm"][k] > bmean[k] for k in ks)
     if len(wins) == len(ks) and beats_base and len(lstms) == 2:
         verdict = REPRODUCED
@@ -88,18 +89,18 @@ def _retrieval(D: Data, P: Paper) -> Finding:
         f"UWM above {' and '.join(lstms)} at {len(wins)} of {len(ks)} horizons",
         "above its no-predictor baseline" if beats_base else "not above its no-predictor baseline at every k",
         "" if len(lstms) == 2 else "one LSTM variant absent"] if x)
-    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {_pm(ret[m][k].values())}" for k in sorted(ret[m], key=int))
+    ours = "; ".join(f"{m} " + ", ".join(f"k={k} {pm(ret[m][k].values())}" for k in sorted(ret[m], key=int))
                      for m in ret)
     if bmean:
-        ours += "; UWM no predictor " + ", ".join(f"k={k} {_f(bmean[k])}" for k in sorted(bmean, key=int))
+        ours += "; UWM no predictor " + ", ".join(f"k={k} {fmt(bmean[k])}" for k in sorted(bmean, key=int))
     seeds = sorted({s for h in ret.values() for v in h.values() for s in v})
-    return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason,
+    return Finding(verdict, f"{ours} ({seeds_text(seeds)})", reason,
                    {"mean_retrieval": mean, "no_predictor": bmean}, seeds)
 
 
-@_claim("long-horizon", "reduced-state retention is limited at long horizons: UWM-JEPA's blind probe "
-        "degrades well beyond the trained horizon", "04_blind_rollout", evidence=("blind_rollout",),
-        paper=(("UWM ΔR² k=1", "delta_r2.uwm.k1"), ("k=20", "delta_r2.uwm.k20")))
+@register_claim("long-horizon", "reduced-state retention is limited at long horizons: UWM-JEPA's blind probe "
+                "degrades well beyond the trained horizon", "04_blind_rollout", evidence=("blind_rollout",),
+                paper=(("UWM ΔR² k=1", "delta_r2.uwm.k1"), ("k=20", "delta_r2.uwm.k20")))
 def _long_horizon(D: Data, P: Paper) -> Finding:
     """Reproduced when, for UWM, the mean ΔR² at the longest horizon in the data exceeds the mean
     ΔR² at k = 1 and the mean blind R² at the longest horizon is below the mean blind R² at k = 1.
@@ -112,13 +113,13 @@ def _long_horizon(D: Data, P: Paper) -> Finding:
     kmax = max(dr, key=int)
     if k0 not in dr or k0 not in blind or kmax not in blind or kmax == k0:
         raise Missing(f"blind_rollout.json lacks UWM horizons k = {k0} and a longer one")
-    grows = _ms(dr[kmax].values())[0] > _ms(dr[k0].values())[0]
-    falls = _ms(blind[kmax].values())[0] < _ms(blind[k0].values())[0]
+    grows = mean_std(dr[kmax].values())[0] > mean_std(dr[k0].values())[0]
+    falls = mean_std(blind[kmax].values())[0] < mean_std(blind[k0].values())[0]
     verdict = REPRODUCED if grows and falls else PARTLY if grows or falls else NOT_REPRODUCED
-    ours = (f"UWM ΔR² k={k0} {_pm(dr[k0].values())}, k={kmax} {_pm(dr[kmax].values())}; "
-            f"blind R² k={k0} {_pm(blind[k0].values())}, k={kmax} {_pm(blind[kmax].values())}")
+    ours = (f"UWM ΔR² k={k0} {pm(dr[k0].values())}, k={kmax} {pm(dr[kmax].values())}; "
+            f"blind R² k={k0} {pm(blind[k0].values())}, k={kmax} {pm(blind[kmax].values())}")
     reason = (f"ΔR² {'grows' if grows else 'does not grow'}, blind R² {'falls' if falls else 'does not fall'} "
               f"from k = {k0} to {kmax}")
     seeds = sorted(dr[kmax])
-    return Finding(verdict, f"{ours} ({_seeds_text(seeds)})", reason, {}, seeds,
-                   [_cmp(P, f"delta_r2.uwm.k{kmax}", dr[kmax])] if f"delta_r2.uwm.k{kmax}" in P.rows else [])
+    return Finding(verdict, f"{ours} ({seeds_text(seeds)})", reason, {}, seeds,
+                   [compare(P, f"delta_r2.uwm.k{kmax}", dr[kmax])] if f"delta_r2.uwm.k{kmax}" in P.rows else [])

@@ -32,7 +32,6 @@ import torch
 from ... import density as dm
 from ... import experiments as ex
 from ... import probes
-from ... import train
 from ...env import trajectories
 from ...evaluate import EVAL_SEED, encode, latent
 
@@ -50,11 +49,12 @@ generator H1 receives no loss gradient, and Adam's coupled weight decay alone dr
 exactly zero within the 5000 steps, which leaves ‖[H0,H1]‖/(‖H0‖‖H1‖) undefined (0/0)."""
 
 
-def _config(prof, variant: str, seed: int):
+def config(prof, universe, variant: str, seed: int):
+    """The action-free run of `variant` (`VARIANTS`), as notebook 04 trains it in `universe`."""
     from dataclasses import replace
 
     spec = VARIANTS[variant]
-    cfg = ex.base_config(prof, model=spec["model"], target="passive", seed=seed,
+    cfg = ex.base_config(prof, universe, model=spec["model"], target="passive", seed=seed,
                          weight_decay=PASSIVE_WEIGHT_DECAY)
     if "predictor" in spec:
         cfg = replace(cfg, vector=replace(cfg.vector, predictor=spec["predictor"]))
@@ -83,20 +83,22 @@ def _latents(model, env, n: int, seed: int):
     return out
 
 
-def evaluate_run(model, env, prof) -> dict:
+def evaluate_run(model, env, prof, probe: str) -> dict:
+    """Teacher and blind R² (the `probe` of the universe), retrieval and, for UWM-JEPA, the orbit
+    and spectrum measures of one trained run, per horizon."""
     tr, ev = _latents(model, env, prof.n_train, 0), _latents(model, env, prof.n_eval, 1)
     res = {"teacher_r2": {}, "blind_r2": {}, "delta_r2": {}, "retrieval": {},
            "retrieval_no_predictor": {}, "blind_target_distance": {}, "blind_fit_r2": {}}
     if model.kind == "uwm":
         res.update(orbit_teacher_r2={}, orbit_blind_r2={}, spectrum_gap={}, hs_sq={})
     for k in HORIZONS:
-        probe = probes.ridge_probe(tr[k][0], tr[k][2])
-        teacher, blind = probes.r2(probe, ev[k][0], ev[k][2]), probes.r2(probe, ev[k][1], ev[k][2])
+        fit = probes.ridge_probe(tr[k][0], tr[k][2], probe=probe)
+        teacher, blind = probes.r2(fit, ev[k][0], ev[k][2]), probes.r2(fit, ev[k][1], ev[k][2])
         res["teacher_r2"][k], res["blind_r2"][k], res["delta_r2"][k] = teacher, blind, teacher - blind
         res["blind_target_distance"][k] = float(np.linalg.norm(ev[k][1] - ev[k][0], axis=1).mean())
-        res["blind_fit_r2"][k] = probes.linear_probe_r2(tr[k][1], tr[k][2], ev[k][1], ev[k][2])
+        res["blind_fit_r2"][k] = probes.linear_probe_r2(tr[k][1], tr[k][2], ev[k][1], ev[k][2], probe=probe)
         if model.kind == "uwm":
-            orbit = probes.ridge_probe(tr["orbit"][k], tr[k][2])
+            orbit = probes.ridge_probe(tr["orbit"][k], tr[k][2], probe=probe)
             res["orbit_teacher_r2"][k] = probes.r2(orbit, ev["orbit"][k], ev[k][2])
             res["orbit_blind_r2"][k] = probes.r2(orbit, ev[k][1], ev[k][2])
             res["spectrum_gap"][k], res["hs_sq"][k] = ev["spectrum_gap"][k], ev["hs_sq"][k]
@@ -107,19 +109,26 @@ def evaluate_run(model, env, prof) -> dict:
     return {key: {str(k): v for k, v in d.items()} for key, d in res.items()}
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    cfgs = [(v, _config(prof, v, s)) for v in VARIANTS for s in seeds]
-    runs = train.train_many([c for _, c in cfgs], jobs)
+def _variants(prof, seeds, universe) -> list:
+    return [(v, config(prof, universe, v, s)) for v in VARIANTS for s in list(seeds or prof.seeds)]
+
+
+def configs(prof, seeds, universe) -> list:
+    return [c for _, c in _variants(prof, seeds, universe)]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    cfgs = _variants(prof, seeds, universe)
+    runs = runner.train_many([c for _, c in cfgs])
     rows = []
     for (variant, cfg), (model, rec) in zip(cfgs, runs):
         rows.append({"model": variant, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
-                     "final_loss": rec["final_loss"], **evaluate_run(model, cfg.env, prof)})
+                     "final_loss": rec["final_loss"], **evaluate_run(model, cfg.env, prof, universe.probe)})
     return {"config": {"train": cfgs[0][1].to_dict(), "variants": VARIANTS,
                        "n_train": prof.n_train, "n_eval": prof.n_eval,
                        "n_candidates": prof.n_candidates, "chance": 1 / prof.n_candidates,
-                       "probe": probes.settings()["regression"],
+                       "probe": probes.settings(universe)["regression"],
                        "probe_target": "(x, v) at t+k, R² averaged over the two",
                        "retrieval_space": "probe latent (63 ρ_S features / z), Euclidean"},
             "seeds": seeds, "horizons": list(HORIZONS),

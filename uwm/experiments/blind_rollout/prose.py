@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import math
 
+from ... import numbers, schemas, style
 from ... import plots as P
 from ... import prose as shared
-from ... import style
-from ... import numbers, schemas
-from ...prose import _bullets, _join, _mean, _pm, profile_note
-from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, join_and, mean, pm, profile_note
+from ...prose import probe_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 
@@ -33,93 +32,94 @@ CAPTIONS = {
 """The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
-def caption(name: str, data: dict) -> str:
-    """The caption of table `name` of this experiment, with the seed count from the data."""
-    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
-
+caption = shared.captioner(CAPTIONS, plots)
 
 
 def _blind(data, key, m, k):
     rs = [r for r in data["rows"] if r.get("model") == m]
-    return [P._get(r, key, k) for r in rs]
+    return [P.lookup(r, key, k) for r in rs]
 
 
+@schemas.guarded
 def blind_retrieval(data: dict) -> str:
-    groups = P._groups(data["rows"], "model")
-    ks = plots._horizons(data, "retrieval_horizons", "retrieval")
-    n = P._get(data, "config", "n_candidates")
-    chance = P._get(data, "config", "chance", default=(1 / n if n else math.nan))
+    groups = P.group_by(data["rows"], "model")
+    ks = plots.horizons(data, "retrieval_horizons", "retrieval")
+    n = P.lookup(data, "config", "n_candidates")
+    chance = P.lookup(data, "config", "chance", default=(1 / n if n else math.nan))
     out = []
-    for m in P._order(groups, plots.BLIND_ORDER):
-        cells = [f"k = {k}: {_pm(_blind(data, 'retrieval', m, k))} (no predictor "
-                 f"{_pm(_blind(data, 'retrieval_no_predictor', m, k))})" for k in ks]
+    for m in P.preferred_order(groups, plots.BLIND_ORDER):
+        cells = [f"k = {k}: {pm(_blind(data, 'retrieval', m, k))} (no predictor "
+                 f"{pm(_blind(data, 'retrieval_no_predictor', m, k))})" for k in ks]
         out.append(f"{P.label(m)}: " + "; ".join(cells) + ".")
     out.append(f"Chance is 1/{n} = {chance:.3f}." if n else "")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def blind_delta(data: dict) -> str:
-    groups = P._groups(data["rows"], "model")
-    models = P._order(groups, plots.BLIND_ORDER)
-    ks = plots._horizons(data, "horizons", "delta_r2")
-    out = [f"{P.label(m)}: ΔR² " + ", ".join(f"{_pm(_blind(data, 'delta_r2', m, k))} (k = {k})" for k in ks)
+    groups = P.group_by(data["rows"], "model")
+    models = P.preferred_order(groups, plots.BLIND_ORDER)
+    ks = plots.horizons(data, "horizons", "delta_r2")
+    out = [f"{P.label(m)}: ΔR² " + ", ".join(f"{pm(_blind(data, 'delta_r2', m, k))} (k = {k})" for k in ks)
            + "." for m in models]
     early = [k for k in ks if k in (1, 3)]
     if "uwm" in models and early:
         for other in (m for m in models if m != "uwm"):
-            smaller = [k for k in early if _mean(_blind(data, "delta_r2", "uwm", k))
-                       < _mean(_blind(data, "delta_r2", other, k))]
-            out.append(f"UWM loses less than {P.label(other)} at k = {_join(str(k) for k in early)}: "
+            smaller = [k for k in early if mean(_blind(data, "delta_r2", "uwm", k))
+                       < mean(_blind(data, "delta_r2", other, k))]
+            out.append(f"UWM loses less than {P.label(other)} at k = {join_and(str(k) for k in early)}: "
                        + ("yes at every one." if len(smaller) == len(early) else
-                          f"only at k = {_join(str(k) for k in smaller)}." if smaller else "at none."))
+                          f"only at k = {join_and(str(k) for k in smaller)}." if smaller else "at none."))
     far = [k for k in ks if k >= plots.EXTRAPOLATION_K]
     if far:
         out.append("Teacher R² at k ≥ " + str(plots.EXTRAPOLATION_K) + ": " + "; ".join(
-            f"{P.label(m)} " + ", ".join(f"{_pm(_blind(data, 'teacher_r2', m, k))} (k = {k})" for k in far)
+            f"{P.label(m)} " + ", ".join(f"{pm(_blind(data, 'teacher_r2', m, k))} (k = {k})" for k in far)
             for m in models) + ".")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def blind_diagnostics(data: dict) -> str:
     """Per model, at the first and the trained horizon: target-fitted vs blind-fitted blind R²,
     and for UWM-JEPA the orbit-projected probe and the spectrum's share of the HS distance."""
-    groups = P._groups(data["rows"], "model")
-    ks = [k for k in plots._horizons(data, "horizons", "delta_r2") if k in (1, 5)]
+    groups = P.group_by(data["rows"], "model")
+    ks = [k for k in plots.horizons(data, "horizons", "delta_r2") if k in (1, 5)]
     out = []
-    for m in P._order(groups, plots.BLIND_ORDER):
+    for m in P.preferred_order(groups, plots.BLIND_ORDER):
         cells = []
         for k in ks:
-            cell = (f"k = {k}: blind R² {_pm(_blind(data, 'blind_r2', m, k))} with the target-fitted probe, "
-                    f"{_pm(_blind(data, 'blind_fit_r2', m, k))} with a probe fitted on blind latents")
+            cell = (f"k = {k}: blind R² {pm(_blind(data, 'blind_r2', m, k))} with the target-fitted probe, "
+                    f"{pm(_blind(data, 'blind_fit_r2', m, k))} with a probe fitted on blind latents")
             orbit = _blind(data, "orbit_blind_r2", m, k)
             if any(v is not None for v in orbit):
                 share = [plots.spectrum_share(r, k) for r in data["rows"] if r.get("model") == m]
-                cell += (f", {_pm(orbit)} with the orbit-projected probe (which scores "
-                         f"{_pm(_blind(data, 'orbit_teacher_r2', m, k))} on orbit targets); the spectrum is "
-                         f"{_pm(share)} of ‖ρ̂ − σ‖²")
+                cell += (f", {pm(orbit)} with the orbit-projected probe (which scores "
+                         f"{pm(_blind(data, 'orbit_teacher_r2', m, k))} on orbit targets); the spectrum is "
+                         f"{pm(share)} of ‖ρ̂ − σ‖²")
             cells.append(cell)
-        if any(P._get(r, "blind_fit_r2") is not None for r in groups[m]):
+        if any(P.lookup(r, "blind_fit_r2") is not None for r in groups[m]):
             out.append(f"{P.label(m)}: " + "; ".join(cells) + ".")
-    return _bullets(out) or "The data hold no blind-rollout diagnostics (re-run `make data-blind_rollout`)."
+    return bullets(out) or "The data hold no blind-rollout diagnostics (re-run `make data-blind_rollout`)."
 
 
+@schemas.guarded
 def blind_reading(data: dict) -> str:
     """What the diagnostics say together, per model: the range over horizons of the blind R² with
     the target-fitted probe and with a blind-fitted probe, the horizon where the blind latents
     come closest to their targets, and for UWM-JEPA the largest spectrum share (Theorem S1)."""
-    groups = P._groups(data["rows"], "model")
-    ks = plots._horizons(data, "horizons", "delta_r2")
-    trained = P._get(data, "config", "train", "horizon")
+    groups = P.group_by(data["rows"], "model")
+    ks = plots.horizons(data, "horizons", "delta_r2")
+    trained = P.lookup(data, "config", "train", "horizon")
     out = []
-    for m in P._order(groups, plots.BLIND_ORDER):
-        fit = {k: _mean(_blind(data, "blind_fit_r2", m, k)) for k in ks
+    for m in P.preferred_order(groups, plots.BLIND_ORDER):
+        fit = {k: mean(_blind(data, "blind_fit_r2", m, k)) for k in ks
                if all(v is not None for v in _blind(data, "blind_fit_r2", m, k))}
         if not fit:
             continue
-        target = {k: _mean(_blind(data, "blind_r2", m, k)) for k in fit}
-        dist = {k: _mean(_blind(data, "blind_target_distance", m, k)) for k in fit}
+        target = {k: mean(_blind(data, "blind_r2", m, k)) for k in fit}
+        dist = {k: mean(_blind(data, "blind_target_distance", m, k)) for k in fit}
         near = min(dist, key=dist.get)
-        text = (f"{P.label(m)}: over k = {_join(str(k) for k in fit)}, the probe fitted on the blind latents "
+        text = (f"{P.label(m)}: over k = {join_and(str(k) for k in fit)}, the probe fitted on the blind latents "
                 f"scores R² {numbers.fmt(min(fit.values()))} to {numbers.fmt(max(fit.values()))}, the "
                 f"target-fitted probe {numbers.fmt(min(target.values()))} to {numbers.fmt(max(target.values()))}; "
                 f"the blind latents come closest to their targets at k = {near}"
@@ -130,14 +130,11 @@ def blind_reading(data: dict) -> str:
             text += (f"; the spectrum, which no unitary changes, is at most {numbers.fmt(max(shares))} of "
                      "‖ρ̂ − σ‖² on any seed and horizon")
         out.append(text + ".")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def blind_rollout_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), "**Retrieval.**", blind_retrieval(data),
                         "**Information loss.**", blind_delta(data),
                         "**Why the blind R² is low.**", blind_diagnostics(data), blind_reading(data)])
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

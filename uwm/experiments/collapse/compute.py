@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ... import experiments as ex
 from ... import probes
-from ... import train
+from ... import protocols, train
 from ...evaluate import context_latents, stop_gradient_check
 from ...train import REGULARISERS
 
@@ -42,11 +42,12 @@ def collapsed(r2: float, rank: float) -> bool:
     return r2 < R2_MIN or rank < RANK_MIN
 
 
-def diagnose(model, env, prof: ex.Profile, seed: int) -> dict:
-    """Rank, pairwise distance and held-out velocity R² of one trained encoder."""
+def diagnose(model, env, prof: ex.Profile, universe: protocols.Universe) -> dict:
+    """Rank, pairwise distance and held-out velocity R² (the universe's probe) of one trained
+    encoder."""
     Z_tr, y_tr = context_latents(model, env, prof.n_train, seed=0)
     Z_ev, y_ev = context_latents(model, env, prof.n_eval, seed=1)
-    r2 = probes.linear_probe_r2(Z_tr, y_tr["v_now"], Z_ev, y_ev["v_now"])
+    r2 = probes.linear_probe_r2(Z_tr, y_tr["v_now"], Z_ev, y_ev["v_now"], probe=universe.probe)
     rank = probes.effective_rank(Z_ev)
     return {"probe_r2": r2, "effective_rank": rank,
             "pairwise_distance": probes.mean_pairwise_distance(Z_ev[:300]),
@@ -64,24 +65,36 @@ def _differs(cfg) -> dict:
     return out
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    dash = [ex.base_config(prof, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
-    sweep = [ex.base_config(prof, model="uwm", target="teacher", regulariser=r, seed=s)
+def plan(prof, seeds, universe) -> tuple[list, list, dict]:
+    """The dashboard's, the sweep's and the LSTM protocol rows' runs (the rows only where the
+    universe has them)."""
+    seeds = list(seeds or prof.seeds)
+    dash = [ex.base_config(prof, universe, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
+    sweep = [ex.base_config(prof, universe, model="uwm", target="teacher", regulariser=r, seed=s)
              for r in REGULARISERS for s in seeds]
-    lstm = {name: ex.base_config(prof, model="lstm", seed=seeds[0], **{**DEFAULT, **o})
-            for name, o in LSTM_PROTOCOLS.items() if ex.protocols.active(prof.name).protocol_rows}
+    lstm = {name: ex.base_config(prof, universe, model="lstm", seed=seeds[0], **{**DEFAULT, **o})
+            for name, o in LSTM_PROTOCOLS.items() if universe.protocol_rows}
+    return dash, sweep, lstm
+
+
+def configs(prof, seeds, universe) -> list:
+    dash, sweep, lstm = plan(prof, seeds, universe)
+    return dash + sweep + list(lstm.values())
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    dash, sweep, lstm = plan(prof, seeds, universe)
     every = dash + sweep + list(lstm.values())
-    runs = dict(zip(every, train.train_many(every, jobs)))
+    runs = dict(zip(every, runner.train_many(every)))
     rows, sweep_rows = [], []
     for cfg in dash:
         model, rec = runs[cfg]
         rows.append({"model": cfg.model, "seed": cfg.seed, "parameters": rec["parameters"]["total"],
-                     "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, cfg.seed)})
+                     "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, universe)})
     for cfg in sweep:
         model, rec = runs[cfg]
-        d = diagnose(model, cfg.env, prof, cfg.seed)
+        d = diagnose(model, cfg.env, prof, universe)
         sweep_rows.append({"regulariser": cfg.regulariser, "seed": cfg.seed,
                            "final_loss": rec["final_loss"], **d})
     lstm_rows = []
@@ -91,13 +104,13 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         # an override the universe's recipe already has trains the default run itself
         lstm_rows.append({"protocol": name, "seed": cfg.seed, "overrides": LSTM_PROTOCOLS[name],
                           "same_as_default": cfg == lstm_default,
-                          "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, cfg.seed)})
+                          "final_loss": rec["final_loss"], **diagnose(model, cfg.env, prof, universe)})
     return {"config": {"train": dash[0].to_dict(), "encoders": list(ENCODERS),
                        "lstm_protocols": LSTM_PROTOCOLS,
-                       "lstm_default": {"vector_protocol": ex.protocols.active(prof.name).vector_protocol,
+                       "lstm_default": {"vector_protocol": universe.vector_protocol,
                                         **_differs(lstm_default)},
                        "regularisers": list(REGULARISERS), "n_train": prof.n_train,
-                       "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
+                       "n_eval": prof.n_eval, "probe": probes.settings(universe)["regression"],
                        "probe_target": "v_t (hidden velocity at the last context step)"},
             "seeds": seeds, "rule": COLLAPSE_RULE, "rows": rows, "sweep": sweep_rows,
             "lstm_protocols": lstm_rows,

@@ -6,12 +6,13 @@ import re
 from matplotlib.figure import Figure
 
 from ... import numbers, schemas, style
-from ...plots import (_count_cell, _figure, _finite, _get, _groups, _num, _order, _params, _pm,
-    band_handle, figure_legend, label, MISSING, model_entries, paper_vs_all, seed_handle)
+from ...plots import (band_handle, count_cell, figure_legend, finite_values, group_by, label, lookup, MISSING,
+    model_entries, paper_vs_all, parameter_count, pm_cell, preferred_order, seed_handle, subplots)
 
 
 # ============================================================================ 02 collapse
 
+@schemas.guarded
 def collapse_thresholds(data: dict) -> tuple[float, float]:
     """(R² threshold, rank threshold) parsed from data["rule"] (0.05, 2 if absent)."""
     rule = str(data.get("rule", ""))
@@ -20,34 +21,36 @@ def collapse_thresholds(data: dict) -> tuple[float, float]:
     return float(r2.group(1)) if r2 else 0.05, float(rank.group(1)) if rank else 2.0
 
 
-def _collapsed(row, r2_min, rank_min) -> bool:
+def is_collapsed(row, r2_min, rank_min) -> bool:
+    """Whether a run collapsed: as recorded, else by the rule (R² below r2_min or rank below rank_min)."""
     if "collapsed" in row:
         return bool(row["collapsed"])
-    return _num(row.get("probe_r2")) < r2_min or _num(row.get("effective_rank")) < rank_min
+    return numbers.number(row.get("probe_r2")) < r2_min or numbers.number(row.get("effective_rank")) < rank_min
 
 
+@schemas.guarded
 def fig_s2_collapse(data: dict) -> Figure:
     """Fig. S2: covariance effective rank vs held-out probe R², one small point per seed, a
     large marker per model mean, the failure region (R² < 0.05 or rank < 2) shaded; both axes
     linear (the ranks span 0 to a few, a rank-0 run sits at 0)."""
     r2_min, rank_min = collapse_thresholds(data)
     rows = data["rows"]
-    fig, (ax,) = _figure(style.TEXT_WIDTH, 2.7)
-    ranks = _finite([r.get("effective_rank") for r in rows])
-    r2s = _finite([r.get("probe_r2") for r in rows])
+    fig, (ax,) = subplots(style.TEXT_WIDTH, 2.7)
+    ranks = finite_values([r.get("effective_rank") for r in rows])
+    r2s = finite_values([r.get("probe_r2") for r in rows])
     x_hi = max(1.5 * rank_min, ranks.max() * 1.08) if ranks.size else 2 * rank_min
     y_lo = min(-0.05, r2s.min() - 0.05) if r2s.size else -0.05
     y_hi = max(1.02, r2s.max() + 0.04) if r2s.size else 1.02
     # the failure region {R² < r2_min} ∪ {rank < rank_min}: one L-shaped patch
     ax.fill([0, x_hi, x_hi, rank_min, rank_min, 0], [y_lo, y_lo, r2_min, r2_min, y_hi, y_hi], **style.BAND)
-    groups = _groups(rows, "model")
-    models = _order(groups)
+    groups = group_by(rows, "model")
+    models = preferred_order(groups)
     entries = []
     for m in models:
         rs = groups[m]
-        x = _finite([r.get("effective_rank") for r in rs])
-        y = _finite([r.get("probe_r2") for r in rs])
-        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
+        x = finite_values([r.get("effective_rank") for r in rs])
+        y = finite_values([r.get("probe_r2") for r in rs])
+        k = sum(is_collapsed(r, r2_min, rank_min) for r in rs)
         st = style.model_style(m)
         style.tag(ax.scatter(x, y, s=12, marker=st["marker"], color=st["color"], alpha=0.55, linewidths=0,
                              zorder=2), m)
@@ -72,42 +75,45 @@ def model_handle_mean():
     return Line2D([], [], ls="none", marker="o", ms=6, color=style.GREYS["mid"], mec=style.GREYS["ink"], mew=0.7)
 
 
+@schemas.guarded
 def table_collapse(data: dict):
     """Per model: probe R², effective rank, pairwise distance, collapsed seeds, parameters."""
     r2_min, rank_min = collapse_thresholds(data)
     header = ["model", "probe R²", "effective rank", "pairwise distance", "latent dim",
               "collapsed seeds", "parameters"]
-    groups = _groups(data["rows"], "model")
+    groups = group_by(data["rows"], "model")
     rows = []
-    for m in _order(groups):
+    for m in preferred_order(groups):
         rs = groups[m]
-        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
-        rows.append([label(m), _pm([r.get("probe_r2") for r in rs]),
-                     _pm([r.get("effective_rank") for r in rs], 2),
-                     _pm([r.get("pairwise_distance") for r in rs]),
-                     _count_cell([r.get("latent_dim") for r in rs]), f"{k}/{len(rs)}",
-                     _count_cell([_params(r.get("parameters")) for r in rs])])
+        k = sum(is_collapsed(r, r2_min, rank_min) for r in rs)
+        rows.append([label(m), pm_cell([r.get("probe_r2") for r in rs]),
+                     pm_cell([r.get("effective_rank") for r in rs], 2),
+                     pm_cell([r.get("pairwise_distance") for r in rs]),
+                     count_cell([r.get("latent_dim") for r in rs]), f"{k}/{len(rs)}",
+                     count_cell([parameter_count(r.get("parameters")) for r in rs])])
     return header, rows
 
 
+@schemas.guarded
 @paper_vs_all()
 def table_s1_anticollapse(data: dict):
     """Per regulariser of the UWM sweep: probe R² mean ± std, min over seeds, collapsed seeds."""
     r2_min, rank_min = collapse_thresholds(data)
     header = ["regulariser", "probe R²", "min probe R²", "effective rank", "collapsed seeds"]
     sweep = data.get("sweep") or []
-    groups = _groups(sweep, "regulariser")
-    order = _order(groups, tuple(_get(data, "config", "regularisers", default=()) or ()))
+    groups = group_by(sweep, "regulariser")
+    order = preferred_order(groups, tuple(lookup(data, "config", "regularisers", default=()) or ()))
     rows = []
     for g in order:
         rs = groups[g]
-        r2 = _finite([r.get("probe_r2") for r in rs])
-        k = sum(_collapsed(r, r2_min, rank_min) for r in rs)
-        rows.append([str(g), _pm(r2), f"{r2.min():.3f}" if r2.size else MISSING,
-                     _pm([r.get("effective_rank") for r in rs], 2), f"{k}/{len(rs)}"])
+        r2 = finite_values([r.get("probe_r2") for r in rs])
+        k = sum(is_collapsed(r, r2_min, rank_min) for r in rs)
+        rows.append([str(g), pm_cell(r2), f"{r2.min():.3f}" if r2.size else MISSING,
+                     pm_cell([r.get("effective_rank") for r in rs], 2), f"{k}/{len(rs)}"])
     return header, rows
 
 
+@schemas.guarded
 def table_lstm_protocols(data: dict):
     """The LSTM-JEPA collapse investigation: each protocol tried (first seed), beside the
     default run of the same seed; the default's settings are the ones that differ from
@@ -116,7 +122,7 @@ def table_lstm_protocols(data: dict):
     header = ["protocol", "overrides", "seed", "probe R²", "effective rank", "final loss", "collapsed"]
     seed0 = (data.get("seeds") or [None])[0]
     base = [r for r in data["rows"] if r.get("model") == "lstm" and r.get("seed") == seed0]
-    default = dict(_get(data, "config", "lstm_default", default=None) or {})
+    default = dict(lookup(data, "config", "lstm_default", default=None) or {})
     name = default.pop("vector_protocol", None)
     label = f"default ({name} protocol)" if name else "default"
     settings = ", ".join(f"{k}={numbers.fmt(v) if isinstance(v, float) else v}" for k, v in default.items())
@@ -124,7 +130,7 @@ def table_lstm_protocols(data: dict):
     def row(r, protocol, over):
         return [protocol, over or "—", str(r["seed"]), numbers.fmt(r["probe_r2"]),
                 numbers.fmt(r["effective_rank"]), numbers.fmt(r["final_loss"]),
-                "yes" if _collapsed(r, r2_min, rank_min) else "no"]
+                "yes" if is_collapsed(r, r2_min, rank_min) else "no"]
 
     rows = [row(r, label, settings) for r in base]
     for r in data.get("lstm_protocols") or []:
@@ -132,8 +138,3 @@ def table_lstm_protocols(data: dict):
         rows.append(row(r, r["protocol"] + (" (= default: the recipe has it)" if r.get("same_as_default") else ""),
                         "default + " + over))
     return header, rows
-
-
-# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
-# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
-schemas.guard_module(globals())

@@ -29,12 +29,18 @@ WINDOW = 9
 training context is 15 steps."""
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds5)
-    cfgs = [ex.base_config(prof, model=m, seed=s, **DEFAULT) for m in ENCODERS for s in seeds]
+def configs(prof, seeds, universe) -> list:
+    """The collapse dashboard's runs (one training, two uses)."""
+    return [ex.base_config(prof, universe, model=m, seed=s, **DEFAULT)
+            for m in ENCODERS for s in list(seeds or prof.seeds)]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    cfgs = configs(prof, seeds, universe)
+    probe = universe.probe
     rows = []
-    for cfg, (model, rec) in zip(cfgs, train.train_many(cfgs, jobs)):
+    for cfg, (model, rec) in zip(cfgs, runner.train_many(cfgs)):
         Z_tr, y_tr = context_latents(model, cfg.env, prof.n_train, seed=2, window=WINDOW)
         Z_ev, y_ev = context_latents(model, cfg.env, prof.n_eval, seed=3, window=WINDOW)
         set_determinism(cfg.seed, cfg.threads)  # the initialisation `train.train` starts from
@@ -43,19 +49,19 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         U_ev, _ = context_latents(init, cfg.env, prof.n_eval, seed=3, window=WINDOW)
         rows.append({"model": cfg.model, "seed": cfg.seed,
                      "parameters": rec["parameters"],
-                     "probe_r2": probes.linear_probe_r2(Z_tr, y_tr["v_next"], Z_ev, y_ev["v_next"]),
-                     "untrained_probe_r2": probes.linear_probe_r2(U_tr, y_tr["v_next"], U_ev, y_ev["v_next"]),
-                     "probe_r2_x_now": probes.linear_probe_r2(Z_tr, y_tr["x_now"], Z_ev, y_ev["x_now"]),
-                     "probe_r2_v_now": probes.linear_probe_r2(Z_tr, y_tr["v_now"], Z_ev, y_ev["v_now"])})
+                     "probe_r2": probes.linear_probe_r2(Z_tr, y_tr["v_next"], Z_ev, y_ev["v_next"], probe=probe),
+                     "untrained_probe_r2": probes.linear_probe_r2(U_tr, y_tr["v_next"], U_ev, y_ev["v_next"], probe=probe),
+                     "probe_r2_x_now": probes.linear_probe_r2(Z_tr, y_tr["x_now"], Z_ev, y_ev["x_now"], probe=probe),
+                     "probe_r2_v_now": probes.linear_probe_r2(Z_tr, y_tr["v_now"], Z_ev, y_ev["v_now"], probe=probe)})
     r2 = {m: [r["probe_r2"] for r in rows if r["model"] == m] for m in ENCODERS}
     env = cfgs[0].env
     (tr, w), (ev, _) = context_set(env, prof.n_train, 2, WINDOW), context_set(env, prof.n_eval, 3, WINDOW)
     baselines = {f"last_{n}_tokens": probes.linear_probe_r2(
-        _last_tokens(env, tr.tokens[:, :w], n), tr.v[:, w], _last_tokens(env, ev.tokens[:, :w], n), ev.v[:, w])
+        _last_tokens(env, tr.tokens[:, :w], n), tr.v[:, w], _last_tokens(env, ev.tokens[:, :w], n), ev.v[:, w], probe=probe)
         for n in (1, 2)}
     welch = probes.welch(r2["uwm"], r2["lstm"]) if len(seeds) > 1 else {"t": None, "p": None}
     return {"config": {"train": cfgs[0].to_dict(), "window": WINDOW, "n_train": prof.n_train,
-                       "n_eval": prof.n_eval, "probe": probes.settings()["regression"],
+                       "n_eval": prof.n_eval, "probe": probes.settings(universe)["regression"],
                        "probe_target": f"v_{{w}} (hidden velocity one step after a {WINDOW}-step window)"},
             "seeds": seeds, "rows": rows, "welch": {"uwm_vs_lstm": welch},
             "token_baselines": baselines}

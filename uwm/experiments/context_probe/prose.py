@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import math
 
+from ... import numbers, schemas, style
 from ... import plots as P
 from ... import prose as shared
-from ... import style
-from ... import numbers, schemas
-from ...prose import _bullets, _mean, _pm, profile_note
-from ...prose import probe_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, mean, pm, profile_note
+from ...prose import probe_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 
@@ -28,32 +27,32 @@ CAPTIONS = {
 """The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
-def caption(name: str, data: dict) -> str:
-    """The caption of table `name` of this experiment, with the seed count from the data."""
-    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+caption = shared.captioner(CAPTIONS, plots)
 
 
-
+@schemas.guarded
 def context_probe_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), context_probe_reading(data)])
 
 
+@schemas.guarded
 def context_probe_reading(data: dict) -> str:
-    groups = P._groups(data["rows"], "model")
-    models = P._order(groups, plots.CONTEXT_ORDER)
-    means = {m: _mean([r.get("probe_r2") for r in groups[m]]) for m in models}
+    groups = P.group_by(data["rows"], "model")
+    models = P.preferred_order(groups, plots.CONTEXT_ORDER)
+    means = {m: mean([r.get("probe_r2") for r in groups[m]]) for m in models}
     ranking = sorted((m for m in models if not math.isnan(means[m])), key=means.get, reverse=True)
     t, p = plots.welch_p(data)
-    out = [f"{P.label(m)}: {_pm([r.get('probe_r2') for r in groups[m]])}" for m in models]
+    out = [f"{P.label(m)}: {pm([r.get('probe_r2') for r in groups[m]])}" for m in models]
     if p is None:
         welch = "Welch test UWM vs LSTM: not computed (fewer than two seeds)."
     else:
         verdict = "not significant at 0.05" if p >= 0.05 else "significant at 0.05"
         welch = f"Welch test UWM vs LSTM: t = {t:.2f}, p = {numbers.fmt(p)} ({verdict})."  # as the audit prints it
     out += [welch, "Ranking by mean R²: " + " > ".join(P.label(m) for m in ranking) + "."]
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def context_probe_protocols(data: dict, multiverse: dict | None = None) -> str:
     """The context probe under both vector protocols, on the multiverse's seeds: the default
     universe (this notebook's data) against the universe with the other vector protocol."""
@@ -66,13 +65,9 @@ def context_probe_protocols(data: dict, multiverse: dict | None = None) -> str:
     here = multiverse["default"]["vector_protocol"]
     there = other["choices"]["vector_protocol"]
     lines = []
-    for m in P._order(P._groups(data["rows"], "model")):
+    for m in P.preferred_order(P.group_by(data["rows"], "model")):
         a = [r["probe_r2"] for r in data["rows"] if r["model"] == m and r["seed"] in seeds]
         b = [r["probe_r2"] for r in other["data"]["context_probe"]["rows"] if r["model"] == m]
-        lines.append(f"{P.label(m)}: {here} {_pm(a)}, {there} {_pm(b)}")
+        lines.append(f"{P.label(m)}: {here} {pm(a)}, {there} {pm(b)}")
     return (f"Held-out probe R² on the seeds {', '.join(map(str, seeds))} under the **{here}** vector protocol "
-            f"(the default) and the **{there}** one (UWM-JEPA's runs are the same in both):\n\n" + _bullets(lines))
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())
+            f"(the default) and the **{there}** one (UWM-JEPA's runs are the same in both):\n\n" + bullets(lines))

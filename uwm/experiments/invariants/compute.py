@@ -13,7 +13,6 @@ import torch
 
 from ... import density as dm
 from ... import experiments as ex
-from ... import train
 from ...env import sample_actions, trajectories
 from ...evaluate import EVAL_SEED, encode
 
@@ -68,12 +67,17 @@ def _trajectory(model, rho0, actions, dtype) -> dict:
     return out
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    cfgs = [ex.base_config(prof, model="uwm", target="counterfactual", seed=s) for s in seeds]
-    runs = train.train_many(cfgs, jobs)
-    n = 64 if profile == "paper" else 16
+def configs(prof, seeds, universe) -> list:
+    """Notebook 05's UWM-JEPA runs (one training, two uses)."""
+    return [ex.base_config(prof, universe, model="uwm", target="counterfactual", seed=s)
+            for s in list(seeds or prof.seeds)]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or prof.seeds)
+    cfgs = configs(prof, seeds, universe)
+    runs = runner.train_many(cfgs)
+    n = 64 if prof.name == "paper" else 16
     rows = []
     for cfg, (model, record) in zip(cfgs, runs):
         rng = np.random.default_rng(EVAL_SEED + 30 + cfg.seed)

@@ -6,8 +6,8 @@ import math
 from ... import plots as P
 from ... import prose as shared
 from ... import schemas
-from ...prose import _bullets, _pm, profile_note
-from ...prose import table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, pm, profile_note
+from ...prose import show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 
@@ -26,12 +26,10 @@ CAPTIONS = {
 """The captions of this experiment's tables and figures, by file name (`caption`)."""
 
 
-def caption(name: str, data: dict) -> str:
-    """The caption of table `name` of this experiment, with the seed count from the data."""
-    return shared.caption(CAPTIONS.get(name, ""), data, getattr(plots, name, None))
+caption = shared.captioner(CAPTIONS, plots)
 
 
-
+@schemas.guarded
 def invariants_drift(data: dict) -> str:
     _, rows = plots.table_s1_invariants(data)
     out = []
@@ -44,40 +42,38 @@ def invariants_drift(data: dict) -> str:
                    f"{plots.PAPER_DRIFT_BOUND:.1e}: {below}.")
     c64 = [r for r in data["rows"] if r.get("dtype") == "complex64"]
     if c64:
-        worst = P._finite([r.get(k) for r in c64 for k in ("max_spectrum_drift", "max_purity_drift")]).max()
-        ent = P._finite([r.get("max_entropy_drift") for r in c64]).max()
-        eps = plots._EPS["complex64"]
+        worst = P.finite_values([r.get(k) for r in c64 for k in ("max_spectrum_drift", "max_purity_drift")]).max()
+        ent = P.finite_values([r.get("max_entropy_drift") for r in c64]).max()
+        eps = plots.MACHINE_EPS["complex64"]
         out.append(f"In units of float32 machine ε ({eps:.1e}): the worst complex64 spectrum or purity "
                    f"drift is {worst / eps:.0f} ε, the worst entropy drift {ent / eps:.0f} ε (−λ log λ "
                    f"amplifies the round-off of eigenvalues near zero). The complex128 rows show how "
                    f"much of the drift is round-off rather than a non-unitary predictor.")
-    return _bullets(out)
+    return bullets(out)
 
 
 def _per_step(rows, key) -> list:
-    return [v for r in rows for v in (P._get(r, "per_step", key) or [])]
+    return [v for r in rows for v in (P.lookup(r, "per_step", key) or [])]
 
 
+@schemas.guarded
 def invariants_states(data: dict) -> str:
     ref = [r for r in data["rows"] if r.get("dtype") == "complex128"] or data["rows"]
-    uwm = P._get(data, "config", "train", "uwm", default={}) or {}
+    uwm = P.lookup(data, "config", "train", "uwm", default={}) or {}
     d = (uwm.get("d_sys") or 0) * (uwm.get("d_env") or 0)
     red_change = [max(abs(x - r["per_step"]["reduced_purity"][0]) for x in r["per_step"]["reduced_purity"])
-                  for r in ref if P._get(r, "per_step", "reduced_purity")]
-    hs_end = [r["per_step"]["hs_from_start"][-1] for r in ref if P._get(r, "per_step", "hs_from_start")]
-    out = [f"Joint purity {_pm(_per_step(ref, 'purity'))} and entropy {_pm(_per_step(ref, 'entropy'))} (mean ± std over "
+                  for r in ref if P.lookup(r, "per_step", "reduced_purity")]
+    hs_end = [r["per_step"]["hs_from_start"][-1] for r in ref if P.lookup(r, "per_step", "hs_from_start")]
+    out = [f"Joint purity {pm(_per_step(ref, 'purity'))} and entropy {pm(_per_step(ref, 'entropy'))} (mean ± std over "
            f"seeds and steps of the per-step state means)"
            + (f"; the maximally mixed state has purity 1/{d} = {1 / d:.4f} and entropy "
               f"log {d} = {math.log(d):.3f}." if d else "."),
-           f"The reduced state is not conserved: its purity moves by up to {_pm(red_change)} from "
-           f"step 0 (per seed, max over steps), while the joint state ends {_pm(hs_end)} (HS) away "
+           f"The reduced state is not conserved: its purity moves by up to {pm(red_change)} from "
+           f"step 0 (per seed, max over steps), while the joint state ends {pm(hs_end)} (HS) away "
            f"from where it started."]
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def invariants_summary(data: dict) -> str:
     return "\n\n".join([profile_note(data), invariants_drift(data), invariants_states(data)])
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

@@ -13,7 +13,7 @@ many tried settings. So the vector protocol gets a search of its own, with Optun
   R² of the LSTM-JEPA (teacher target), mean over the validation seeds, a seed the collapse rule
   marks collapsed counting 0. Never a reporting seed, never a paper number;
 - **sampler**: TPE, no pruning. Trials are asked `jobs` at a time and each batch is trained
-  together (`train.train_many`), and the sampler is re-seeded from the trial number, so the
+  together (`runs.train_many`), and the sampler is re-seeded from the trial number, so the
   search is a function of its own history: the same on any number of jobs, and a search
   killed and started again (the SQLite study under the run cache resumes; a trial left
   RUNNING is evaluated again from the run cache) asks the same trials.
@@ -26,7 +26,8 @@ from __future__ import annotations
 import logging
 
 from ... import experiments as ex
-from ... import protocols, train
+from ... import protocols
+from ...profiles import REPORTING_SEEDS, VALIDATION_SEEDS
 from ..collapse import compute as collapse
 
 log = logging.getLogger(__name__)
@@ -89,12 +90,18 @@ SPACE = ("lr ∈ [1e-4, 3e-3] (log); warmup ∈ {0, 250, 1000}; τ ∈ {0.9, 0.9
 
 
 def trial_configs(prof, recipe: dict, seeds) -> list:
-    with protocols.use(BASE):
-        base = [ex.base_config(prof, model="lstm", seed=s, **collapse.DEFAULT) for s in seeds]
+    """One trial's runs: the dashboard's LSTM-JEPA in the search's universe, with `recipe`."""
+    base = [ex.base_config(prof, BASE, model="lstm", seed=s, **collapse.DEFAULT) for s in seeds]
     return [protocols.with_recipe(c, recipe) for c in base]
 
 
-def all_configs(prof, data: dict) -> list:
+def configs(prof, seeds, universe) -> list:
+    """The first batch of a search not run yet: trial 0, the authors' recipe (the search asks
+    for the rest as it goes; `all_configs` lists them from its data file)."""
+    return trial_configs(prof, AUTHORS, list(seeds or VALIDATION_SEEDS))
+
+
+def all_configs(prof, data: dict, universe=None) -> list:
     """Every run of the exported study (for `data/runs.json`)."""
     return [c for t in data["trials"] for c in trial_configs(prof, t["recipe"], data["validation_seeds"])]
 
@@ -105,24 +112,22 @@ BASE = protocols.Universe(vector_protocol="authors")
 
 def evaluate(prof, cfgs, runs) -> tuple[float, list]:
     per_seed = []
-    with protocols.use(BASE):  # the probes of the search's universe
-        for cfg, (model, rec) in zip(cfgs, runs):
-            d = collapse.diagnose(model, cfg.env, prof, cfg.seed)
-            per_seed.append({"seed": cfg.seed, "final_loss": rec["final_loss"], **d})
+    for cfg, (model, rec) in zip(cfgs, runs):
+        d = collapse.diagnose(model, cfg.env, prof, BASE)  # the probes of the search's universe
+        per_seed.append({"seed": cfg.seed, "final_loss": rec["final_loss"], **d})
     score = sum(0.0 if r["collapsed"] else r["probe_r2"] for r in per_seed) / len(per_seed)
     return score, per_seed
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
     import optuna
     from optuna.trial import TrialState
 
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or ex.VALIDATION_SEEDS)
-    if set(seeds) & set(ex.REPORTING_SEEDS):
+    seeds = list(seeds or VALIDATION_SEEDS)
+    if set(seeds) & set(REPORTING_SEEDS):
         raise ValueError("the tuning must run on validation seeds, disjoint from the reporting seeds")
     study, name = ex.optuna_study("lstm_tuning", prof.name, "maximize")
-    n_trials, jobs = N_TRIALS[prof.name], max(1, jobs or train.RUNNER["jobs"])
+    n_trials, jobs = N_TRIALS[prof.name], max(1, runner.jobs)  # a batch: one trial per job
     if not study.trials:
         study.enqueue_trial({k: AUTHORS[k] for k in ("lr", "warmup", "tau", "tau_schedule", "loss_norm",
                                                      "regulariser", "head_norm", "head_act",
@@ -144,7 +149,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         if not batch:
             break
         cfgs = {n: trial_configs(prof, recipe, seeds) for n, recipe in batch}
-        runs = train.train_many([c for cs in cfgs.values() for c in cs], jobs)
+        runs = runner.train_many([c for cs in cfgs.values() for c in cs])
         for i, (n, recipe) in enumerate(batch):
             score, per_seed = evaluate(prof, cfgs[n], runs[i * len(seeds):(i + 1) * len(seeds)])
             study._storage.set_trial_user_attr(study.trials[n]._trial_id, "per_seed", per_seed)
@@ -180,7 +185,7 @@ def export(study, prof, seeds) -> dict:
                        "uwm_settings_count": sum(map(len, UWM_SETTINGS_TRIED.values())),
                        "authors_recipe": AUTHORS, "study": study.study_name,
                        "train": trial_configs(prof, AUTHORS, seeds[:1])[0].to_dict()},
-            "seeds": seeds, "validation_seeds": seeds, "reporting_seeds": list(ex.REPORTING_SEEDS),
+            "seeds": seeds, "validation_seeds": seeds, "reporting_seeds": list(REPORTING_SEEDS),
             "trials": trials, "rows": rows,
             "importances": {k: float(v) for k, v in importances.items()} if "unavailable" not in importances else importances,
             "chosen": {"protocol": "tuned" if tuned else "authors", "trial": best["number"],

@@ -5,12 +5,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ... import numbers, schemas, style
-from ...plots import _figure, _panel, _sci, figure_legend, label, model_handle
+from ...plots import figure_legend, label, model_handle, sci, subplots
 
 
 # ============================================================================ 02 LSTM tuning (Optuna)
 
-def _trial_label(t: dict) -> str:
+def trial_label(t: dict) -> str:
+    """A trial's anti-collapse setting in words: "none", or the regulariser, what it acts on and its weight."""
     r = t["recipe"]
     reg = {"ema_only": "none", "ema_vicreg": "VICReg", "ema_barlow": "Barlow"}.get(r["regulariser"], r["regulariser"])
     if r["regulariser"] != "ema_only":
@@ -30,10 +31,11 @@ def parameter_name(key) -> str:
     return PARAMETER_NAMES.get(key, str(key).replace("_", " "))
 
 
+@schemas.guarded
 def fig_lstm_tuning(data: dict) -> Figure:
     """The vector-protocol search: A, every trial's objective in trial order with the running
     best (trial 0 is the authors' recipe); B, the fANOVA importance of each searched parameter."""
-    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.6, 1, 2, width_ratios=[1.35, 1])
+    fig, (a, b) = subplots(style.TEXT_WIDTH, 2.6, 1, 2, width_ratios=[1.35, 1])
     trials = sorted(data["trials"], key=lambda t: t["number"])
     n = [t["number"] for t in trials]
     v = np.array([t["value"] for t in trials], float)
@@ -47,7 +49,7 @@ def fig_lstm_tuning(data: dict) -> Figure:
     a.set_xlabel("trial")
     a.set_ylabel("objective: probe $R^2$ (collapsed = 0)")
     a.set_ylim(min(-0.05, float(v.min()) - 0.05), 1.02)
-    _panel(a, "A", f"search history, validation seeds {', '.join(map(str, data['validation_seeds']))}")
+    style.panel(a, "A", f"search history, validation seeds {', '.join(map(str, data['validation_seeds']))}")
     imp = data.get("importances") or {}
     if "unavailable" in imp or not imp:
         b.text(0.5, 0.5, "importances unavailable\n(too few trials)", ha="center", va="center",
@@ -59,7 +61,7 @@ def fig_lstm_tuning(data: dict) -> Figure:
         b.set_yticks(range(len(names)))
         b.set_yticklabels([parameter_name(k) for k in names], fontsize=style.FONT["tick"])
         b.set_xlabel("fANOVA importance")
-    _panel(b, "B", "what the objective depends on")
+    style.panel(b, "B", "what the objective depends on")
     handles = [(model_handle("lstm"), f"{label('lstm')}: one trial of the search"),
                (line_handle_grey(), "best so far"), (ring_handle(), "authors' recipe (trial 0)")]
     figure_legend(fig, handles, ncols=3)
@@ -78,6 +80,7 @@ def ring_handle():
     return Line2D([], [], ls="none", marker="o", ms=7, mfc="none", mec=style.GREYS["ink"], mew=0.9)
 
 
+@schemas.guarded
 def table_lstm_tuning(data: dict):
     """Every trial of the search: its recipe, objective and collapsed validation seeds."""
     header = ["trial", "lr", "warm-up", "τ", "τ schedule", "loss", "anti-collapse", "LayerNorm",
@@ -87,15 +90,10 @@ def table_lstm_tuning(data: dict):
         r = t["recipe"]
         chosen = " (chosen)" if t["number"] == data["chosen"]["trial"] else ""
         authors = " (authors')" if t["number"] == 0 else ""
-        rows.append([f"{t['number']}{chosen}{authors}", _sci(r["lr"], 2), str(r["warmup"]), str(r["tau"]),
-                     r["tau_schedule"], "L2-normalised" if r["loss_norm"] == "l2" else "raw", _trial_label(t),
+        rows.append([f"{t['number']}{chosen}{authors}", sci(r["lr"], 2), str(r["warmup"]), str(r["tau"]),
+                     r["tau_schedule"], "L2-normalised" if r["loss_norm"] == "l2" else "raw", trial_label(t),
                      "yes" if r["head_norm"] == "layernorm" else "no", r["head_act"].upper(),
-                     _sci(r["weight_decay"], 0) if r["weight_decay"] else "0",
+                     sci(r["weight_decay"], 0) if r["weight_decay"] else "0",
                      str(r["grad_clip"]) if r["grad_clip"] else "none", numbers.fmt(t["value"]),
                      f"{sum(bool(q['collapsed']) for q in t['per_seed'])} of {len(t['per_seed'])}"])
     return header, rows
-
-
-# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
-# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
-schemas.guard_module(globals())

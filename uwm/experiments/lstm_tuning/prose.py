@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ... import numbers, protocols, schemas
 from ... import plots as P
-from ...prose import _bullets
+from ...prose import bullets
 from . import plots
 
 CAPTIONS = {
@@ -21,6 +21,7 @@ def caption(name: str, data: dict | None = None) -> str:
 
 # ----------------------------------------------------------------------------- 02: the LSTM search
 
+@schemas.guarded
 def lstm_tuning_summary(data: dict, in_multiverse: bool = False) -> str:
     """What the search tried, what it chose, and against what; `in_multiverse`: shown in the
     multiverse notebook itself, which maps the other protocol further down."""
@@ -30,15 +31,15 @@ def lstm_tuning_summary(data: dict, in_multiverse: bool = False) -> str:
     best = next(t for t in trials if t["number"] == ch["trial"])
     collapsed = sum(all(q["collapsed"] for q in t["per_seed"]) for t in trials)
     r = best["recipe"]
-    return _bullets([
+    return bullets([
         f"Budget: {len(trials)} trials, sampler {cfg['sampler']}; UWM-JEPA's settings were chosen from "
         f"{cfg['uwm_settings_count']} that this package records trying.",
         f"Objective, fixed before the search: {cfg['objective']}.",
         f"The authors' recipe (trial 0) scores {numbers.fmt(authors['value'])}: collapsed on "
         f"{sum(bool(q['collapsed']) for q in authors['per_seed'])} of {len(authors['per_seed'])} validation seeds. "
         f"{collapsed} of {len(trials)} trials collapse on every validation seed.",
-        f"Best: trial {best['number']}, objective {numbers.fmt(best['value'])}: lr {P._sci(r['lr'], 2)}, "
-        f"warm-up {r['warmup']}, τ {r['tau']} ({r['tau_schedule']}), anti-collapse {plots._trial_label(best)}, "
+        f"Best: trial {best['number']}, objective {numbers.fmt(best['value'])}: lr {P.sci(r['lr'], 2)}, "
+        f"warm-up {r['warmup']}, τ {r['tau']} ({r['tau_schedule']}), anti-collapse {plots.trial_label(best)}, "
         f"LayerNorm {'yes' if r['head_norm'] == 'layernorm' else 'no'}, {r['head_act'].upper()}, weight decay "
         f"{r['weight_decay']}, clipping {r['grad_clip'] or 'none'}.",
         f"Default vector protocol: **{ch['protocol']}** (the objective decides: tuned only if its best trial "
@@ -51,7 +52,3 @@ def _other(chosen: str, in_multiverse: bool) -> str:
     name = f" (`vector_protocol={others[0]}`)" if len(others) == 1 else ""
     where = "one of the universes mapped below" if in_multiverse else "a universe of the multiverse (notebook 07)"
     return f"The other protocol{name} is {where}."
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

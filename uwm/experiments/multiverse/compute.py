@@ -18,7 +18,8 @@ import logging
 from dataclasses import replace
 
 from ... import experiments as ex
-from ... import protocols, train
+from ... import protocols
+from ...profiles import PAPER_SEEDS_3
 
 log = logging.getLogger(__name__)
 
@@ -58,26 +59,38 @@ SMOKE_SEEDS = 1
 """... and on the first seed only (each universe trains notebooks 03–05 again)."""
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or (ex.PAPER_SEEDS_3 if prof.name == "paper" else ex.PAPER_SEEDS_3[:SMOKE_SEEDS]))
-    default = protocols.default(prof.name)
-    worlds = universes(default)
-    if prof.name == "smoke":
-        worlds = worlds[:SMOKE_UNIVERSES]
-    plans = []
-    for u in worlds:
-        with protocols.use(u):
-            for name in EXPERIMENTS:
-                plans += ex.planned_runs(name, prof.name, seeds)
+def default_seeds(prof) -> list:
+    return list(PAPER_SEEDS_3 if prof.name == "paper" else PAPER_SEEDS_3[:SMOKE_SEEDS])
+
+
+def worlds(prof, universe) -> list[protocols.Universe]:
+    """The universes mapped. Each is `universe` (the resolved default) with other choices, so it
+    carries what the tuned recipe means whichever vector protocol the default has."""
+    out = universes(universe)
+    return out[:SMOKE_UNIVERSES] if prof.name == "smoke" else out
+
+
+def _plans(prof, seeds, worlds) -> list:
+    return list(dict.fromkeys(c for u in worlds for name in EXPERIMENTS
+                              for c in ex.REGISTRY[name].load_module().configs(prof, seeds, u)))
+
+
+def configs(prof, seeds, universe) -> list:
+    """Every universe's runs of the mapped experiments."""
+    return _plans(prof, list(seeds or default_seeds(prof)), worlds(prof, universe))
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or default_seeds(prof))
+    default = universe
+    mapped = worlds(prof, default)
     # one call for every universe's runs: the planner stacks what it can
-    train.train_many(list(dict.fromkeys(plans)), jobs)
+    runner.train_many(_plans(prof, seeds, mapped))
     out = []
-    for i, u in enumerate(worlds):
-        log.info("multiverse: universe %d of %d: %s", i + 1, len(worlds), u.label(default))
-        with protocols.use(u):
-            data = {name: ex.REGISTRY[name].load_module().compute(prof.name, seeds, jobs)
-                    for name in EXPERIMENTS}
+    for i, u in enumerate(mapped):
+        log.info("multiverse: universe %d of %d: %s", i + 1, len(mapped), u.label(default))
+        data = {name: ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
+                for name in EXPERIMENTS}
         out.append({"label": u.label(default), "choices": u.choices(),
                     "differs": u.differs(default), "data": data})
     return {"config": {"axes": {k: list(v) for k, v in protocols.AXES.items()},

@@ -8,8 +8,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ... import numbers, schemas, style
-from ...plots import _panel, committed_paper, figure_legend, log_axis, MISSING, paper_handle, paper_point, seed_handle
+from ... import numbers, style
+from ...plots import committed_paper, figure_legend, log_axis, MISSING, paper_handle, paper_point, seed_handle
 from ...plots import symlog_axis
 
 
@@ -110,7 +110,7 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
             ax.set_xlim(-0.6, len(us) + 0.2)
         top.set_ylabel(_wrap(stat), fontsize=style.FONT["note"], linespacing=1.3)
         h = c["holds_in"]
-        _panel(top, chr(ord("A") + i), f"{c['id']}: {h['reproduced']}/{h['tried']}")
+        style.panel(top, chr(ord("A") + i), f"{c['id']}: {h['reproduced']}/{h['tried']}")
         bottom.set_yticks(range(len(axes_names)))
         bottom.set_yticklabels([AXIS_LABELS.get(a, a) for a in axes_names] if i % NCOLS == 0 else [],
                                fontsize=style.FONT["note"])
@@ -175,8 +175,3 @@ def unmapped_statistics(claims: list[dict]) -> list[dict]:
     """The mapped claims `table_multiverse` leaves out: no statistic in any universe."""
     claims = multiverse_view(claims)
     return [c for c in claims if c.get("holds_in") and not any("mean" in u for u in c["holds_in"]["universes"])]
-
-
-# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
-# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
-schemas.guard_module(globals())

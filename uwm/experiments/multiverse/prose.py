@@ -1,9 +1,9 @@
 """Experiment 07 · the multiverse of protocol readings: its generated prose and table captions (every number from the data)."""
 from __future__ import annotations
 
-from ... import numbers, schemas
-from ...prose import _bullets
-from ...prose import profile_note, table  # noqa: F401  (the notebook's shared cells)
+from ... import numbers
+from ...prose import bullets
+from ...prose import profile_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 CAPTIONS = {
@@ -31,15 +31,18 @@ def _universes(labels) -> str:
     return "; ".join(f"`{x}`" for x in labels)
 
 
+def _mapped(claims: list[dict]):
+    """(claim, holds_in) of every claim the multiverse maps, as the multiverse's curves see it."""
+    for c in plots.multiverse_view(claims):
+        if c.get("holds_in"):
+            yield c, c["holds_in"]
+
+
 def multiverse_summary(claims: list[dict]) -> str:
     """Per mapped claim: where it holds (or, when it holds in most, where it does not), the
     universe nearest the paper's value and whether that universe is the default reading."""
-    claims = plots.multiverse_view(claims)
     out = []
-    for c in claims:
-        h = c.get("holds_in")
-        if not h:
-            continue
+    for c, h in _mapped(claims):
         where = [u["label"] for u in h["universes"] if u["verdict"] == "reproduced"]
         elsewhere = [u["label"] for u in h["universes"] if u["verdict"] != "reproduced"]
         line = f"`{c['id']}`: reproduced in {h['reproduced']} of {h['tried']} universes"
@@ -56,7 +59,7 @@ def multiverse_summary(claims: list[dict]) -> str:
             line += (f"; nearest the paper's {numbers.fmt(ref)}: {_universes([near['label']])} ({numbers.fmt(near['mean'])}"
                      f"{', the default reading' if near['label'] == 'default' else ''})")
         out.append(line + ".")
-    return _bullets(out) or "No claim is mapped: `data/multiverse.json` is absent."
+    return bullets(out) or "No claim is mapped: `data/multiverse.json` is absent."
 
 
 def table_note(claims: list[dict]) -> str:
@@ -75,18 +78,10 @@ def table_note(claims: list[dict]) -> str:
 def default_changes(claims: list[dict]) -> str:
     """The verdicts the validated defaults changed: each mapped claim in the default universe
     against the universes that keep the previous default of one validated axis."""
-    claims = plots.multiverse_view(claims)
     out = []
-    for c in claims:
-        h = c.get("holds_in")
-        if not h:
-            continue
+    for c, h in _mapped(claims):
         d = next(u for u in h["universes"] if u["label"] == "default")
         for u in h["universes"]:
             if u["label"] in ("vector_protocol=authors", "vector_protocol=tuned") and u["verdict"] != d["verdict"]:
                 out.append(f"`{c['id']}`: {u['verdict']} with {u['label']} → {d['verdict']} in the default universe")
-    return _bullets(out) or "No mapped verdict differs between the two vector protocols."
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())
+    return bullets(out) or "No mapped verdict differs between the two vector protocols."

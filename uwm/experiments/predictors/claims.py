@@ -2,8 +2,8 @@
 are those of docs/protocol.md §10, committed before the experiment's runs."""
 from __future__ import annotations
 
-from ...rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Finding, Paper, _claim
-from ...rules_ours import OURS_NOTE, by_seed, cond_acc, paired, side, text
+from ...audit.rules import Data, Finding, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
+from ...audit.rules_ours import by_seed, cond_acc, OURS_NOTE, paired, side, text
 
 NOTEBOOK = "08_predictors"
 KS = ("1", "3", "5")
@@ -27,8 +27,8 @@ def _binding(D: Data, model: str) -> Finding:
     return Finding(verdict, ours, reason, {c: iv for c, iv in ivs.items()}, ivs["none"]["seeds"])
 
 
-@_claim("ours-lie-blind", "a norm-preserving (Lie-algebra) vector predictor loses no more probe R² under "
-        "blind rollout than UWM-JEPA", NOTEBOOK, evidence=("predictors",), note=OURS_NOTE)
+@register_claim("ours-lie-blind", "a norm-preserving (Lie-algebra) vector predictor loses no more probe R² under "
+                "blind rollout than UWM-JEPA", NOTEBOOK, evidence=("predictors",), note=OURS_NOTE)
 def _lie_blind(D: Data, P: Paper) -> Finding:
     """Holds when no paired interval of ΔR²(Lie) − ΔR²(UWM-JEPA) at k = 1, 3, 5 lies above 0.
     Does not hold when every one lies above 0. Partly otherwise."""
@@ -41,17 +41,17 @@ def _lie_blind(D: Data, P: Paper) -> Finding:
     return Finding(verdict, ours, reason, ivs, ivs["1"]["seeds"])
 
 
-@_claim("ours-lie-indicator", "the Lie-algebra predictor binds the actions: its indicator accuracy with the "
-        "correct actions is above that with no and with wrong actions", NOTEBOOK,
-        evidence=("predictors",), note=OURS_NOTE)
+@register_claim("ours-lie-indicator", "the Lie-algebra predictor binds the actions: its indicator accuracy with the "
+                "correct actions is above that with no and with wrong actions", NOTEBOOK,
+                evidence=("predictors",), note=OURS_NOTE)
 def _lie_indicator(D: Data, P: Paper) -> Finding:
     """Holds when the paired intervals of accuracy(correct) − accuracy(none) and accuracy(correct)
     − accuracy(wrong) both lie above 0. Does not hold when neither does. Partly otherwise."""
     return _binding(D, "lie")
 
 
-@_claim("ours-orbit-blind", "training UWM-JEPA on the orbit-projected target (Corollary S2) lowers its "
-        "blind-rollout ΔR²", NOTEBOOK, evidence=("predictors",), note=OURS_NOTE)
+@register_claim("ours-orbit-blind", "training UWM-JEPA on the orbit-projected target (Corollary S2) lowers its "
+                "blind-rollout ΔR²", NOTEBOOK, evidence=("predictors",), note=OURS_NOTE)
 def _orbit_blind(D: Data, P: Paper) -> Finding:
     """Holds when every paired interval of ΔR²(orbit) − ΔR²(default) at k = 1, 3, 5 lies below 0.
     Does not hold when none does. Partly otherwise."""
@@ -63,9 +63,9 @@ def _orbit_blind(D: Data, P: Paper) -> Finding:
     return Finding(verdict, ours, reason, ivs, ivs["1"]["seeds"])
 
 
-@_claim("ours-orbit-floor", "the orbit-projected target lowers the share of the prediction's squared HS "
-        "distance to its target that no unitary can remove", NOTEBOOK, evidence=("predictors",),
-        note=OURS_NOTE)
+@register_claim("ours-orbit-floor", "the orbit-projected target lowers the share of the prediction's squared HS "
+                "distance to its target that no unitary can remove", NOTEBOOK, evidence=("predictors",),
+                note=OURS_NOTE)
 def _orbit_floor(D: Data, P: Paper) -> Finding:
     """The spectrum-gap share (spectrum gap / ‖ρ̂ − σ‖²) at k = 5, paired interval orbit −
     default. Holds when it lies below 0; does not hold when it lies above 0; partly when it
@@ -83,9 +83,9 @@ def _orbit_floor(D: Data, P: Paper) -> Finding:
     return Finding(verdict, f"share(orbit) − share(default), k=5: {text(iv)}", reason, {"share": iv}, iv["seeds"])
 
 
-@_claim("ours-orbit-indicator", "the orbit-projected target keeps action binding: indicator accuracy with "
-        "the correct actions above that with no and with wrong actions", NOTEBOOK,
-        evidence=("predictors",), note=OURS_NOTE)
+@register_claim("ours-orbit-indicator", "the orbit-projected target keeps action binding: indicator accuracy with "
+                "the correct actions above that with no and with wrong actions", NOTEBOOK,
+                evidence=("predictors",), note=OURS_NOTE)
 def _orbit_indicator(D: Data, P: Paper) -> Finding:
     """The rule of ours-lie-indicator, for UWM-JEPA trained on the orbit-projected target."""
     return _binding(D, "uwm_orbit")

@@ -34,7 +34,6 @@ from dataclasses import replace
 
 from ... import evaluate, probes
 from ... import experiments as ex
-from ... import train
 from ..action_binding import compute as action_binding
 from ..blind_rollout import compute as blind_rollout
 
@@ -50,37 +49,41 @@ rules' paired intervals are tested on synthetic data, tests/test_audit.py)."""
 
 
 def default_seeds(prof) -> list:
-    return list(prof.seeds3 if prof.name == "paper" else prof.seeds3[:SMOKE_SEEDS])
+    return list(prof.seeds if prof.name == "paper" else prof.seeds[:SMOKE_SEEDS])
 
 
-def _vector(prof, predictor: str, target: str, seed: int):
+def _vector(prof, universe, predictor: str, target: str, seed: int):
     extra = {"weight_decay": blind_rollout.PASSIVE_WEIGHT_DECAY} if target == "passive" else {}
-    cfg = ex.base_config(prof, model="lstm", target=target, seed=seed, **extra)
+    cfg = ex.base_config(prof, universe, model="lstm", target=target, seed=seed, **extra)
     return replace(cfg, vector=replace(cfg.vector, predictor=predictor, mlp_hidden=MLP_HIDDEN))
 
 
-def _uwm(prof, target: str, seed: int, orbit: bool):
-    cfg = (blind_rollout._config(prof, "uwm", seed) if target == "passive"
-           else action_binding._uwm(prof, "counterfactual", seed))
+def _uwm(prof, universe, target: str, seed: int, orbit: bool):
+    cfg = (blind_rollout.config(prof, universe, "uwm", seed) if target == "passive"
+           else action_binding.uwm_config(prof, universe, "counterfactual", seed))
     return replace(cfg, target_projection="orbit") if orbit else cfg
 
 
-def configs(prof, seeds) -> dict:
+def by_model(prof, seeds, universe) -> dict:
     """{(model, target): [config per seed]} for target ∈ passive, counterfactual."""
+    seeds = list(seeds or default_seeds(prof))
     out = {}
     for target in ("passive", "counterfactual"):
         for m in MODELS:
-            out[m, target] = [_uwm(prof, target, s, m == "uwm_orbit") if m.startswith("uwm")
-                              else _vector(prof, VECTOR[m], target, s) for s in seeds]
+            out[m, target] = [_uwm(prof, universe, target, s, m == "uwm_orbit") if m.startswith("uwm")
+                              else _vector(prof, universe, VECTOR[m], target, s) for s in seeds]
     return out
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
+def configs(prof, seeds, universe) -> list:
+    return [c for cfgs in by_model(prof, seeds, universe).values() for c in cfgs]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
     seeds = list(seeds or default_seeds(prof))
-    plan = configs(prof, seeds)
-    every = [c for cfgs in plan.values() for c in cfgs]
-    runs = dict(zip(every, train.train_many(every, jobs)))
+    plan = by_model(prof, seeds, universe)
+    every = configs(prof, seeds, universe)
+    runs = dict(zip(every, runner.train_many(every)))
     rows, indicator = [], []
     n_tr, n_ev = prof.n_train, min(prof.n_eval, 500)
     for (m, target), cfgs in plan.items():
@@ -91,10 +94,10 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                       "final_loss": rec["final_loss"],
                       "action_ratio": ratio if math.isfinite(ratio) else None}
             if target == "passive":
-                rows.append({**common, **blind_rollout.evaluate_run(model, cfg.env, prof)})
+                rows.append({**common, **blind_rollout.evaluate_run(model, cfg.env, prof, universe.probe)})
             else:
                 res = evaluate.indicator(model, cfg.env, n_tr, n_ev, seed=cfg.seed,
-                                         conditions=action_binding.CONDITIONS)
+                                         conditions=action_binding.CONDITIONS, readout=universe.readout)
                 indicator.append({**common, **res})
     first = {m: plan[m, "counterfactual"][0] for m in MODELS}
     return {"config": {"models": {m: {"predictor": "unitary" if m.startswith("uwm") else VECTOR[m],
@@ -109,5 +112,6 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "conditions": list(action_binding.CONDITIONS),
                        "n_train": n_tr, "n_eval": n_ev, "n_eval_rollout": prof.n_eval,
                        "n_candidates": prof.n_candidates,
-                       "probe": probes.settings()["regression"], "readout": probes.settings()["classification"]},
+                       "probe": probes.settings(universe)["regression"],
+                       "readout": probes.settings(universe)["classification"]},
             "models": list(MODELS), "seeds": seeds, "rows": rows, "indicator": indicator}

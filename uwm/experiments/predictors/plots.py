@@ -5,9 +5,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ... import numbers, style
-from ...plots import (PREDICTOR_COLORS, PREDICTOR_LABELS, _categorical, _figure, _get, _groups, _horizon_axis,
-                      _indicator_horizon, _offsets, _panel, figure_legend, indicator_label, interval_cell,
-                      model_entries, points, reference_handle, series, summary_entries, symlog_axis)
+from ...plots import (categorical_axis, figure_legend, group_by, horizon_axis, indicator_horizon, indicator_label,
+    interval_cell, lookup, model_entries, offsets, points, PREDICTOR_COLORS, PREDICTOR_LABELS, reference_handle,
+    series, subplots, summary_entries, symlog_axis)
 
 LABELS, COLORS = PREDICTOR_LABELS, PREDICTOR_COLORS
 DELTA_K = ("1", "3", "5")
@@ -27,16 +27,16 @@ def _models(data: dict) -> list:
 
 
 def delta(rows, k) -> list:
-    return [_get(r, "delta_r2", k) for r in rows]
+    return [lookup(r, "delta_r2", k) for r in rows]
 
 
 def accuracy(rows, condition) -> list:
-    return [_get(r, "conditions", condition, "accuracy") for r in rows]
+    return [lookup(r, "conditions", condition, "accuracy") for r in rows]
 
 
 def spectrum_share(r, k="5"):
     """The share of ‖ρ̂ − σ‖² that no unitary can remove (Theorem S1), at horizon k."""
-    gap, hs = _get(r, "spectrum_gap", k), _get(r, "hs_sq", k)
+    gap, hs = lookup(r, "spectrum_gap", k), lookup(r, "hs_sq", k)
     return None if gap is None or not hs else gap / hs
 
 
@@ -48,20 +48,20 @@ def fig_predictors(data: dict) -> Figure:
     quantities (median, interquartile range, every seed, symlog axis: `style.UNBOUNDED_RULE`);
     B, indicator accuracy per action condition and predictor (mean, 95 % bootstrap interval, every
     seed), with the majority-class line."""
-    fig, (a, b) = _figure(style.TEXT_WIDTH, 2.9, 1, 2, width_ratios=[1.0, 1.1])
+    fig, (a, b) = subplots(style.TEXT_WIDTH, 2.9, 1, 2, width_ratios=[1.0, 1.1])
     ms = _models(data)
-    rows, ind = _groups(data["rows"], "model"), _groups(data.get("indicator", []), "model")
+    rows, ind = group_by(data["rows"], "model"), group_by(data.get("indicator", []), "model")
     ks = [int(k) for k in DELTA_K]
-    offs = dict(zip(ms, _offsets(len(ms), 1.3)))
-    drawn = [series(a, ks, [[_get(r, "delta_r2", str(k)) for k in ks] for r in rows.get(m, [])], m, how="median",
+    offs = dict(zip(ms, offsets(len(ms), 1.3)))
+    drawn = [series(a, ks, [[lookup(r, "delta_r2", str(k)) for k in ks] for r in rows.get(m, [])], m, how="median",
                     offset=offs[m]) for m in ms]
     a.axhline(0, **style.REFERENCE["zero"])
-    _horizon_axis(a, ks)
+    horizon_axis(a, ks)
     a.set_xlim(min(ks) - 1, max(ks) + 1)
     symlog_axis(a, np.concatenate([d.ravel() for d in drawn]) if drawn else [0.0])
     a.set_ylabel(r"$\Delta R^2 = R^2_{\mathrm{teacher}} - R^2_{\mathrm{blind}}$")
-    _panel(a, "A", "information lost by blind rollout")
-    offs = _offsets(len(ms), 0.84)
+    style.panel(a, "A", "information lost by blind rollout")
+    offs = offsets(len(ms), 0.84)
     accs = []
     for j, c in enumerate(INDICATOR_CONDITIONS):
         for m, off in zip(ms, offs):
@@ -74,11 +74,11 @@ def fig_predictors(data: dict) -> Figure:
         b.axhline(maj, **style.REFERENCE["majority"])
         entries.append((reference_handle("majority"), "majority class"))
         accs.append(maj)
-    _categorical(b, [{"correct": "correct actions", "none": "no actions", "wrong": "wrong actions"}.get(c, c)
+    categorical_axis(b, [{"correct": "correct actions", "none": "no actions", "wrong": "wrong actions"}.get(c, c)
                      for c in INDICATOR_CONDITIONS])
     b.set_ylim(min(accs) - 0.03, max(accs) + 0.03)
-    b.set_ylabel(indicator_label(_indicator_horizon(data, "counterfactual", "passive")))
-    _panel(b, "B", "hidden-velocity indicator")
+    b.set_ylabel(indicator_label(indicator_horizon(data, "counterfactual", "passive")))
+    style.panel(b, "B", "hidden-velocity indicator")
     figure_legend(fig, model_entries(ms, LABELS) + entries + summary_entries("mean", "median"), ncols=4)
     return fig
 
@@ -88,13 +88,13 @@ def table_predictors(data: dict):
     accuracy with correct / no / wrong actions, each mean [95 % interval] over seeds."""
     header = ["predictor", "parameters", *(f"ΔR² k={k}" for k in DELTA_K), "retrieval k=1",
               *(f"indicator, {c}" for c in INDICATOR_CONDITIONS)]
-    rows, ind = _groups(data["rows"], "model"), _groups(data.get("indicator", []), "model")
+    rows, ind = group_by(data["rows"], "model"), group_by(data.get("indicator", []), "model")
     out = []
     for m in models(data):
         params = sorted({r["parameters"] for r in rows[m]})
         out.append([label(m), "/".join(str(p) for p in params),
                     *(cell(delta(rows[m], k)) for k in DELTA_K),
-                    cell([_get(r, "retrieval", "1") for r in rows[m]]),
+                    cell([lookup(r, "retrieval", "1") for r in rows[m]]),
                     *(cell(accuracy(ind.get(m, []), c)) for c in INDICATOR_CONDITIONS)])
     return header, out
 
@@ -103,13 +103,13 @@ def table_orbit(data: dict):
     """UWM-JEPA trained on the paper's target against Corollary S2's orbit-projected target:
     final loss, ΔR², the share of ‖ρ̂ − σ‖² no unitary can remove and ‖ρ̂ − σ‖² at k = 5,
     retrieval, indicator, ‖H1‖/‖H0‖ (action-free and counterfactual runs)."""
-    rows, ind = _groups(data["rows"], "model"), _groups(data.get("indicator", []), "model")
+    rows, ind = group_by(data["rows"], "model"), group_by(data.get("indicator", []), "model")
     header = ["quantity", *(label(m) for m in ("uwm", "uwm_orbit"))]
     spec = [("final loss, action-free", lambda m: [r.get("final_loss") for r in rows.get(m, [])]),
             *((f"ΔR² k={k}", (lambda k: lambda m: delta(rows.get(m, []), k))(k)) for k in DELTA_K),
             ("no-unitary share of ‖ρ̂ − σ‖², k=5", lambda m: [spectrum_share(r) for r in rows.get(m, [])]),
-            ("‖ρ̂ − σ‖², k=5", lambda m: [_get(r, "hs_sq", "5") for r in rows.get(m, [])]),
-            ("retrieval k=1", lambda m: [_get(r, "retrieval", "1") for r in rows.get(m, [])]),
+            ("‖ρ̂ − σ‖², k=5", lambda m: [lookup(r, "hs_sq", "5") for r in rows.get(m, [])]),
+            ("retrieval k=1", lambda m: [lookup(r, "retrieval", "1") for r in rows.get(m, [])]),
             ("final loss, counterfactual", lambda m: [r.get("final_loss") for r in ind.get(m, [])]),
             *((f"indicator, {c}", (lambda c: lambda m: accuracy(ind.get(m, []), c))(c))
               for c in INDICATOR_CONDITIONS),

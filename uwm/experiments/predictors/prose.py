@@ -4,7 +4,8 @@ from __future__ import annotations
 from ... import numbers, schemas
 from ... import prose as shared
 from ... import style
-from ...prose import _bullets, probe_note, profile_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, probe_note, profile_note, show_table  # noqa: F401  (the notebook's shared cells)
+from ...plots import group_by
 from . import plots
 
 CAPTIONS = {
@@ -23,17 +24,17 @@ CAPTIONS = {
 }
 
 
-def caption(name: str, data: dict) -> str:
-    return shared.caption(CAPTIONS.get(name, ""), data)
+caption = shared.captioner(CAPTIONS, plots)
 
 
 def _mean(values) -> float:
     return numbers.mean_std(values)[0]
 
 
+@schemas.guarded
 def predictors_reading(data: dict) -> str:
     """Which predictor loses least, and which binds the actions, in numbers."""
-    groups, ind = plots._groups(data["rows"], "model"), plots._groups(data.get("indicator", []), "model")
+    groups, ind = group_by(data["rows"], "model"), group_by(data.get("indicator", []), "model")
     ms = plots.models(data)
     out = []
     for k in plots.DELTA_K:
@@ -46,17 +47,15 @@ def predictors_reading(data: dict) -> str:
         order = " > ".join(c for c in sorted(acc, key=acc.get, reverse=True))
         out.append(f"{plots.label(m)}: indicator {', '.join(f'{c} {numbers.fmt(v)}' for c, v in acc.items())} "
                    f"(order: {order}).")
-    return _bullets(out)
+    return bullets(out)
 
 
+@schemas.guarded
 def predictors_summary(data: dict) -> str:
-    groups = plots._groups(data["rows"], "model")
+    groups = group_by(data["rows"], "model")
     params = {m: sorted({r["parameters"] for r in groups[m]}) for m in plots.models(data)}
     uwm = params.get("uwm", [None])[0]
     spread = ", ".join(f"{plots.label(m)} {p[0]}" + (f" ({100 * (p[0] / uwm - 1):+.0f} %)" if uwm else "")
                        for m, p in params.items() if p)
     return (f"**Parameters.** {spread}. Seeds: {', '.join(str(s) for s in data.get('seeds', []))}. "
             "The verdicts of our claims on these data follow.")
-
-
-schemas.guard_module(globals())

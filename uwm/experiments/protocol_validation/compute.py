@@ -12,42 +12,51 @@ the criterion never looks at a paper number. The observation phase is not chosen
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ... import experiments as ex
-from ... import protocols, train
+from ... import protocols
+from ...profiles import REPORTING_SEEDS, VALIDATION_SEEDS
 from ..collapse import compute as collapse
 
 REQUIRED = ("rows", "chosen", "validation_seeds")
 TYINGS = protocols.AXES["filter_tying"]
 
 
-def configs(prof, seeds) -> dict:
-    out = {}
-    for tying in TYINGS:
-        with protocols.use(protocols.Universe(filter_tying=tying)):
-            out[tying] = [ex.base_config(prof, model="uwm", seed=s, **collapse.DEFAULT) for s in seeds]
-    return out
+def universes(universe: protocols.Universe) -> dict:
+    """The readings compared: `universe` (the text's, as the command hands it) with each tying."""
+    return {tying: replace(universe, filter_tying=tying) for tying in TYINGS}
 
 
-def all_configs(prof, data: dict) -> list:
-    return [c for cs in configs(prof, data["validation_seeds"]).values() for c in cs]
+def by_tying(prof, seeds, universe) -> dict:
+    seeds = list(seeds or VALIDATION_SEEDS)
+    return {tying: [ex.base_config(prof, u, model="uwm", seed=s, **collapse.DEFAULT) for s in seeds]
+            for tying, u in universes(universe).items()}
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or ex.VALIDATION_SEEDS)
-    if set(seeds) & set(ex.REPORTING_SEEDS):
+def configs(prof, seeds, universe) -> list:
+    return [c for cs in by_tying(prof, seeds, universe).values() for c in cs]
+
+
+def all_configs(prof, data: dict, universe) -> list:
+    return configs(prof, data["validation_seeds"], universe)
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    seeds = list(seeds or VALIDATION_SEEDS)
+    if set(seeds) & set(REPORTING_SEEDS):
         raise ValueError("validation must run on validation seeds, disjoint from the reporting seeds")
-    cfgs = configs(prof, seeds)
-    flat = [c for cs in cfgs.values() for c in cs]
-    runs = dict(zip(flat, train.train_many(flat, jobs)))
+    cfgs = by_tying(prof, seeds, universe)
+    flat = configs(prof, seeds, universe)
+    runs = dict(zip(flat, runner.train_many(flat)))
     rows, score = [], {}
     for tying, cs in cfgs.items():
-        with protocols.use(protocols.Universe(filter_tying=tying)):  # the universe's probes
-            for cfg in cs:
-                model, rec = runs[cfg]
-                rows.append({"filter_tying": tying, "seed": cfg.seed, "final_loss": rec["final_loss"],
-                             "parameters": rec["parameters"]["total"],
-                             **collapse.diagnose(model, cfg.env, prof, cfg.seed)})
+        u = universes(universe)[tying]  # the universe's probes
+        for cfg in cs:
+            model, rec = runs[cfg]
+            rows.append({"filter_tying": tying, "seed": cfg.seed, "final_loss": rec["final_loss"],
+                         "parameters": rec["parameters"]["total"],
+                         **collapse.diagnose(model, cfg.env, prof, u)})
         mine = [r for r in rows if r["filter_tying"] == tying]
         score[tying] = sum(0.0 if r["collapsed"] else r["probe_r2"] for r in mine) / len(mine)
     best = max(TYINGS, key=lambda t: score[t])

@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 from ... import numbers, schemas
-from ...plots import _pm
+from ...plots import pm_cell
 
 
 # ============================================================================ 07 multiverse
 
+@schemas.guarded
 def table_protocol_validation(data: dict):
     """The filter-tying validation: per reading, the probe R² and rank on each validation seed."""
     seeds = data["validation_seeds"]
@@ -15,11 +16,6 @@ def table_protocol_validation(data: dict):
     for tying, score in data["scores"].items():
         rs = {r["seed"]: r for r in data["rows"] if r["filter_tying"] == tying}
         rows.append([tying] + [numbers.fmt(rs[s]["probe_r2"]) for s in seeds] + [
-            numbers.fmt(score), _pm([rs[s]["effective_rank"] for s in seeds], 2),
+            numbers.fmt(score), pm_cell([rs[s]["effective_rank"] for s in seeds], 2),
             "yes" if tying == data["chosen"]["filter_tying"] else ""])
     return header, rows
-
-
-# Every public fig_*/table_* builder refuses NaN, infinities, wrong-typed values and keys missing on
-# one seed (uwm.schemas.value_problem) instead of drawing or averaging around them.
-schemas.guard_module(globals())

@@ -2,17 +2,14 @@
 from __future__ import annotations
 
 from ... import numbers, schemas
-from ...prose import _bullets
+from ...prose import bullets
 
 
 # ----------------------------------------------------------------------------- 07: the multiverse
 
+@schemas.guarded
 def protocol_validation_summary(data: dict) -> str:
     sc, ch = data["scores"], data["chosen"]
-    return _bullets([f"Rule, fixed before the runs: {data['config']['rule']}.",
+    return bullets([f"Rule, fixed before the runs: {data['config']['rule']}.",
                      "Scores: " + ", ".join(f"{k} {numbers.fmt(v)}" for k, v in sc.items()) + ".",
                      f"Default filter tying: **{ch['filter_tying']}**."])
-
-
-# As in the plots: text built from data refuses bad values instead of writing around them.
-schemas.guard_module(globals())

@@ -29,7 +29,8 @@ from dataclasses import replace
 
 from ... import experiments as ex
 from ... import fingerprints as fp
-from ... import paths, protocols, train
+from ... import paths, protocols, runs, train
+from ...profiles import VALIDATION_SEEDS
 from ..blind_rollout import compute as blind
 
 log = logging.getLogger(__name__)
@@ -95,29 +96,24 @@ def suggest(trial) -> dict:
     return {**DEFAULT_READING, **p}
 
 
-def config(prof, reading: dict, target: str, seed: int):
+def config(prof, universe, reading: dict, target: str, seed: int):
     """The UWM-JEPA run of `reading`: the blind rollout's action-free run (target passive) or
-    the action battery's counterfactual one, in the default universe otherwise."""
-    base = blind._config(prof, "uwm", seed) if target == "passive" else \
-        ex.base_config(prof, model="uwm", target=target, seed=seed)
+    the action battery's counterfactual one, in `universe` (the default) otherwise."""
+    base = blind.config(prof, universe, "uwm", seed) if target == "passive" else \
+        ex.base_config(prof, universe, model="uwm", target=target, seed=seed)
     return protocols.apply_reading(base, reading)
-
-
-def _reading_universe(reading: dict):
-    return protocols.Universe(**{**protocols.active().choices(), "probe": reading["probe"]})
 
 
 def fingerprint(model, cfg, prof, reading: dict) -> dict:
     """Every fingerprint of one trained UWM-JEPA (`uwm.fingerprints`), under the reading's probe."""
     passive = cfg.target == "passive"
-    with protocols.use(_reading_universe(reading)):
-        out = {**fp.states(model, cfg.env, passive), **fp.generators(model), **fp.latents(model, cfg.env, prof)}
-        if passive:
-            ev = blind.evaluate_run(model, cfg.env, prof)
-            out.update(teacher_r2=ev["teacher_r2"], blind_r2=ev["blind_r2"],
-                       retrieval=ev["retrieval"], retrieval_no_predictor=ev["retrieval_no_predictor"])
-        else:
-            out.update(fp.battery(model, cfg.env, prof))
+    out = {**fp.states(model, cfg.env, passive), **fp.generators(model), **fp.latents(model, cfg.env, prof)}
+    if passive:
+        ev = blind.evaluate_run(model, cfg.env, prof, reading["probe"])
+        out.update(teacher_r2=ev["teacher_r2"], blind_r2=ev["blind_r2"],
+                   retrieval=ev["retrieval"], retrieval_no_predictor=ev["retrieval_no_predictor"])
+    else:
+        out.update(fp.battery(model, cfg.env, prof))
     return out
 
 
@@ -263,33 +259,33 @@ def _diverged(e: Exception) -> bool:
     return isinstance(e, train.TrainingDiverged) or (isinstance(e, ValueError) and "not JSON compliant" in str(e))
 
 
-def _train(cfgs: list, jobs: int) -> list:
-    """`train.train_many`, with a diverged run as None instead of an exception (the search
+def _train(cfgs: list, runner) -> list:
+    """`runner.train_many`, with a diverged run as None instead of an exception (the search
     records the trial as diverged; it never drops it)."""
     try:
-        return train.train_many(cfgs, jobs)
+        return runner.train_many(cfgs)
     except Exception as e:
         if not _diverged(e):
             raise
         out = []
         for c in cfgs:
             try:
-                out.extend(train.train_many([c], 1))
+                out.extend(replace(runner, jobs=1).train_many([c]))
             except Exception as e1:
                 if not _diverged(e1):
                     raise
-                log.warning("regime: %s seed %d diverged: %s", train.run_key(c), c.seed, e1)
+                log.warning("regime: %s seed %d diverged: %s", runs.run_key(c), c.seed, e1)
                 out.append(None)
         return out
 
 
-def evaluate_trial(prof, reading, seeds, runs, authors) -> dict:
+def evaluate_trial(prof, universe, reading, seeds, runs, authors) -> dict:
     per_seed = []
     for s, run in zip(seeds, runs):
         if run is None:
             return {"diverged": True, "per_seed": per_seed}
         model, rec = run
-        cfg = config(prof, reading, "passive", s)
+        cfg = config(prof, universe, reading, "passive", s)
         f = fingerprint(model, cfg, prof, reading)
         per_seed.append({"seed": s, "final_loss": rec["final_loss"], **objective_values(f)})
     mean = {k: sum(r[k] for r in per_seed) / len(per_seed) for k in OBJECTIVE_FINGERPRINTS}
@@ -297,30 +293,34 @@ def evaluate_trial(prof, reading, seeds, runs, authors) -> dict:
             **distance(mean, authors["objective"], 1 / prof.n_candidates)}
 
 
-def search(prof, seeds, jobs, authors) -> dict:
+FIRST_TRIAL = {**{k: v for k, v in DEFAULT_READING.items() if k not in ("k_strength", "reg_weight")},
+               "weight_decay": blind.PASSIVE_WEIGHT_DECAY}
+"""Trial 0 of the search: the package's default reading, at the action-free runs' weight decay."""
+
+
+def search(prof, universe, seeds, runner, authors) -> dict:
     import optuna
     from optuna.trial import TrialState
 
     study, name = ex.optuna_study("regime", prof.name, "minimize")
     n_trials = N_TRIALS[prof.name]
     if not study.trials:
-        study.enqueue_trial({**{k: v for k, v in DEFAULT_READING.items() if k not in ("k_strength", "reg_weight")},
-                             "weight_decay": blind.PASSIVE_WEIGHT_DECAY})
+        study.enqueue_trial(FIRST_TRIAL)
     while True:
         done = [t for t in study.trials if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
         if len(done) >= n_trials:
             break
         batch = [(t.number, suggest(optuna.trial.FixedTrial(t.params)))
                  for t in study.trials if t.state == TrialState.RUNNING]  # killed mid-trial
-        while len(batch) < max(1, jobs) and len(done) + len(batch) < n_trials:
+        while len(batch) < max(1, runner.jobs) and len(done) + len(batch) < n_trials:
             study.sampler = optuna.samplers.TPESampler(seed=SAMPLER_SEED + len(study.trials),
                                                        n_startup_trials=N_STARTUP)
             trial = study.ask()
             batch.append((trial.number, suggest(trial)))
-        cfgs = [config(prof, reading, "passive", s) for _, reading in batch for s in seeds]
-        runs = _train(cfgs, jobs)
+        cfgs = [config(prof, universe, reading, "passive", s) for _, reading in batch for s in seeds]
+        runs = _train(cfgs, runner)
         for i, (n, reading) in enumerate(batch):
-            res = evaluate_trial(prof, reading, seeds, runs[i * len(seeds):(i + 1) * len(seeds)], authors)
+            res = evaluate_trial(prof, universe, reading, seeds, runs[i * len(seeds):(i + 1) * len(seeds)], authors)
             tid = study.trials[n]._trial_id
             study._storage.set_trial_user_attr(tid, "reading", reading)
             study._storage.set_trial_user_attr(tid, "result", res)
@@ -343,57 +343,72 @@ SMOKE_UNIVERSE_SEEDS = 1
 """The smoke profile computes the calibrated universe on its first seed only: it proves the code runs."""
 
 
-def calibrated_universe(profile: str, reading: dict) -> protocols.Universe:
+def calibrated_universe(default: protocols.Universe, reading: dict) -> protocols.Universe:
     """The universe `regime=calibrated`: the default universe with the reading's UWM-JEPA settings
     and its probe (an evaluation axis, so it appears in the label too)."""
-    return replace(protocols.default(profile), regime="calibrated", probe=reading["probe"], protocol_rows=False)
+    return replace(default, regime="calibrated", probe=reading["probe"], protocol_rows=False,
+                   reading=tuple(sorted(reading.items())))
 
 
-def universe_data(prof, reading: dict, seeds: list, jobs: int) -> dict:
+def _universe_plans(prof, seeds, u) -> list:
+    return list(dict.fromkeys(c for name in UNIVERSE_EXPERIMENTS
+                              for c in ex.REGISTRY[name].load_module().configs(prof, seeds, u)))
+
+
+def universe_data(prof, default, reading: dict, seeds: list, runner, data_dir) -> dict:
     """The claims' experiments (`UNIVERSE_EXPERIMENTS`) in the calibrated universe on `seeds`,
     as the multiverse records a universe; the audit adds it to every claim's `holds_in`."""
-    default = protocols.default(prof.name)
-    u = calibrated_universe(prof.name, reading)
-    with protocols.reading(reading), protocols.use(u):
-        plans = [c for name in UNIVERSE_EXPERIMENTS for c in ex.planned_runs(name, prof.name, seeds)]
-        train.train_many(list(dict.fromkeys(plans)), jobs)  # one call: the planner stacks what it can
-        data = {name: ex.REGISTRY[name].load_module().compute(prof.name, seeds, jobs)
-                for name in UNIVERSE_EXPERIMENTS}
+    u = calibrated_universe(default, reading)
+    runner.train_many(_universe_plans(prof, seeds, u))  # one call: the planner stacks what it can
+    data = {name: ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
+            for name in UNIVERSE_EXPERIMENTS}
     return {"label": u.label(default), "choices": u.choices(), "default": default.choices(), "differs": u.differs(default),
             "seeds": list(seeds), "data": data}
 
 
-def all_configs(prof, data: dict) -> list:
+def all_configs(prof, data: dict, universe) -> list:
     """Every run of the exported search and of the two readings (for `data/runs.json`)."""
-    search = [config(prof, t["reading"], "passive", s) for t in data["trials"] for s in data["validation_seeds"]]
+    search = [config(prof, universe, t["reading"], "passive", s) for t in data["trials"]
+              for s in data["validation_seeds"]]
     readings = {"default": DEFAULT_READING, "calibrated": data["chosen"]["reading"]}
-    out = search + [config(prof, readings[r["reading"]], "passive" if r["model"] == "uwm" else "counterfactual",
-                           r["seed"]) for r in data["rows"]]
+    out = search + [config(prof, universe, readings[r["reading"]],
+                           "passive" if r["model"] == "uwm" else "counterfactual", r["seed"])
+                    for r in data["rows"]]
     if "universe" in data:
-        u = calibrated_universe(prof.name, data["chosen"]["reading"])
-        with protocols.reading(data["chosen"]["reading"]), protocols.use(u):
-            out += [c for name in UNIVERSE_EXPERIMENTS for c in ex.planned_runs(name, prof.name, data["universe"]["seeds"])]
+        u = calibrated_universe(universe, data["chosen"]["reading"])
+        out += _universe_plans(prof, data["universe"]["seeds"], u)
     return list(dict.fromkeys(out))
 
 
-def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
+def _validation_seeds(prof) -> list:
+    return list(VALIDATION_SEEDS if prof.name == "paper" else VALIDATION_SEEDS[:1])  # smoke: proves it runs
+
+
+def configs(prof, seeds, universe) -> list:
+    """The first batch of a search not run yet: trial 0, the default reading, on the validation
+    seeds (the search asks for the rest as it goes; `all_configs` lists them from its data file)."""
     import optuna
 
-    prof = ex.get_profile(profile)
-    seeds = list(seeds or prof.seeds3)
-    validation = list(ex.VALIDATION_SEEDS if prof.name == "paper" else ex.VALIDATION_SEEDS[:1])  # smoke: proves it runs
+    reading = suggest(optuna.trial.FixedTrial(FIRST_TRIAL))
+    return [config(prof, universe, reading, "passive", s) for s in _validation_seeds(prof)]
+
+
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    import optuna
+
+    seeds = list(seeds or prof.seeds)
+    validation = _validation_seeds(prof)
     if set(seeds) & set(validation):
         raise ValueError("the regime's reporting seeds must be disjoint from the validation seeds")
-    jobs = max(1, jobs or train.RUNNER["jobs"])
     authors = authors_fingerprints()
-    found = search(prof, validation, jobs, authors)
+    found = search(prof, universe, validation, runner, authors)
     trials = found["trials"]
     ok = [t for t in trials if not t["diverged"]]
     best = min(ok, key=lambda t: (t["objective"], t["number"]))
     readings = {"default": DEFAULT_READING, "calibrated": best["reading"]}
-    cfgs = [(name, target, config(prof, r, target, s)) for name, r in readings.items()
+    cfgs = [(name, target, config(prof, universe, r, target, s)) for name, r in readings.items()
             for target in ("passive", "counterfactual") for s in seeds]
-    runs = train.train_many([c for *_, c in cfgs], jobs)
+    runs = runner.train_many([c for *_, c in cfgs])
     rows = []
     for (name, target, cfg), (model, rec) in zip(cfgs, runs):
         f = fingerprint(model, cfg, prof, readings[name])
@@ -407,7 +422,8 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
         obj = [r["objective"] for r in rows if r["reading"] == name and "objective" in r]
         mean = {k: sum(o[k] for o in obj) / len(obj) for k in OBJECTIVE_FINGERPRINTS}
         summary[name] = {"mean": mean, **distance(mean, authors["objective"], 1 / prof.n_candidates)}
-    universe = universe_data(prof, best["reading"], seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS], jobs)
+    calibrated = universe_data(prof, universe, best["reading"],
+                               seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS], runner, data_dir)
     return {"config": {"objective": OBJECTIVE, "objective_fingerprints": list(OBJECTIVE_FINGERPRINTS),
                        "floors": {k: (v if v is not None else "chance") for k, v in FLOORS.items()},
                        "tolerance": "every objective fingerprint within a factor 2 of the authors' "
@@ -416,7 +432,7 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
                        "sampler": f"TPE (optuna {optuna.__version__}), seed {SAMPLER_SEED} + trial "
                                   f"number, {N_STARTUP} random start-up trials, no pruning",
                        "default_reading": DEFAULT_READING,
-                       "train": config(prof, DEFAULT_READING, "passive", seeds[0]).to_dict(),
+                       "train": config(prof, universe, DEFAULT_READING, "passive", seeds[0]).to_dict(),
                        "n_states": fp.N_STATES, "rollout_steps": fp.ROLLOUT_STEPS,
                        "n_candidates": prof.n_candidates},
             "seeds": seeds, "validation_seeds": validation,
@@ -425,5 +441,5 @@ def compute(profile: str, seeds=None, jobs: int = 1) -> dict:
             "chosen": {"trial": best["number"], "reading": best["reading"],
                        "objective": best["objective"], "within_tolerance": best["within_tolerance"],
                        "default_objective": trials[0].get("objective")},
-            "rows": rows, "universe": universe,
-            "committed": committed_fingerprints(protocols.current_data_dir(prof.name))}
+            "rows": rows, "universe": calibrated,
+            "committed": committed_fingerprints(data_dir)}

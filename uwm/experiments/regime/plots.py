@@ -44,20 +44,20 @@ def _value(row: dict, key: str):
         hs = row.get("hs_from_start_relative")
         return hs[-1] if hs else None
     if key == "hs_correct":
-        return P._get(row, "hs", "correct", default=P._get(row, "hs_distance", "correct"))
+        return P.lookup(row, "hs", "correct", default=P.lookup(row, "hs_distance", "correct"))
     if key == "hs_wrong_relative":
-        return P._get(row, "hs_relative", "wrong")
+        return P.lookup(row, "hs_relative", "wrong")
     if key.startswith("retrieval_no_predictor_"):
-        return P._get(row, "retrieval_no_predictor", key.rsplit("_", 1)[1])
+        return P.lookup(row, "retrieval_no_predictor", key.rsplit("_", 1)[1])
     if key.startswith("retrieval_"):
-        return P._get(row, "retrieval", key.rsplit("_", 1)[1])
+        return P.lookup(row, "retrieval", key.rsplit("_", 1)[1])
     if key == "teacher_r2_retention":
         t = row.get("teacher_r2")
         if t:
             return t["20"] / t["1"] if t["1"] > 0 else 0.0
         return row.get(key)
     if key.startswith("teacher_r2_"):
-        return P._get(row, "teacher_r2", key.rsplit("_", 1)[1])
+        return P.lookup(row, "teacher_r2", key.rsplit("_", 1)[1])
     return row.get(key)
 
 
@@ -69,7 +69,7 @@ def _cell(values) -> str:
     values = [v for v in values if v is not None]
     if not values:
         return P.MISSING
-    return P._pm(values) if len(values) > 1 else numbers.fmt(values[0])
+    return P.pm_cell(values) if len(values) > 1 else numbers.fmt(values[0])
 
 
 def readings(data) -> list:
@@ -136,8 +136,8 @@ def table_search(data):
         reg = r["regulariser"] + (f" ({numbers.fmt(r['reg_weight'])})" if r["regulariser"] != "ema_only" else "")
         obj = "diverged" if t["diverged"] else numbers.fmt(t["objective"])
         within = "—" if t["diverged"] else ("yes" if t["within_tolerance"] else "no")
-        rows.append([str(t["number"]), form, P._sci(r["k_init_scale"]), r["head"], r["target_head"],
-                     numbers.fmt(r["feature_scale"]), P._sci(r["lr"]), str(r["tau"]), r["tau_schedule"],
+        rows.append([str(t["number"]), form, P.sci(r["k_init_scale"]), r["head"], r["target_head"],
+                     numbers.fmt(r["feature_scale"]), P.sci(r["lr"]), str(r["tau"]), r["tau_schedule"],
                      str(r.get("weight_decay", "—")), reg, r["loss_norm"], r["probe"], obj, within])
     return header, rows
 
@@ -199,7 +199,7 @@ def fig_regime(data):
     factor 2."""
     lines = series(data)
     keys = list(FIGURE_KEYS)
-    fig, (ax,) = P._figure(style.TEXT_WIDTH, 0.3 * len(keys) + 1.0)
+    fig, (ax,) = P.subplots(style.TEXT_WIDTH, 0.3 * len(keys) + 1.0)
     ax.axvspan(-math.log10(2), math.log10(2), color=style.GREYS["band"], lw=0, zorder=0, label="within a factor 2")
     ax.axvline(0, color=style.GREYS["dark"], lw=0.8)
     # both readings are UWM-JEPA, so both in its colour and marker; the calibrated one is ringed

@@ -6,7 +6,7 @@ import math
 
 from ... import numbers, schemas
 from ... import prose as shared
-from ...prose import _bullets, profile_note, table  # noqa: F401  (the notebook's shared cells)
+from ...prose import bullets, profile_note, show_table  # noqa: F401  (the notebook's shared cells)
 from . import plots
 
 CAPTIONS = {
@@ -28,14 +28,14 @@ CAPTIONS = {
 }
 
 
-def caption(name: str, data: dict) -> str:
-    return shared.caption(CAPTIONS.get(name, ""), data)
+caption = shared.captioner(CAPTIONS, plots)
 
 
 def _fmt(x) -> str:
     return numbers.fmt(x)
 
 
+@schemas.guarded
 def search_reading(data: dict) -> str:
     """What the search found: the best reading, its distance, the tolerance, and the
     fingerprints no tried reading brings within it."""
@@ -60,9 +60,10 @@ def search_reading(data: dict) -> str:
     if reached:
         lines.append("Some tried reading brings these within a factor 2 (not necessarily together): "
                      + ", ".join(f"`{k}`" for k in reached) + ".")
-    return _bullets(lines)
+    return bullets(lines)
 
 
+@schemas.guarded
 def reporting_reading(data: dict) -> str:
     """Both readings on the reporting seeds: the objective's distance and each fingerprint's ratio."""
     obj = data["objective"]
@@ -76,13 +77,11 @@ def reporting_reading(data: dict) -> str:
                      + "; ratios ours / authors: "
                      + ", ".join(f"`{k}` {_fmt(o['mean'][k] / data['objective']['authors'][k])}"
                                  for k in data["config"]["objective_fingerprints"]) + ".")
-    return _bullets(lines)
+    return bullets(lines)
 
 
+@schemas.guarded
 def chosen_reading(data: dict) -> str:
     """The calibrated reading, every setting, as a list."""
     r = data["chosen"]["reading"]
-    return _bullets([f"`{k}` = {v}" for k, v in r.items()])
-
-
-schemas.guard_module(globals())
+    return bullets([f"`{k}` = {v}" for k, v in r.items()])

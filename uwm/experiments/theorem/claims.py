@@ -1,15 +1,15 @@
 """Experiment 00 · Theorem S1 / Corollary S2: its claims' rules, registered into the audit (`uwm.audit`)."""
 from __future__ import annotations
 
-from ...rules import _claim, _f, _verdict_all_some, Data, Finding, Missing, MissingKey, Paper
+from ...audit.rules import Data, Finding, fmt, Missing, MissingKey, Paper, register_claim, verdict_all_some
 
 
 # =============================================================================== the rules
 # ----------------------------------------------------------------------------- 00 theorem
 
-@_claim("theorem", "Theorem S1 (min over U(d) of ‖UρU† − σ‖² is the sorted-spectrum distance) and "
-        "Corollary S2 (orbit-projected targets reach zero) hold numerically", "00_theorem_check",
-        evidence=("theorem",), note="proved in Supplement S1; the paper reports no numerical check")
+@register_claim("theorem", "Theorem S1 (min over U(d) of ‖UρU† − σ‖² is the sorted-spectrum distance) and "
+                "Corollary S2 (orbit-projected targets reach zero) hold numerically", "00_theorem_check",
+                evidence=("theorem",), note="proved in Supplement S1; the paper reports no numerical check")
 def _theorem(D: Data, P: Paper) -> Finding:
     """Reproduced when, for every matrix size d in the data, the best numerical minimum over U(d)
     equals the closed form within the experiment's tolerance (fixed in its compute.py before any
@@ -39,9 +39,9 @@ def _theorem(D: Data, P: Paper) -> Finding:
     seeds = sorted({r.get("seed") for r in rows if r.get("seed") is not None})
     ours = (f"held for d = {', '.join(str(d) for d, h in held.items() if h) or 'none'} of "
             f"{', '.join(str(d) for d in held)} ({len(rows)} pairs); largest |numerical − closed| "
-            f"{_f(max(worst.values()))} (tolerance {_f(tol['numerical_abs'])})")
+            f"{fmt(max(worst.values()))} (tolerance {fmt(tol['numerical_abs'])})")
     failed = [str(d) for d, h in held.items() if not h]
     reason = "every d passes" if not failed else f"fails for d = {', '.join(failed)}"
-    return Finding(_verdict_all_some(n_ok, len(held)), ours, reason,
+    return Finding(verdict_all_some(n_ok, len(held)), ours, reason,
                    {"held": {str(d): h for d, h in held.items()}, "max_abs_err": {str(d): v for d, v in worst.items()},
                     "n_pairs": len(rows)}, seeds)

@@ -388,7 +388,13 @@ def _summary(rows: list[dict]) -> list[dict]:
     return out
 
 
-def compute(profile: str = "paper", seeds: list[int] | None = None, jobs: int = 1) -> dict:
+def compute(prof, seeds, universe, runner, data_dir) -> dict:
+    """The registry's entry point: `check` at the profile's budget, with the command's jobs (the
+    theorem trains nothing and reads no universe)."""
+    return check(prof.name, seeds, runner.jobs)
+
+
+def check(profile: str = "paper", seeds: list[int] | None = None, jobs: int = 1) -> dict:
     """Run the theorem check. Returns the JSON-able payload ``{"config", "rows", "summary", "orbit"}``.
 
     **Arguments:**

@@ -11,7 +11,7 @@ from matplotlib.patches import Circle
 
 from ... import style
 from ...plots import decade_axis
-from ...diagrams import DIM_STYLES, _figure, bloch_view
+from ...diagrams import DIM_STYLES, pyplot_figure, bloch_view
 
 
 def _legend(fig, entries, ncols):
@@ -34,7 +34,7 @@ def orbit_figure(orbit: dict) -> Figure:
     Haar samples on the analytic curve, minimum = closed form; (c) the optimiser's loss minus
     the closed form per iteration for d = 2, 4, 16 (quadratic convergence to rounding). Greys
     only: ρ, σ and d are no models (the model colours of `uwm.style` mean models)."""
-    fig = _figure(figsize=(style.TEXT_WIDTH, 2.75))
+    fig = pyplot_figure(figsize=(style.TEXT_WIDTH, 2.75))
     fig.set_layout_engine("constrained")
     gs = fig.add_gridspec(1, 3, width_ratios=(1.0, 1.0, 1.0))
     ax3 = fig.add_subplot(gs[0])
@@ -125,7 +125,7 @@ def theorem_figure(data: dict) -> Figure:
     Greys, one marker and one line style per d (d is no model)."""
     rows = data["rows"]
     tol = data["config"]["tolerances"]
-    fig = _figure(figsize=(style.TEXT_WIDTH, 2.75))
+    fig = pyplot_figure(figsize=(style.TEXT_WIDTH, 2.75))
     fig.set_layout_engine("constrained")
     ax_s, ax_h, ax_c = fig.subplots(1, 3)
     dims = sorted({r["d"] for r in rows})

@@ -1,13 +1,13 @@
 """`build/report/`: every executed notebook as HTML, and an index of every figure and table.
 
 Markdown goes through markdown-it-py (CommonMark + tables), pages through the jinja2 templates
-in `uwm/templates/`, and MathJax is copied next to the pages, so the report renders with no
+in `uwm/build/templates/`, and MathJax is copied next to the pages, so the report renders with no
 network. Every link is relative to the report folder: the folder can be moved or zipped.
 Each figure and table is named by the heading of the notebook section that writes it (the
 paper's number and caption, "Fig. S2 · Collapse diagnostic on held-out data"), found in the
 executed notebooks rather than typed here. Usage (the Makefile's `html` target):
 
-    python -m uwm.htmlreport --executed build/executed --report build/report --figures figures
+    python -m uwm.build.htmlreport --executed build/executed --report build/report --figures figures
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from urllib.parse import quote
 import jinja2
 from markdown_it import MarkdownIt
 
-from .provenance import atomic_write_text
+from ..provenance import atomic_write_text
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +37,7 @@ MATHJAX_FONT = "STIX-Web"
 MATHJAX_LOCAL_CONFIG = "config/local/uwm.js"
 MATHJAX_QUERY = "?config=TeX-AMS-MML_HTMLorMML-full,Safe,local/uwm"
 _FIGURE_EXT = (".png", ".pdf", ".svg")
-_WRITES = re.compile(r"""(?:save_figure\(\s*\w+\s*,|write_table\()\s*["']([\w.-]+)["']""")
+_WRITES = re.compile(r"""(?:save_figure\(\s*\w+\s*,|(?:write|show)_table\()\s*["']([\w.-]+)["']""")
 _HEADING = re.compile(r"^#{1,3}\s+(.+?)\s*$", re.M)
 
 
@@ -133,7 +133,7 @@ def render_notebook(nb_path: Path, report_dir: Path, mathjax_url: str) -> Path:
     from nbconvert import HTMLExporter
     import nbformat
 
-    quiet = logging.getLogger("uwm.htmlreport.nbconvert")
+    quiet = logging.getLogger("uwm.build.htmlreport.nbconvert")
     quiet.setLevel(logging.ERROR)  # its per-page notes (e.g. images without alt text) are not news
     exporter = HTMLExporter(template_name="uwm_lab", extra_template_basedirs=[str(TEMPLATES / "nbconvert")],
                             mathjax_url=mathjax_url, log=quiet)

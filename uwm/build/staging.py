@@ -1,6 +1,6 @@
 """All-or-nothing notebook runs: a notebook's figures, tables and README edits land together or not at all.
 
-`python -m uwm.staging NOTEBOOK EXECUTED --figures DIR [--readme README.md] [-p NAME VALUE ...]`
+`python -m uwm.build.staging NOTEBOOK EXECUTED --figures DIR [--readme README.md] [-p NAME VALUE ...]`
 runs NOTEBOOK with papermill, with `FIGURES_DIR` pointing at a fresh staging folder and the
 README redirected to a staged copy (`UWM_README`, read by `uwm.paths`). Only when every cell has
 run are the staged files moved into DIR (each with `os.replace`; unchanged files are left alone),
@@ -23,7 +23,7 @@ import shutil
 import sys
 from pathlib import Path
 
-log = logging.getLogger("uwm.staging")
+log = logging.getLogger("uwm.build.staging")
 
 
 def _value(text: str):
@@ -72,7 +72,7 @@ def publish(staged: Path, dest: Path) -> list[Path]:
 def _forms(path: Path, cwd: Path) -> list[str]:
     """The ways a notebook may print `path`: relative to its working directory (its parameters),
     relative to the repository (`datafile.display_path`), absolute (as given and resolved)."""
-    from .datafile import display_path
+    from ..datafile import display_path
 
     out = [os.path.relpath(path.resolve(), cwd), display_path(path), os.path.abspath(path), str(path.resolve())]
     return [Path(x).as_posix() for x in out]
@@ -192,7 +192,7 @@ def run(notebook: Path, executed: Path, figures: Path, readme: Path | None = Non
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m uwm.staging", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m uwm.build.staging", description=__doc__.splitlines()[0])
     p.add_argument("notebook", type=Path)
     p.add_argument("executed", type=Path, help="where the executed copy goes")
     p.add_argument("--figures", type=Path, required=True, help="folder the staged outputs move into")

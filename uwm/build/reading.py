@@ -1,4 +1,4 @@
-"""`python -m uwm.reading EXECUTED OUT`: an executed notebook made fit to commit for reading.
+"""`python -m uwm.build.reading EXECUTED OUT`: an executed notebook made fit to commit for reading.
 
 The sources in `notebooks/` are committed stripped (they are what one edits); a reader browsing
 the repository sees no figure and no number there. `make figures` therefore also writes a copy
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import nbformat
 
-from .provenance import atomic_write_text
+from ..provenance import atomic_write_text
 
 # Run-dependent keys: papermill's notebook block keeps only the parameters the notebook ran with.
 _CELL_KEYS = ("execution", "papermill")
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
         write_reading_copy(args.executed, args.out)
     except (OSError, ValueError) as e:
         logging.basicConfig(format="%(message)s")
-        logging.getLogger("uwm.reading").error("error: cannot make a reading copy of %s: %s", args.executed, e)
+        logging.getLogger("uwm.build.reading").error("error: cannot make a reading copy of %s: %s", args.executed, e)
         return 2
     return 0
 

@@ -6,9 +6,9 @@ NOT_REPRODUCED as "does not hold"; `OURS_WORDS`), so every piece of the audit's 
 seed subsets included, applies to them unchanged."""
 from __future__ import annotations
 
-from . import numbers
-from . import stats as ustats
-from .rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Missing, _value
+from .. import numbers
+from .. import stats as ustats
+from .rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Missing, finite_value
 
 OURS_NOTE = "ours: the paper does not test this (docs/protocol.md §10)"
 """The `paper` cell of every one of our claims."""
@@ -21,7 +21,7 @@ def by_seed(rows: list[dict], model: str, get, what: str) -> dict:
     out = {}
     for r in rows:
         if r.get("model") == model:
-            out[r.get("seed")] = _value(get(r), f"{what} of {model} seed {r.get('seed')}")
+            out[r.get("seed")] = finite_value(get(r), f"{what} of {model} seed {r.get('seed')}")
     if not out:
         raise Missing(f"no rows of {model} for {what}")
     return out
@@ -44,10 +44,12 @@ def side(iv: dict) -> str:
 
 
 def text(iv: dict) -> str:
+    """An interval as text: "mean [low, high]"."""
     return f"{numbers.fmt(iv['mean'])} {ustats.format_interval(iv, numbers.fmt)}"
 
 
 def cond_acc(D: Data, name: str, model: str, condition: str) -> dict:
+    """{seed: indicator accuracy} of `model` under `condition` in file `name`."""
     rows = D.rows(name, "indicator")
     return by_seed(rows, model, lambda r: (r.get("conditions") or {}).get(condition, {}).get("accuracy"),
                    f"{name}.json indicator accuracy ({condition})")

@@ -1,9 +1,10 @@
 """The vocabulary of the claims' rules: claims, findings, verdicts, the paper's numbers, the
 evidence, and the helpers every rule shares. Each experiment's rules live in its own
-`uwm/experiments/<name>/claims.py` and register here (`_claim`); `uwm.audit` evaluates them.
+`uwm/experiments/<name>/claims.py` and register here (`register_claim`); `uwm.audit` evaluates them.
 
-A module of its own, outside the `uwm.audit` package, so that a claims module imports the
-vocabulary without importing the audit's evaluation, which imports every claims module."""
+It imports nothing of the audit's evaluation, and the package's `__init__` loads the evaluation
+only when one of its names is first used: a claims module imports this vocabulary without
+importing the evaluation, which imports every claims module."""
 from __future__ import annotations
 
 import functools
@@ -15,7 +16,7 @@ from typing import Callable
 import numpy as np
 from scipy import stats
 
-from . import datafile, numbers, paths, schemas
+from .. import datafile, numbers, paths, schemas
 
 
 ALPHA = 0.05
@@ -98,14 +99,16 @@ class Claim:
 REGISTRY: dict[str, Claim] = {}
 
 
-def _claim(id, claim, notebook, evidence=(), paper=(), supports=(), note=""):
+def register_claim(id, claim, notebook, evidence=(), paper=(), supports=(), note=""):
+    """The decorator of a claim's rule: registers `Claim(id, …)` with the rule into `REGISTRY`."""
     def register(fn):
         REGISTRY[id] = Claim(id, claim, notebook, tuple(evidence), tuple(paper), fn, tuple(supports), note)
         return fn
     return register
 
 
-def _rung(id, claim, supports, paper=(), evidence=(), check=None, note=""):
+def register_rung(id, claim, supports, paper=(), evidence=(), check=None, note=""):
+    """Register a ladder rung, derived from the claims it `supports` (and its own `check`, if any)."""
     REGISTRY[id] = Claim(id, claim, "10_claim_audit", tuple(evidence), tuple(paper), check,
                          tuple(supports), note)
 
@@ -204,7 +207,8 @@ class Data:
         return [r for r in rows if isinstance(r, dict) and all(r.get(k) == v for k, v in match.items())]
 
 
-def _dig(obj, path: str):
+def dig(obj, path: str):
+    """obj at the dotted `path` ("config.n_eval"), None where a part of it is absent."""
     for part in path.split("."):
         if not isinstance(obj, dict) or part not in obj:
             return None
@@ -212,7 +216,7 @@ def _dig(obj, path: str):
     return obj
 
 
-def _value(v, what: str) -> float:
+def finite_value(v, what: str) -> float:
     """`v` as a float; ValueError for a missing, non-numeric or non-finite value, which a rule
     must never skip (the verdict and its seed list would silently cover fewer seeds)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -220,38 +224,39 @@ def _value(v, what: str) -> float:
     return float(v)
 
 
-def _opt(v, what: str) -> float | None:
-    """None for an absent value, else `_value`."""
-    return None if v is None else _value(v, what)
+def optional_value(v, what: str) -> float | None:
+    """None for an absent value, else `finite_value`."""
+    return None if v is None else finite_value(v, what)
 
 
-def _all_or_none(values: list, what: str) -> list:
+def all_or_none(values: list, what: str) -> list:
     """`values` unchanged when all or none are None; ValueError when only some are."""
     if any(v is None for v in values) and not all(v is None for v in values):
         raise ValueError(f"{what} is missing on some seeds only")
     return values
 
 
-def _per_seed(rows: list[dict], path: str, what: str) -> dict:
+def seed_values(rows: list[dict], path: str, what: str) -> dict:
     """{seed: float} of `path` in each row; MissingKey when no row has it, ValueError when a row
     lacks it or holds something other than a finite number (both errors, never `no data`)."""
-    vals = [(r.get("seed"), _dig(r, path)) for r in rows]
+    vals = [(r.get("seed"), dig(r, path)) for r in rows]
     if all(v is None for _, v in vals):
         raise MissingKey(f"no {what} with `{path}` in the data")
-    return {seed: _value(v, f"`{path}` of {what} (seed {seed})") for seed, v in vals}
+    return {seed: finite_value(v, f"`{path}` of {what} (seed {seed})") for seed, v in vals}
 
 
-def _first_key(d: dict, keys) -> str | None:
+def first_key(d: dict, keys) -> str | None:
+    """The first of `keys` that `d` has (None when it has none)."""
     return next((k for k in keys if isinstance(d, dict) and k in d), None)
 
 
 # =============================================================================== statistics
 
-_ms = functools.partial(numbers.mean_std, missing="keep")
+mean_std = functools.partial(numbers.mean_std, missing="keep")
 """Mean and sample std (ddof = 1; None for one value; a non-finite seed is kept, not skipped)."""
 
 
-def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
+def welch_p(a, b, alternative: str = "two-sided") -> float | None:
     """Welch's t-test p of a vs b (None with fewer than two values on a side)."""
     a, b = np.asarray(list(a), float), np.asarray(list(b), float)
     if len(a) < 2 or len(b) < 2:
@@ -265,7 +270,7 @@ def _welch_p(a, b, alternative: str = "two-sided") -> float | None:
         return float(stats.ttest_ind(a, b, equal_var=False, alternative=alternative).pvalue)
 
 
-def _above_rate(acc: float, n: int, rate: float) -> bool:
+def above_rate(acc: float, n: int, rate: float) -> bool:
     """Accuracy `acc` on `n` examples significantly above `rate` (one-sided binomial test)."""
     if not 0 < rate < 1:
         return acc > rate
@@ -273,64 +278,69 @@ def _above_rate(acc: float, n: int, rate: float) -> bool:
     return bool(stats.binomtest(k, n, rate, alternative="greater").pvalue < ALPHA)
 
 
-def _same_order(ours: float, paper: float) -> bool:
+def same_order(ours: float, paper: float) -> bool:
+    """Rough magnitude: both positive and within `HALF_DECADE` of each other on a log10 scale."""
     if ours <= 0 or paper <= 0:
         return False
     return abs(math.log10(ours / paper)) < HALF_DECADE
 
 
-def _f(x) -> str:
+def fmt(x) -> str:
     """A number as text, by the one rule of tables and prose (`uwm.numbers.fmt`)."""
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         return numbers.MISSING
     return numbers.fmt(x)
 
 
-_pm = functools.partial(numbers.pm, missing="keep")
-"""Mean ± std as text, a non-finite seed kept (`_ms`)."""
+pm = functools.partial(numbers.pm, missing="keep")
+"""Mean ± std as text, a non-finite seed kept (`mean_std`)."""
 
 
-def _seeds_text(seeds) -> str:
+def seeds_text(seeds) -> str:
+    """"seeds 1, 2, 3" (sorted, each once; "" when there is none)."""
     seeds = sorted({s for s in seeds if s is not None}, key=lambda s: (str(type(s)), s))
     if not seeds:
         return ""
     return f"seed{'s' if len(seeds) > 1 else ''} {', '.join(str(s) for s in seeds)}"
 
 
-def _cmp(P: Paper, pid: str, values, quantity: str | None = None) -> dict:
+def compare(P: Paper, pid: str, values, quantity: str | None = None) -> dict:
     """One paper-vs-ours comparison: the paper's entry and our per-seed values."""
     vals = list(values.values()) if isinstance(values, dict) else list(values)
-    m, s = _ms(vals) if vals else (None, None)
+    m, s = mean_std(vals) if vals else (None, None)
     r = P.rows.get(pid, {})
-    pm = r.get("mean", r.get("value"))
+    paper_mean = r.get("mean", r.get("value"))
     return {"paper_id": pid, "quantity": quantity or r.get("quantity", pid), "paper": P.text(pid),
-            "paper_mean": pm if isinstance(pm, (int, float)) else None,
+            "paper_mean": paper_mean if isinstance(paper_mean, (int, float)) else None,
             "ours_mean": m, "ours_std": s, "n_seeds": len(vals),
-            "difference": (m - pm) if isinstance(pm, (int, float)) and m is not None else None,
+            "difference": (m - paper_mean) if isinstance(paper_mean, (int, float)) and m is not None else None,
             "values": vals}
 
 
-def _verdict_all_some(n_ok: int, n: int) -> str:
+def verdict_all_some(n_ok: int, n: int) -> str:
+    """Reproduced when all `n` parts hold, partly when some do, not reproduced when none does."""
     return REPRODUCED if n_ok == n and n > 0 else PARTLY if n_ok > 0 else NOT_REPRODUCED
 
 
-def _indicator_rows(D: Data, name: str, key: str, model: str | None = None, **match) -> list[dict]:
+def indicator_rows(D: Data, name: str, key: str, model: str | None = None, **match) -> list[dict]:
+    """The indicator rows (those with `conditions`) under `key` of file `name`, of `model` if given."""
     rows = [r for r in D.rows(name, key, **match) if isinstance(r.get("conditions"), dict)]
     return [r for r in rows if model is None or r.get("model") == model]
 
 
-def _acc(r: dict, paper_key: str):
+def accuracy(r: dict, paper_key: str):
     """Accuracy of a paper condition (correct / none / shuffled / wrong) in an indicator row."""
     keys = {"shuffled": SHUFFLED, "none": ("none", "no_action")}.get(paper_key, (paper_key,))
-    k = _first_key(r["conditions"], keys)
-    v = _dig(r["conditions"].get(k, {}), "accuracy") if k else None
-    return _opt(v, f"accuracy of condition {k}")
+    k = first_key(r["conditions"], keys)
+    v = dig(r["conditions"].get(k, {}), "accuracy") if k else None
+    return optional_value(v, f"accuracy of condition {k}")
 
 
-def _n_eval(r: dict, D: Data, name: str) -> int:
+def eval_size(r: dict, D: Data, name: str) -> int:
+    """The evaluation-set size of indicator row `r`: its `n_eval`, the file's, or its class counts."""
     n = r.get("n_eval")
     if not isinstance(n, int):
-        n = _dig(D.get(name), "config.n_eval")
+        n = dig(D.get(name), "config.n_eval")
     if not isinstance(n, int):
         counts = r.get("class_counts")
         n = sum(counts) if isinstance(counts, list) else None
@@ -339,7 +349,8 @@ def _n_eval(r: dict, D: Data, name: str) -> int:
     return n
 
 
-def _majority(r: dict, name: str) -> float:
+def majority_accuracy(r: dict, name: str) -> float:
+    """The majority-class accuracy of indicator row `r` (recorded, or from its class counts)."""
     m = r.get("majority_accuracy")
     if not isinstance(m, (int, float)):
         counts = r.get("class_counts")

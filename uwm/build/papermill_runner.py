@@ -1,4 +1,4 @@
-"""`python -m uwm.papermill_runner IN OUT [-p NAME VALUE]...`: run one notebook with papermill.
+"""`python -m uwm.build.papermill_runner IN OUT [-p NAME VALUE]...`: run one notebook with papermill.
 
 What the Makefile's notebook rules call instead of the papermill CLI, for a quiet log: the
 kernel talks over IPC sockets in a private temporary folder (no "Kernel is running over TCP

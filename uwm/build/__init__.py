@@ -1,0 +1,1 @@
+"""Build tooling: the notebooks' runner and staging, the executed copies, the HTML report, the import graph."""
