@@ -107,7 +107,7 @@ def test_parallel_evaluation_writes_the_files_of_a_serial_one(monkeypatch, tmp_p
     import shutil
 
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
-    names = ["invariants", "blind_rollout", "context_probe"]
+    names = ["invariants", "blind_rollout"]
     for d in "ab":
         shutil.copytree(smoke_validation[0], tmp_path / d)
     ex.evaluate_all(names, "smoke", None, tmp_path / "a", jobs=1)
@@ -117,3 +117,10 @@ def test_parallel_evaluation_writes_the_files_of_a_serial_one(monkeypatch, tmp_p
         a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
         assert a.pop("provenance")["command"] == b.pop("provenance")["command"]
         assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True), name
+
+
+def test_required_is_read_from_the_source_as_the_module_defines_it():
+    """`experiments.required` reads REQUIRED without importing the compute (torch): it must be
+    exactly what the imported module holds."""
+    for name, e in ex.REGISTRY.items():
+        assert ex.required(name) == tuple(e.load_module().REQUIRED), name

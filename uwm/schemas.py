@@ -22,7 +22,9 @@ path and the allowed range, in the same one sentence as every other problem.
 """
 from __future__ import annotations
 
+import collections
 import functools
+import hashlib
 import math
 from collections.abc import Callable
 
@@ -1060,13 +1062,33 @@ def _nonfinite(x, path=()):
     return None
 
 
+_VERDICTS: "collections.OrderedDict[bytes, str | None]" = collections.OrderedDict()
+"""`value_problem`'s verdicts by the content of the dict they judged (a hash of its `repr`,
+which tells a tuple from a list, 1 from 1.0 and "1" from both). A notebook hands the same
+file to twenty guarded builders, each of which asked jsonschema again (0.1–0.6 s a time, most
+of a notebook's run); an edited dict has another content, so it is judged again."""
+_VERDICTS_KEPT = 256
+
+
 def value_problem(data) -> str | None:
     """What a figure, table or audit rule must refuse in an already-loaded data dict: a
     non-finite number, a value of the wrong type (a numeric string, a string for a subtree) or
     a key one seed of a group lacks. Required keys are not asked for (callers may get partial
-    dicts); `uwm.datafile.load` checks everything."""
+    dicts); `uwm.datafile.load` checks everything. The same content is judged once (`_VERDICTS`)."""
     if not isinstance(data, dict):
         return None
+    key = hashlib.blake2b(repr(data).encode(), digest_size=16).digest()
+    if key in _VERDICTS:
+        _VERDICTS.move_to_end(key)
+        return _VERDICTS[key]
+    problem = _judge(data)
+    _VERDICTS[key] = problem
+    if len(_VERDICTS) > _VERDICTS_KEPT:
+        _VERDICTS.popitem(last=False)
+    return problem
+
+
+def _judge(data: dict) -> str | None:
     hit = _nonfinite(data)
     if hit:
         return f"has the non-finite number {hit[1]} at `{json_path(hit[0])}`"

@@ -116,7 +116,16 @@ them after the union, and lists their runs from their data files (`all_configs`)
 
 
 def required(name: str) -> tuple:
-    return tuple(getattr(REGISTRY[name].load_module(), "REQUIRED", ()))
+    """The keys experiment `name`'s notebook reads (its compute's `REQUIRED`), read from the
+    source without importing it: the compute imports torch, and a notebook that only draws
+    from its data file spent most of its start-up importing it for this tuple."""
+    import ast
+
+    path = Path(__file__).parent / REGISTRY[name].module / "compute.py"
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "REQUIRED" for t in node.targets):
+            return tuple(ast.literal_eval(node.value))
+    return ()
 
 
 def _validated(name: str, prof: Profile, data_dir) -> dict:
