@@ -89,6 +89,8 @@ def config_constants() -> set[float]:
     out |= {float(sum(len(v) for v in lstm_tuning.UWM_SETTINGS_TRIED.values()))}  # the UWM settings it must exceed
     out |= {unumbers.SCI_ABOVE, unumbers.SCI_BELOW}  # where the number rule turns scientific
     out |= rule_thresholds()
+    from uwm.testbeds import base as testbeds
+    out |= set(_leaves([testbeds.BALANCE, testbeds.LEAKAGE_TIE]))  # protocol §13's choice rule
     return {abs(v) for v in out}
 
 

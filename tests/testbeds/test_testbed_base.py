@@ -138,3 +138,16 @@ def test_leakage_sees_a_label_the_last_token_gives_away():
         base.leakage(tb, ep, np.full(600, 0.5))
     with pytest.raises(ValueError, match="0/1"):
         base.leakage(tb, ep, np.ones(599))
+
+
+def test_the_choice_rule_keeps_the_balanced_least_leaking_and_the_first_on_a_tie():
+    from uwm.testbeds.base import LEAKAGE_TIE, least_leaking
+
+    def d(balance, acc):
+        return {"class_balance": balance, "last_tokens_accuracy": acc}
+
+    assert least_leaking({"a": d(0.5, 0.80), "b": d(0.5, 0.60)}) == "b"
+    assert least_leaking({"a": d(0.5, 0.80), "b": d(0.3, 0.50)}) == "a"  # b is unbalanced
+    assert least_leaking({"continue": d(0.5, 0.60 + LEAKAGE_TIE / 2), "reject": d(0.5, 0.60)}) == "continue"
+    with pytest.raises(ValueError, match="class balance"):
+        least_leaking({"a": d(0.9, 0.5)})

@@ -336,3 +336,28 @@ def leakage(tb: Testbed, ep: Episodes, labels: np.ndarray, t_now: int = T_NOW,
         "last_tokens_accuracy": _heldout_accuracy(onehot.reshape(ep.n, -1), labels),
         "n_last": int(n_last),
     }
+
+
+# ------------------------------------------------------------------ protocol §13's choice rule
+
+BALANCE = (0.4, 0.6)
+"""The window a candidate indicator label's class balance (share of label 1) must lie in."""
+LEAKAGE_TIE = 0.01
+"""Two candidates whose last-tokens leakage differs by less than this are tied: the one named
+first is kept (for CartPole's terminations, `continue`, which keeps the actions independent
+of the state)."""
+
+
+def least_leaking(candidates: dict[str, dict]) -> str:
+    """Protocol §13's rule for a testbed's open choices, fixed before any run: among the
+    candidates (name → `leakage` on the validation seeds' episodes, in the order the protocol
+    names them) whose class balance lies in `BALANCE`, the one whose label the last observed
+    tokens predict least well (`last_tokens_accuracy`); a tie within `LEAKAGE_TIE` goes to the
+    one named first. Raises when no candidate is balanced (the protocol then needs an
+    amendment, before any run)."""
+    ok = {n: d for n, d in candidates.items() if BALANCE[0] <= d["class_balance"] <= BALANCE[1]}
+    if not ok:
+        raise ValueError(f"no candidate label has a class balance in {list(BALANCE)}: "
+                         + ", ".join(f"{n} {d['class_balance']:.3f}" for n, d in candidates.items()))
+    low = min(d["last_tokens_accuracy"] for d in ok.values())
+    return next(n for n, d in ok.items() if d["last_tokens_accuracy"] < low + LEAKAGE_TIE)
