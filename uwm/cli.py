@@ -218,7 +218,7 @@ def _cmd_bench(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    from .train import MODELS, REGULARISERS, TARGETS
+    from .kinds import MODELS, REGULARISERS, TARGETS
 
     from . import __version__
 

@@ -8,6 +8,7 @@ notebooks run in `notebooks/` and pass "../data", the CLI runs at the repo root 
 from __future__ import annotations
 
 import errno
+import hashlib
 import json
 import math
 import os
@@ -248,12 +249,21 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
     for key in required:
         if not _lookup(obj, key):
             fail(f"lacks the required key `{key}`")
-    problem = (schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
-               or schemas.bounds_problem(name, obj)
-               or schemas.profile_problem(obj, expected_profile(data_dir) if profile is None else profile))
-    if problem:
-        fail(problem)
+    expected = expected_profile(data_dir) if profile is None else profile
+    key = (name, hashlib.blake2b(text.encode("utf-8"), digest_size=16).digest(), expected)
+    if key not in _VERDICTS:  # the same text of the same file is judged once per process
+        _VERDICTS[key] = (schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
+                          or schemas.bounds_problem(name, obj) or schemas.profile_problem(obj, expected))
+    if _VERDICTS[key]:
+        fail(_VERDICTS[key])
     return obj
+
+
+_VERDICTS: dict = {}
+"""`load`'s schema, consistency, bounds and profile verdicts by (file name, the text's hash,
+the expected profile): the verdict is a function of these alone, and `check-data` after one
+broken file judged the fifteen unbroken ones again (a second of jsonschema each time). The
+text is still read and parsed at every load: an edited file is another key."""
 
 
 def check_all(data_dir: str | os.PathLike, names=None) -> list[str]:

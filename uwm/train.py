@@ -26,9 +26,7 @@ from .model import UWMConfig, UWMJEPA
 
 log = logging.getLogger(__name__)
 
-MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "supervised")
-TARGETS = ("teacher", "counterfactual", "passive", "label")
-REGULARISERS = ("none", "contrastive", "ema_only", "ema_vicreg", "ema_barlow", "ema_logdet")
+from .kinds import MODELS, REGULARISERS, TARGETS  # noqa: F401  (the config's vocabulary)
 
 
 UWM_LR = 3e-3

@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 LAYERS = (
-    ("ground", ("uwm", "uwm.paths", "uwm.profiles", "uwm.numbers", "uwm.stats", "uwm.probes", "uwm.schemas",
+    ("ground", ("uwm", "uwm.paths", "uwm.profiles", "uwm.kinds", "uwm.numbers", "uwm.stats", "uwm.probes", "uwm.schemas",
                 "uwm.provenance", "uwm.datafile", "uwm.style", "uwm.authors")),
     ("model", ("uwm.env", "uwm.density", "uwm.model", "uwm.baselines", "uwm.posterior", "uwm.testbeds*")),
     ("loop", ("uwm.train",)),
