@@ -8,9 +8,9 @@ Markdown and captions) and `claims.py` (its claims' rules, registered into `uwm.
 `run_experiment` resolves the profile and the universe once, hands them down, adds the
 provenance block and writes the file atomically.
 
-This module imports no training code at import time (`train` is imported where it is used):
-the plots, prose and claims of every experiment import it for the seeds and profiles, and must
-not pull in torch or the model.
+This module imports no training code at import time (`train` and `runs` are imported where
+they are used): notebooks and the audit import it to load data files, and must not pull in
+torch or the model.
 """
 from __future__ import annotations
 
