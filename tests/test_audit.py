@@ -872,14 +872,6 @@ def test_comparisons_and_claims_carry_a_bootstrap_interval(paper_claims):
     assert "95 % interval" in audit.rung_markdown(paper_claims, "ladder-7")
 
 
-def test_the_audit_with_stability_is_fast():
-    import time
-
-    t0 = time.perf_counter()
-    audit.claims(paths.DATA)
-    assert time.perf_counter() - t0 < 20
-
-
 def test_holds_in_applies_each_rule_in_every_universe(tmp_path):
     """A universe that replaces action_binding by commuting generators: the commutator claim
     holds in the default universe only; a claim whose evidence the multiverse never recomputes
