@@ -29,11 +29,13 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
 
+from .probes import PROBES, READOUTS
+
 AXES = {
     "obs_phase": (0, 2),
     "filter_tying": ("none", "h0", "unitary"),
-    "probe": ("standardised", "raw_cv"),
-    "readout": ("standardised", "raw"),
+    "probe": PROBES,
+    "readout": READOUTS,
     "vector_protocol": ("authors", "tuned"),
     "teacher_fed": ("true", "random"),
     "target_projection": ("none", "orbit"),
@@ -107,9 +109,13 @@ class Universe:
                                  f"{', '.join(map(str, values))}")
 
     def with_resolved(self, vector_recipe: dict | None = None, reading: dict | None = None) -> "Universe":
-        """This universe with what its tuned and calibrated values mean (sorted pairs: hashable)."""
-        return replace(self, vector_recipe=tuple(sorted((vector_recipe or {}).items())),
-                       reading=tuple(sorted((reading or {}).items())))
+        """This universe with what its tuned and calibrated values mean (sorted pairs: hashable);
+        a meaning not given is kept."""
+        def pairs(d, kept):
+            return kept if d is None else tuple(sorted(d.items()))
+
+        return replace(self, vector_recipe=pairs(vector_recipe, self.vector_recipe),
+                       reading=pairs(reading, self.reading))
 
     def choices(self) -> dict:
         return {f: getattr(self, f) for f in AXES}

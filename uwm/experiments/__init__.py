@@ -148,11 +148,9 @@ def resolve(universe: protocols.Universe, prof: Profile, data_dir) -> protocols.
     chose them in `data_dir`: lstm_tuning's recipe (always: a universe derived from this one by
     switching to `vector_protocol=tuned` then knows it too) and, for `regime=calibrated`, the
     regime search's reading."""
-    recipe = dict(universe.vector_recipe)
-    if not recipe:
-        recipe = _validated("lstm_tuning", prof, data_dir)["chosen"]["overrides"]
-    reading = dict(universe.reading)
-    if universe.regime == "calibrated" and not reading:
+    recipe = None if universe.vector_recipe else _validated("lstm_tuning", prof, data_dir)["chosen"]["overrides"]
+    reading = None
+    if universe.regime == "calibrated" and not universe.reading:
         path = Path(data_dir) / "regime.json"
         if not path.exists():
             raise ValueError(f"the universe regime=calibrated needs the regime search's reading, and "
@@ -166,8 +164,9 @@ def default_universe(prof: Profile, data_dir) -> protocols.Universe:
     tying) and `lstm_tuning` (vector protocol) in `data_dir`, the rest from the text
     (`protocols.DEFAULT_RULES`). Runs the validation experiments first if their files are absent."""
     tying = _validated("protocol_validation", prof, data_dir)["chosen"]["filter_tying"]
-    vector = _validated("lstm_tuning", prof, data_dir)["chosen"]["protocol"]
-    return resolve(protocols.Universe(filter_tying=tying, vector_protocol=vector), prof, data_dir)
+    tuning = _validated("lstm_tuning", prof, data_dir)["chosen"]
+    universe = protocols.Universe(filter_tying=tying, vector_protocol=tuning["protocol"])
+    return resolve(universe.with_resolved(tuning["overrides"]), prof, data_dir)
 
 
 def universe_for(name: str, prof: Profile, data_dir) -> protocols.Universe:

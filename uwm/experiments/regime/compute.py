@@ -346,8 +346,8 @@ SMOKE_UNIVERSE_SEEDS = 1
 def calibrated_universe(default: protocols.Universe, reading: dict) -> protocols.Universe:
     """The universe `regime=calibrated`: the default universe with the reading's UWM-JEPA settings
     and its probe (an evaluation axis, so it appears in the label too)."""
-    return replace(default, regime="calibrated", probe=reading["probe"], protocol_rows=False,
-                   reading=tuple(sorted(reading.items())))
+    return replace(default, regime="calibrated", probe=reading["probe"],
+                   protocol_rows=False).with_resolved(reading=reading)
 
 
 def _universe_plans(prof, seeds, u) -> list:
