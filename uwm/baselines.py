@@ -22,7 +22,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from .env import A0, ACTIONS, N_ACTIONS, EnvConfig
+from . import alphabet as alphabets
+from .env import EnvConfig
 
 PREDICTORS = ("mlp", "residual", "lie", "transformer", "ssm", "ode")
 
@@ -104,14 +105,15 @@ class LiePredictor(nn.Module):
     is a rotation, so the rollout preserves ‖z‖, the vector analogue of UWM-JEPA's
     U(a) = exp(−i(H0 + a·H1)Δt). Each generator is stored as its d(d−1)/2 free entries."""
 
-    def __init__(self, d: int, init_scale: float = 0.1):
+    def __init__(self, d: int, init_scale: float = 0.1,
+                 values: tuple[float, ...] = alphabets.Alphabet.spring().actions):
         super().__init__()
         n = d * (d - 1) // 2
         self.d = d
         self.A0 = nn.Parameter(init_scale * torch.randn(n) / math.sqrt(d))
         self.A1 = nn.Parameter(init_scale * torch.randn(n) / math.sqrt(d))
         self.register_buffer("rows", torch.triu_indices(d, d, 1), persistent=False)
-        self.register_buffer("a", torch.tensor(ACTIONS, dtype=torch.float32), persistent=False)
+        self.register_buffer("a", torch.tensor(values, dtype=torch.float32), persistent=False)
 
     def skew(self, w):
         S = w.new_zeros(self.d, self.d)
@@ -206,11 +208,12 @@ class VectorEncoder(nn.Module):
     """Tokens (B, T) and actions (B, T−1) → z (B, hidden). Step j reads emb(o_j) and the action
     a_{j−1} that led into it (the zero action at j = 0)."""
 
-    def __init__(self, cfg: VectorConfig, env: EnvConfig):
+    def __init__(self, cfg: VectorConfig, env: EnvConfig | alphabets.Alphabet):
         super().__init__()
-        self.cfg, self.mask_token = cfg, env.mask_token
-        self.obs = nn.Embedding(env.vocab_size, cfg.obs_embed)
-        self.act = nn.Embedding(N_ACTIONS, cfg.action_embed)
+        ab = alphabets.of(env)
+        self.cfg, self.mask_token, self.a_pad = cfg, ab.mask_token, ab.a_pad
+        self.obs = nn.Embedding(ab.vocab_size, cfg.obs_embed)
+        self.act = nn.Embedding(ab.n_actions, cfg.action_embed)
         d_in = cfg.obs_embed + cfg.action_embed
         if cfg.encoder == "lstm":
             self.core = nn.LSTM(d_in, cfg.hidden, batch_first=True)
@@ -224,7 +227,7 @@ class VectorEncoder(nn.Module):
             raise ValueError(f"unknown encoder {cfg.encoder!r}")
 
     def inputs(self, tokens, actions):
-        prev = torch.cat([torch.full_like(actions[:, :1], A0), actions[:, : tokens.shape[1] - 1]], 1)
+        prev = torch.cat([torch.full_like(actions[:, :1], self.a_pad), actions[:, : tokens.shape[1] - 1]], 1)
         return torch.cat([self.obs(tokens), self.act(prev)], -1)  # (B, T, d_in)
 
     def forward(self, tokens, actions):
@@ -233,7 +236,7 @@ class VectorEncoder(nn.Module):
             if T < W:  # left-pad: an empty past is all masked
                 pad = torch.full_like(tokens[:, :1], self.mask_token).expand(-1, W - T)
                 tokens = torch.cat([pad, tokens], 1)
-                actions = torch.cat([torch.full_like(pad, A0), actions], 1)
+                actions = torch.cat([torch.full_like(pad, self.a_pad), actions], 1)
             x = self.inputs(tokens[:, -W:], actions[:, -(W - 1):] if W > 1 else actions[:, :0])
             return self.core(x.flatten(1))
         out = self.core(self.inputs(tokens, actions))[1]
@@ -246,7 +249,7 @@ class VectorJEPA(nn.Module):
 
     kind = "vector"
 
-    def __init__(self, cfg: VectorConfig = VectorConfig(), env: EnvConfig = EnvConfig()):
+    def __init__(self, cfg: VectorConfig = VectorConfig(), env: EnvConfig | alphabets.Alphabet = EnvConfig()):
         super().__init__()
         self.cfg = cfg
         h = cfg.hidden
@@ -254,7 +257,7 @@ class VectorJEPA(nn.Module):
         style = {"norm": cfg.head_norm, "act": cfg.head_act}
         a = cfg.action_embed
         self.predictor = {
-            "lie": lambda: LiePredictor(h),
+            "lie": lambda: LiePredictor(h, values=alphabets.of(env).actions),
             "ssm": lambda: DiagonalSSM(h, a),
             "ode": lambda: ODEPredictor(h, a, cfg.mlp_hidden, cfg.ode_steps, **style),
             "transformer": lambda: TransformerPredictor(h, a, d_key=cfg.attn_key),
@@ -322,7 +325,7 @@ class SupervisedControl(nn.Module):
 
     kind = "supervised"
 
-    def __init__(self, hidden: int = 12, env: EnvConfig = EnvConfig()):
+    def __init__(self, hidden: int = 12, env: EnvConfig | alphabets.Alphabet = EnvConfig()):
         super().__init__()
         self.encoder = VectorEncoder(VectorConfig(hidden=hidden), env)
         self.out = nn.Linear(hidden, 1)

@@ -32,7 +32,6 @@ import torch.nn.functional as F
 from . import density as dm
 from . import provenance
 from . import train as T
-from .env import A0, ACTIONS
 from .model import chain, filter_state, measurement_generators
 
 log = logging.getLogger(__name__)
@@ -189,9 +188,9 @@ class UWMStack(_Stack):
                  for h in ("H0", "H1")]
         theta = torch.stack([P[n] for n in names], 1)  # (S, 6, d²)
         H01 = dm.hermitian_from_vector(theta, d).reshape(S, 3, 2, d, d)
-        a = torch.tensor(ACTIONS, dtype=H01.real.dtype)[None, None, :, None, None]
+        a = self.template.predictor.a.to(H01.real.dtype)[None, None, :, None, None]
         H = H01[:, :, :1] + a * H01[:, :, 1:]  # (S, 3, 5, d, d): H0 + a·H1
-        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * cfg.dt).reshape(S, 3, len(ACTIONS), d, d)
+        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * cfg.dt).reshape(S, 3, a.shape[2], d, d)
         A = torch.cat([P["encoder.A.theta"], P["target_encoder.A.theta"]], 1)  # (S, 2·bins, 64)
         K = dm.expm_hermitian(measurement_generators(dm.hermitian_from_vector(A, cfg.d_sys), cfg),
                               shift=True)
@@ -231,7 +230,7 @@ class VectorStack(_Stack):
 
     def inputs(self, pre, tokens, actions):
         """`VectorEncoder.inputs`: emb(o_j) and the embedding of the action a_{j−1} into step j."""
-        a0 = torch.full_like(actions[..., :1], A0)
+        a0 = torch.full_like(actions[..., :1], self.template.encoder.a_pad)
         prev = torch.cat([a0, actions[..., : tokens.shape[-1] - 1]], -1)
         return torch.cat([_gather(self.P[f"{pre}.obs.weight"], tokens),
                           _gather(self.P[f"{pre}.act.weight"], prev)], -1)
@@ -245,7 +244,7 @@ class VectorStack(_Stack):
             if n < W:
                 pad = torch.full_like(tokens[..., :1], enc.mask_token).expand(*tokens.shape[:-1], W - n)
                 tokens = torch.cat([pad, tokens], -1)
-                actions = torch.cat([torch.full_like(pad, A0), actions], -1)
+                actions = torch.cat([torch.full_like(pad, enc.a_pad), actions], -1)
             x = self.inputs(pre, tokens[..., -W:], actions[..., -(W - 1):] if W > 1 else actions[..., :0])
             return _mlp(self.P, f"{pre}.core", x.flatten(2))
         core = {"lstm": lstm, "gru": gru}[kind]

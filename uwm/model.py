@@ -27,7 +27,8 @@ import torch
 from torch import nn
 
 from . import density as dm
-from .env import ACTIONS, EnvConfig
+from . import alphabet as alphabets
+from .env import EnvConfig
 
 
 @dataclass(frozen=True)
@@ -176,14 +177,15 @@ class Generator(nn.Module):
 
 
 class ActionUnitary(nn.Module):
-    """U(a) = exp(−i(H0 + a·H1)Δt) for the five actions, computed once per call."""
+    """U(a) = exp(−i(H0 + a·H1)Δt) for every action of the alphabet, computed once per call."""
 
-    def __init__(self, d: int, h0_scale: float, h1_scale: float, dt: float, actions: bool = True):
+    def __init__(self, d: int, h0_scale: float, h1_scale: float, dt: float, actions: bool = True,
+                 values: tuple[float, ...] = alphabets.Alphabet.spring().actions):
         super().__init__()
         self.H0 = Generator(d, h0_scale)
         self.H1 = Generator(d, h1_scale) if actions else None
         self.dt = dt
-        self.register_buffer("a", torch.tensor(ACTIONS, dtype=torch.float32), persistent=False)
+        self.register_buffer("a", torch.tensor(values, dtype=torch.float32), persistent=False)
 
     def hamiltonians(self, h1_scale: float = 1.0) -> torch.Tensor:
         H0 = self.H0()
@@ -215,12 +217,13 @@ class ActionUnitary(nn.Module):
 class UWMEncoder(nn.Module):
     """E_θ: tokens (B, T) and actions (B, T−1) → ρ (B, 16, 16) Hermitian, PSD, tr = 1."""
 
-    def __init__(self, cfg: UWMConfig, env: EnvConfig):
+    def __init__(self, cfg: UWMConfig, env: EnvConfig | alphabets.Alphabet):
         super().__init__()
-        self.cfg, self.mask_token = cfg, env.mask_token
-        self.A = Generator(cfg.d_sys, cfg.k_init_scale, n=env.n_bins)  # A_o, one per bin
+        ab = alphabets.of(env)
+        self.cfg, self.mask_token = cfg, ab.mask_token
+        self.A = Generator(cfg.d_sys, cfg.k_init_scale, n=ab.n_bins)  # A_o, one per bin
         self.dyn = ActionUnitary(cfg.d_sys * cfg.d_env, cfg.h0_init_scale, cfg.h0_init_scale,
-                                 cfg.dt, actions=cfg.encoder_actions)
+                                 cfg.dt, actions=cfg.encoder_actions, values=ab.actions)
 
     def measurement_ops(self) -> torch.Tensor:
         """(vocab, 16, 16): K(o) ⊗ I_env for each bin, and the identity for the mask token.
@@ -282,7 +285,7 @@ class UWMJEPA(nn.Module):
 
     kind = "uwm"
 
-    def __init__(self, cfg: UWMConfig = UWMConfig(), env: EnvConfig = EnvConfig()):
+    def __init__(self, cfg: UWMConfig = UWMConfig(), env: EnvConfig | alphabets.Alphabet = EnvConfig()):
         super().__init__()
         if cfg.filter_tying not in ("none", "h0", "unitary"):
             raise ValueError(f"unknown filter_tying {cfg.filter_tying!r}; choose none, h0 or unitary")
@@ -291,7 +294,7 @@ class UWMJEPA(nn.Module):
         self.cfg = cfg
         self.encoder = UWMEncoder(cfg, env)
         self.predictor = ActionUnitary(cfg.d_sys * cfg.d_env, cfg.h0_init_scale,
-                                       cfg.h1_init_scale, cfg.dt)
+                                       cfg.h1_init_scale, cfg.dt, values=alphabets.of(env).actions)
         # tying shares modules, so one parameter serves both places (and is counted once);
         # the EMA target encoder below then tracks the shared generators like its own
         if cfg.filter_tying == "unitary":
@@ -325,7 +328,7 @@ class UWMJEPA(nn.Module):
         H01 = dm.hermitian_from_vector(theta, d).reshape(len(dyns), 2, d, d)
         a = self.predictor.a.to(H01.real.dtype)[None, :, None, None]
         H = H01[:, :1] + a * H01[:, 1:]  # (3, 5, d, d): H0 + a·H1
-        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * self.cfg.dt).split(len(ACTIONS))
+        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * self.cfg.dt).split(len(self.predictor.a))
         A = dm.hermitian_from_vector(torch.cat([enc.A.theta, tgt.A.theta], 0), enc.A.d)
         K = dm.expm_hermitian(measurement_generators(A, self.cfg), shift=True).chunk(2)  # 2 × (bins, 8, 8)
         return {"encoder": (enc.lift_measurements(K[0]), U[0]), "predictor": U[1],

@@ -33,7 +33,8 @@ from .train import TrainConfig, build_model
 
 log = logging.getLogger(__name__)
 
-HASHED = ("env.py", "density.py", "model.py", "baselines.py", "train.py", "ensemble.py")
+HASHED = ("env.py", "alphabet.py", "density.py", "model.py", "baselines.py", "train.py", "ensemble.py",
+          "testbeds/__init__.py", "testbeds/base.py", "testbeds/ring.py", "testbeds/popgym_envs.py")
 """The sources a trained run depends on, hashed into its key (CONTRIBUTING.md): what it
 computes. This module, the probes, the experiments and the plots are not: they never change a
 trained model."""

@@ -19,7 +19,8 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from . import provenance
+from . import provenance, testbeds
+from .alphabet import Alphabet
 from .baselines import SupervisedControl, VectorConfig, VectorJEPA, parameter_counts
 from .env import EnvConfig, counterfactual, sample_actions, trajectories
 from .model import UWMConfig, UWMJEPA
@@ -106,7 +107,10 @@ class TrainConfig:
     log_every: int = 50
     """loss-curve resolution (steps)"""
     env: EnvConfig = field(default_factory=EnvConfig)
-    """the simulator"""
+    """the spring's simulator; on every testbed also the windows (context length, now, horizon)"""
+    testbed: str = "spring"
+    """where the training episodes come from (`uwm.testbeds.NAMES`): spring (`env`, exactly as
+    before testbeds existed) | ring | cartpole | cartpole_reject | pendulum (protocol §13)"""
     uwm: UWMConfig = field(default_factory=UWMConfig)
     """UWM-JEPA shapes (used when model = uwm)"""
     vector: VectorConfig = field(default_factory=VectorConfig)
@@ -139,10 +143,22 @@ class TrainConfig:
             (self.tau_schedule in ("constant", "cosine"),
              f"unknown tau_schedule {self.tau_schedule!r}; choose constant or cosine"),
             (self.grad_clip >= 0, f"grad_clip must be at least 0, got {self.grad_clip}"),
+            (self.testbed in testbeds.NAMES,
+             f"unknown testbed {self.testbed!r}; choose one of {', '.join(testbeds.NAMES)}"),
+            (self.testbed == "spring" or self.model != "supervised",
+             "the supervised control trains on the spring only"),
+            (self.testbed == "spring" or self.target in ("counterfactual", "teacher"),
+             "on a testbed the target is counterfactual or teacher (the passive target and the "
+             "supervised label are the spring's)"),
         ]
         for ok, msg in checks:
             if not ok:
                 raise ValueError(msg)
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """The token and action alphabets the models are built from (the testbed's)."""
+        return Alphabet.spring(self.env) if self.testbed == "spring" else testbeds.get(self.testbed).alphabet
 
     @property
     def ema_tau(self) -> float:
@@ -174,10 +190,10 @@ class TrainConfig:
 def build_model(cfg: TrainConfig):
     """The model a config names, freshly initialised from the current torch seed."""
     if cfg.model == "uwm":
-        return UWMJEPA(cfg.uwm, cfg.env)
+        return UWMJEPA(cfg.uwm, cfg.alphabet)
     if cfg.model == "supervised":
-        return SupervisedControl(cfg.vector.hidden, cfg.env)
-    return VectorJEPA(replace(cfg.vector, encoder=cfg.model), cfg.env)
+        return SupervisedControl(cfg.vector.hidden, cfg.alphabet)
+    return VectorJEPA(replace(cfg.vector, encoder=cfg.model), cfg.alphabet)
 
 
 # -- regularisers on the online prediction ĥ (…, B, d) and the target h⁺ (…, B, d) ------------
@@ -265,9 +281,12 @@ def jepa_batch(cfg: TrainConfig, rng: np.random.Generator, n: int | None = None)
 
     teacher: the target encoder reads the observed future, the predictor the true actions.
     counterfactual: fresh ã per example; the target reads o≤t ‖ Sim(s_t, ã), the predictor ã.
-    passive: the spring runs with a = 0; the predictor is fed zero actions."""
+    passive: the spring runs with a = 0; the predictor is fed zero actions.
+    On a testbed other than the spring the same three targets, from the testbed's episodes."""
     e, k, n = cfg.env, cfg.horizon, n or cfg.batch
     t = e.t_now
+    if cfg.testbed != "spring":
+        return _testbed_batch(cfg, testbeds.get(cfg.testbed), rng, n)
     if cfg.target == "counterfactual":
         b = trajectories(e, n, t + 1, rng)
         fed = sample_actions(rng, (n, k))
@@ -280,6 +299,24 @@ def jepa_batch(cfg: TrainConfig, rng: np.random.Generator, n: int | None = None)
     T = torch.from_numpy
     return (T(full.tokens[:, : t + 1]), T(full.actions[:, :t]), T(np.ascontiguousarray(fed)),
             T(full.tokens[:, : t + k + 1]), T(full.actions[:, : t + k]))
+
+
+def _testbed_batch(cfg: TrainConfig, tb, rng: np.random.Generator, n: int):
+    """`jepa_batch` on a testbed: its episodes, its counterfactual Sim(s_t, ã), its alphabet."""
+    t, k = cfg.env.t_now, cfg.horizon
+    if cfg.target == "counterfactual":
+        ep = tb.sample(n, t + 1, rng)
+        fed = rng.integers(0, tb.n_actions, (n, k), dtype=np.int64)
+        full = tb.counterfactual(ep, t, fed, rng)
+    else:
+        full = tb.sample(n, t + k + 1, rng)
+        fed = full.actions[:, t : t + k]
+        if cfg.fed_actions == "random":
+            fed = rng.integers(0, tb.n_actions, fed.shape, dtype=np.int64)
+    T = torch.from_numpy
+    return (T(np.ascontiguousarray(full.tokens[:, : t + 1])), T(np.ascontiguousarray(full.actions[:, :t])),
+            T(np.ascontiguousarray(fed)), T(np.ascontiguousarray(full.tokens[:, : t + k + 1])),
+            T(np.ascontiguousarray(full.actions[:, : t + k])))
 
 
 def batches(cfg: TrainConfig, rng: np.random.Generator, make=None):

@@ -103,6 +103,7 @@ REGISTRY = {e.name: e for e in [
     Experiment("belief", "09_belief", "ours: the latents against the exact posterior of a grid filter", "belief"),
     Experiment("regime", "11_regime", "ours: fingerprints against the authors' records, and a search for their regime", "regime",
                reads=("invariants", "collapse", "blind_rollout", "action_binding", "multiverse")),
+    Experiment("testbeds", "12_testbeds", "ours: the core experiments on a ring walker (exact belief) and POPGym's position-only CartPole and Pendulum", "testbeds"),
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
 EVAL_THREADS = 1

@@ -84,6 +84,41 @@ class Schedule:
         return (np.asarray(t) - self.obs_phase) % self.stride == 0
 
 
+def splice(ep: Episodes, t: int, actions: np.ndarray, tokens: np.ndarray, state: np.ndarray,
+           observed: np.ndarray, meta: dict | None = None) -> Episodes:
+    """A counterfactual's episodes: steps ≤ t of `ep`, then the k steps a testbed simulated from
+    s_t under the (n, k) `actions` (their tokens, states and schedule). The result has t+k+1
+    steps, and its actions a_t … a_{t+k−1} are `actions`; the last one, never applied, repeats
+    a_{t+k−1} (an action column is always as long as the tokens)."""
+    acts = np.concatenate([ep.actions[:, :t], actions, actions[:, -1:]], 1).astype(np.int64)
+    return Episodes(tokens=np.concatenate([ep.tokens[:, : t + 1], tokens], 1).astype(np.int64),
+                    actions=acts, state=np.concatenate([ep.state[:, : t + 1], state], 1),
+                    observed=np.concatenate([ep.observed[:, : t + 1], observed], 1),
+                    meta=meta or {})
+
+
+CONDITIONS = ("correct", "none", "shuffled_batch", "wrong")
+"""The action conditions of the testbeds' indicator (protocol §13)."""
+
+
+def perturbed_actions(kind: str, actions: np.ndarray, rng: np.random.Generator, n_actions: int,
+                      a0: int | None) -> np.ndarray | None:
+    """`uwm.env.perturbed_actions`'s conditions for any alphabet: correct; none (the "do
+    nothing" action throughout; None where the testbed has none: the condition does not exist,
+    it is never replaced by another); wrong (a fresh uniform draw); shuffled_batch (another
+    example's sequence, a random cyclic shift of the batch, so no example keeps its own)."""
+    if kind == "correct":
+        return actions.copy()
+    if kind == "none":
+        return None if a0 is None else np.full_like(actions, a0)
+    if kind == "wrong":
+        return rng.integers(0, n_actions, actions.shape, dtype=np.int64)
+    if kind == "shuffled_batch":
+        n = len(actions)
+        return actions[(np.arange(n) + rng.integers(1, n)) % n].copy()
+    raise ValueError(f"unknown action condition {kind!r}; choose one of {', '.join(CONDITIONS)}")
+
+
 def mask_unobserved(tokens: np.ndarray, observed: np.ndarray, mask_token: int) -> np.ndarray:
     """Tokens with `mask_token` wherever `observed` (broadcast against tokens) is False."""
     return np.where(observed, tokens, mask_token).astype(np.int64)
@@ -241,6 +276,15 @@ class Testbed(Protocol):
 
     def tokenise(self, obs: np.ndarray) -> np.ndarray:
         """Tokens (0 … n_tokens − 2) of raw observations, by the testbed's fixed rule, unmasked."""
+
+    @property
+    def alphabet(self):
+        """The `uwm.alphabet.Alphabet` the models are built from: tokens, action values, padding."""
+
+    def counterfactual(self, ep: Episodes, t: int, actions: np.ndarray,
+                       rng: np.random.Generator) -> Episodes:
+        """Sim(s_t, ã): steps ≤ t of `ep`, then k steps simulated from the true hidden state
+        s_t under the (n, k) `actions` (`splice`): t+k+1 steps."""
 
     def posterior(self, tokens: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
         """The exact (or a reference) belief over the hidden state at the last step given

@@ -32,7 +32,8 @@ import numpy as np
 from popgym.envs import position_only_cartpole as _cartpole
 from popgym.envs import position_only_pendulum as _pendulum
 
-from .base import HORIZON, T_NOW, Bins, Episodes, NestedBins, Schedule, leakage, mask_unobserved
+from ..alphabet import Alphabet
+from .base import HORIZON, T_NOW, Bins, Episodes, NestedBins, Schedule, leakage, mask_unobserved, splice
 
 log = logging.getLogger(__name__)
 
@@ -145,6 +146,23 @@ class PositionOnlyCartPole:
                         actions=actions, state=state, observed=observed,
                         meta={"terminated_at": term, "acceptance": acceptance, "obs": obs})
 
+    @property
+    def alphabet(self) -> Alphabet:
+        """Action values −1 (push left) and +1 (push right); index 0 pads the first step."""
+        return Alphabet(self.n_tokens, (-1.0, 1.0), 0)
+
+    def counterfactual(self, ep: Episodes, t: int, actions: np.ndarray,
+                       rng: np.random.Generator) -> Episodes:
+        """Gymnasium's equations stepped from the true state s_t under the (n, k) `actions`
+        (deterministic: `rng` is not drawn from). The continuation follows the physics past any
+        threshold under both termination rules: `reject` selects the sampled windows, and a
+        counterfactual future is not a sample (`CartPoleConfig.termination`)."""
+        n, k = actions.shape
+        obs, state = _continue(self._env, ep.state[:, t], actions, lambda a: int(a), 4)
+        observed = np.broadcast_to(self.observed(np.arange(t + 1, t + k + 1)), (n, k))
+        return splice(ep, t, actions, mask_unobserved(self.tokenise(obs), observed, self.mask_token),
+                      state, observed)
+
     def tokenise(self, obs: np.ndarray) -> np.ndarray:
         """Tokens of observations (..., 2) = (cart position, pole angle), by the calibrated cells."""
         return self.bins(obs)
@@ -152,6 +170,25 @@ class PositionOnlyCartPole:
     def posterior(self, tokens: np.ndarray, actions: np.ndarray) -> None:
         """None: the cart-pole has no exact belief here (nonlinear dynamics, binned positions)."""
         return None
+
+
+def _continue(env, start: np.ndarray, actions: np.ndarray, control, d: int):
+    """Observations (n, k, 2) and states (n, k, d) of a POPGym environment set to each state of
+    `start` (n, d) and stepped under its row of `actions` (n, k) (`control` turns an index into
+    what `env.step` takes)."""
+    n, k = actions.shape
+    obs, state = np.empty((n, k, 2), dtype=np.float32), np.empty((n, k, d))
+    if not hasattr(env, "num_steps"):
+        env.reset(seed=0)  # POPGym counts steps from a reset; the state is overwritten below
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*already returned terminated")
+        for i in range(n):
+            env.state = np.array(start[i], dtype=np.float64)
+            env.num_steps = 0
+            for j in range(k):
+                obs[i, j], *_ = env.step(control(actions[i, j]))
+                state[i, j] = env.state
+    return obs, state
 
 
 def _simulate_cartpole(env, n: int, T: int, rng: np.random.Generator):
@@ -289,6 +326,24 @@ class PositionOnlyPendulum:
         observed = np.broadcast_to(self.observed(np.arange(T)), (n, T)).copy()
         return Episodes(tokens=mask_unobserved(self.tokenise(obs), observed, self.mask_token),
                         actions=actions, state=state, observed=observed, meta={"obs": obs})
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """Action values: the torques themselves (−2 … 2 by default); the zero torque pads."""
+        return Alphabet(self.n_tokens, tuple(float(u) for u in self.torques),
+                        0 if self.a0 is None else self.a0)
+
+    def counterfactual(self, ep: Episodes, t: int, actions: np.ndarray,
+                       rng: np.random.Generator) -> Episodes:
+        """The pendulum stepped from the true state s_t under the (n, k) torque indices
+        (deterministic: `rng` is not drawn from)."""
+        n, k = actions.shape
+        torque = self.torques.astype(np.float32)
+        obs, state = _continue(self._env, ep.state[:, t], actions, lambda a: torque[a : a + 1], 2)
+        state[..., 0] = wrap_angle(state[..., 0])
+        observed = np.broadcast_to(self.observed(np.arange(t + 1, t + k + 1)), (n, k))
+        return splice(ep, t, actions, mask_unobserved(self.tokenise(obs), observed, self.mask_token),
+                      state, observed)
 
     def tokenise(self, obs: np.ndarray) -> np.ndarray:
         """Tokens of observations (..., 2) = (cos θ, sin θ): the arc of θ."""

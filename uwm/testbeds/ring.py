@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import HORIZON, T_NOW, Episodes, Schedule, leakage, mask_unobserved
+from ..alphabet import Alphabet
+from .base import HORIZON, T_NOW, Episodes, Schedule, leakage, mask_unobserved, splice
 
 
 @dataclass(frozen=True)
@@ -156,6 +157,28 @@ class RingWalker:
         return Episodes(tokens=mask_unobserved(colour, observed, self.mask_token), actions=actions,
                         state=s[..., None].astype(np.float64), observed=observed,
                         meta={"position": s})
+
+    @property
+    def alphabet(self) -> Alphabet:
+        """Tokens: the colours and the mask; action values: the moves in cells."""
+        return Alphabet(self.n_tokens, tuple(float(m) for m in self.cfg.moves),
+                        0 if self.a0 is None else self.a0)
+
+    def counterfactual(self, ep: Episodes, t: int, actions: np.ndarray,
+                       rng: np.random.Generator) -> Episodes:
+        """Steps ≤ t of `ep`, then the walk from the true cell s_t under the (n, k) `actions`,
+        with fresh slips and token noise from `rng` (drawn in `sample`'s order)."""
+        c, (n, k) = self.cfg, actions.shape
+        u = rng.random((n, k))
+        slip = (u >= 1 - c.slip / 2).astype(np.int64) - (u < c.slip / 2)
+        steps = np.cumsum(np.asarray(c.moves)[actions] + slip, 1)
+        s = (ep.meta["position"][:, t, None] + steps) % c.n_cells
+        noisy = rng.random((n, k)) < c.obs_noise
+        colour = np.where(noisy, rng.integers(0, c.n_colours, (n, k)), np.asarray(c.colours)[s])
+        observed = np.broadcast_to(c.observed(np.arange(t + 1, t + k + 1)), (n, k))
+        return splice(ep, t, actions, mask_unobserved(colour, observed, self.mask_token),
+                      s[..., None].astype(np.float64), observed,
+                      meta={"position": np.concatenate([ep.meta["position"][:, : t + 1], s], 1)})
 
     def tokenise(self, obs: np.ndarray) -> np.ndarray:
         """Colours are already tokens: checked and returned as int64."""

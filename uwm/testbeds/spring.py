@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import env as E
 from ..posterior import Grid, GridFilter
+from ..alphabet import Alphabet
 from .base import Episodes, leakage
 
 
@@ -52,6 +53,17 @@ class SpringTestbed:
 
     def sample(self, n: int, T: int, rng: np.random.Generator) -> Episodes:
         b = E.trajectories(self.env, n, T, rng, passive=self.passive)
+        return Episodes(tokens=b.tokens, actions=b.actions, state=np.stack([b.x, b.v], -1),
+                        observed=b.tokens != self.env.mask_token)
+
+    @property
+    def alphabet(self) -> Alphabet:
+        return Alphabet.spring(self.env)
+
+    def counterfactual(self, ep: Episodes, t: int, actions: np.ndarray,
+                       rng: np.random.Generator) -> Episodes:
+        """`env.counterfactual` (its process noise drawn from `rng`), repacked."""
+        b = E.counterfactual(self.env, self.as_batch(ep), t, actions, rng)
         return Episodes(tokens=b.tokens, actions=b.actions, state=np.stack([b.x, b.v], -1),
                         observed=b.tokens != self.env.mask_token)
 
