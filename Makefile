@@ -17,7 +17,7 @@ FIGURES := figures
 BUILD := build
 
 EXPERIMENTS := theorem invariants collapse context_probe blind_rollout action_binding ablations \
-	lstm_tuning protocol_validation multiverse predictors belief regime
+	lstm_tuning protocol_validation multiverse predictors belief regime testbeds
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 EXECUTED := $(NOTEBOOKS:notebooks/%=$(BUILD)/executed/%)
 SMOKE := $(NOTEBOOKS:notebooks/%=$(BUILD)/smoke/executed/%)
@@ -31,8 +31,9 @@ LIB := $(wildcard uwm/*.py uwm/audit/*.py) uwm/experiments/__init__.py
 # Notebook number -> the data files it reads (CONTRIBUTING.md); 03 and 05 draw the paper's
 # values from paper_reported, and 03 the multiverse's other vector protocol; 02 also draws the
 # vector-protocol search; 07 maps the multiverse (and audits in it every claim but those of
-# predictors and belief; the audit also reads the regime's universe, which 07 leaves out); 08 is the predictors; 09 the belief test, which also lists predictors
-# because its runs are 08's; 10 audits them all and writes the cost block from bench and runs.
+# predictors, belief and testbeds; the audit also reads the regime's universe, which 07 leaves out); 08 is the predictors; 09 the belief test, which also lists predictors
+# because its runs are 08's; 10 audits them all and writes the cost block from bench and runs;
+# 12 puts the testbeds beside the spring's context probe, blind rollout and indicator.
 data_00 := theorem
 data_01 := invariants
 data_02 := collapse lstm_tuning
@@ -40,11 +41,12 @@ data_03 := context_probe paper_reported multiverse
 data_04 := blind_rollout
 data_05 := action_binding paper_reported
 data_06 := ablations
-data_07 := $(filter-out predictors belief,$(EXPERIMENTS)) paper_reported
+data_07 := $(filter-out predictors belief testbeds,$(EXPERIMENTS)) paper_reported
 data_08 := predictors
 data_09 := belief predictors
 data_10 := $(EXPERIMENTS) paper_reported bench runs
 data_11 := regime
+data_12 := testbeds context_probe blind_rollout action_binding belief paper_reported
 nb_num = $(firstword $(subst _, ,$(notdir $(1))))
 nb_data = $(patsubst %,$(DATA)/%.json,$(data_$(call nb_num,$(1))))
 nb_lib = $(wildcard $(patsubst %,uwm/experiments/%/*.py,$(data_$(call nb_num,$(1)))))
@@ -151,6 +153,7 @@ SMOKE_AUDIT := $(filter $(BUILD)/smoke/executed/07_% $(BUILD)/smoke/executed/10_
 $(SMOKE_AUDIT): $(filter-out $(SMOKE_AUDIT),$(SMOKE)) $(BUILD)/smoke/data/paper_reported.json
 $(filter %/10_claim_audit.ipynb,$(SMOKE)): $(filter %/07_multiverse.ipynb %/08_predictors.ipynb %/09_belief.ipynb,$(SMOKE))
 $(filter %/09_belief.ipynb,$(SMOKE)): $(filter %/08_predictors.ipynb,$(SMOKE))
+$(filter %/12_testbeds.ipynb,$(SMOKE)): $(filter %/03_% %/04_% %/05_% %/09_%,$(SMOKE))
 
 $(BUILD)/smoke/data/paper_reported.json: $(DATA)/paper_reported.json
 	@mkdir -p $(@D)

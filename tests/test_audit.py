@@ -649,7 +649,7 @@ def test_update_readme_refuses_bad_markers_and_smoke(tmp_path, paper_claims):
 def test_section_for_each_experiment_notebook(paper_dir):
     assert set(audit.NOTEBOOK_CLAIMS) == {"00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
                                           "04_blind_rollout", "05_action_binding", "06_ablations",
-                                          "08_predictors", "09_belief"}
+                                          "08_predictors", "09_belief", "12_testbeds"}
     numbered = {i for ids in audit.NOTEBOOK_CLAIMS.values() for i in ids}
     assert numbered == set(audit.NUMBER_CLAIMS)
     text = audit.section("05_action_binding", paper_dir)

@@ -211,3 +211,13 @@ def test_incompatible_configs_are_refused():
         E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, lr=1e-3)])
     assert not E.compatible(_cfg("ortho", target="teacher"))
     assert not E.compatible(replace(_cfg("uwm"), uwm=replace(_cfg("uwm").uwm, head="mlp")))
+
+
+@pytest.mark.parametrize("testbed,model", [("ring", "uwm"), ("cartpole_reject", "lstm"), ("pendulum", "gru")])
+def test_a_member_on_a_testbed_is_the_run_trained_alone(testbed, model):
+    """On a testbed the engine reads the testbed's alphabet (UWM-JEPA's action values, the vector
+    encoders' padding action) from its template: a member is still the lone run."""
+    cfgs = [_cfg(model, seed=s, testbed=testbed, target="teacher", steps=8) for s in (42, 7)]
+    member = E.train_ensemble(cfgs)[0]
+    alone = T.train(cfgs[0], quiet=True)
+    _within(member, alone, cfgs[0])

@@ -105,8 +105,9 @@ def test_make_dry_run_lists_every_notebook(target):
 
 # ------------------------------------------------------------------ smoke execution
 
-AUDITS = ("07_multiverse", "10_claim_audit")
-"""Read the smoke data of every other notebook (the Makefile's SMOKE_AUDIT): they run last."""
+AUDITS = ("07_multiverse", "12_testbeds", "10_claim_audit")
+"""Read the smoke data of other notebooks (the Makefile's SMOKE_AUDIT and its rule for 12): they
+run last. 12 puts the testbeds beside the spring's 03, 04 and 05; 10 audits 12's claims too."""
 GROUPS = {"claims": ("00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
                      "04_blind_rollout", "05_action_binding", "06_ablations"),
           "ours": ("08_predictors", "09_belief", "11_regime")}

@@ -74,8 +74,13 @@ def test_code_version_ignores_documentation_but_not_code(tmp_path):
 
     src = Path(T.__file__).parent
     for name in R.HASHED:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(src / name, tmp_path / name)
     assert R.code_version(tmp_path) == R.code_version()
+    ring = tmp_path / "testbeds" / "ring.py"  # a testbed decides what a run trains on
+    ring.write_text(ring.read_text(encoding="utf-8").replace("slip: float = 0.1", "slip: float = 0.2"), encoding="utf-8")
+    assert R.code_version(tmp_path) != R.code_version()
+    shutil.copy(src / "testbeds" / "ring.py", ring)
     model = tmp_path / "model.py"
     text = model.read_text(encoding="utf-8")
     doc = '"""UWM-JEPA: a density-matrix latent'

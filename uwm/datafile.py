@@ -33,7 +33,7 @@ OPTIONAL_FILES = ("runs", "bench")
 
 # Our own experiments beyond the paper (notebooks 08, 09, 11): regenerated like the others,
 # checked by `check_all` when present.
-OURS = ("predictors", "belief", "regime")
+OURS = ("predictors", "belief", "regime", "testbeds")
 
 REGEN = {name: f"make data-{name}" for name in (*EXPERIMENTS, *OURS)}
 

@@ -160,6 +160,10 @@ def per_k(value: dict) -> dict:
 
 
 PER_K = per_k(NUM)
+LEAKAGE = obj({"n": POSITIVE, "class_balance": SHARE, "majority_accuracy": ACC, "last_token_accuracy": ACC,
+               "last_tokens_accuracy": ACC, "n_last": POSITIVE},
+              ["class_balance", "last_token_accuracy", "last_tokens_accuracy"])
+"""`uwm.testbeds.base.leakage`: a label's balance and how well the last observed tokens predict it."""
 PARAMS = {"oneOf": [POSITIVE, obj({"total": POSITIVE}, ["total"], values=COUNT)]}
 READOUT = obj({"accuracy": ACC, "predicted_counts": COUNTS, "mean_abs_margin": NORM,
                "latent_distance_to_target": NORM}, ["accuracy"])
@@ -330,6 +334,41 @@ SCHEMAS: dict[str, dict] = {
                                                "properties": {"n": COUNT, "of": COUNT, "index": each(COUNT),
                                                               "by_reason": obj(values=COUNT)}})}),
     }, ["config", "posterior"]),
+    "testbeds": experiment({
+        "testbeds": obj(values=obj({
+            "label": STR, "training_testbed": STR,
+            "label_candidates": obj(values=LEAKAGE, min_props=1),
+            "termination_candidates": obj(values=LEAKAGE, min_props=2),
+            "diagnostics": obj({"leakage": LEAKAGE,
+                                "flip_share": obj(values={"oneOf": [SHARE, {"type": "null"}]}, min_props=1),
+                                "n_actions": POSITIVE, "n_tokens": POSITIVE,
+                                "a0": {"oneOf": [COUNT, {"type": "null"}]}, "action_values": NUMS},
+                               ["leakage", "flip_share", "n_actions", "n_tokens", "a0"])},
+            ["label", "training_testbed", "label_candidates", "diagnostics"]), min_props=1),
+        "rows": rows(obj({"testbed": STR, "model": STR, "seed": INT, "parameters": PARAMS, "final_loss": LOSS,
+                          "context_r2": R2, "teacher_r2": per_k(R2), "blind_r2": per_k(R2), "delta_r2": PER_K,
+                          "retrieval": per_k(ACC), "retrieval_no_predictor": per_k(ACC),
+                          "indicator": obj({"target": ACC,
+                                            "conditions": obj(values={"oneOf": [ACC, {"type": "null"}]},
+                                                              min_props=1)}, ["target", "conditions"]),
+                          "fingerprints": obj({"effective_rank": NUM, "purity": bounded(
+                              "the purity of a 16-dimensional density matrix", 1 / 16, 1, F32, rel_lo=F32),
+                              "reduced_purity": bounded("the purity of an 8-dimensional density matrix",
+                                                        1 / 8, 1, F32, rel_lo=F32),
+                              "distance_to_mixed": NORM}, ["effective_rank"]),
+                          "belief": obj({"posterior_r2": R2, "entropy_r2": R2, "entropy_spearman": RANK_CORR,
+                                         "calibration": obj({"readout_accuracy": ACC, "posterior_accuracy": ACC,
+                                                             "readout_log_loss": bounded("a log-loss", 0),
+                                                             "posterior_log_loss": bounded("a log-loss", 0),
+                                                             "readout_ece": SHARE, "posterior_ece": SHARE,
+                                                             "kl_posterior_readout": bounded("a KL divergence", 0)})},
+                                        ["posterior_r2"])},
+                         ["testbed", "model", "seed", "context_r2", "delta_r2", "indicator"])),
+        "config": obj({"models": {"type": "array", "items": STR}, "n_eval": POSITIVE, "n_train": POSITIVE,
+                       "n_candidates": POSITIVE, "chance": SHARE, "horizons": each(POSITIVE, 1),
+                       "validation_seeds": SEEDS, "n_validation": POSITIVE},
+                      ["models", "horizons", "validation_seeds"]),
+    }, ["config", "testbeds"]),
     "regime": experiment({
         "authors": obj({"purity": bounded("the purity of a 16-dimensional density matrix", 1 / 16, 1, F32, rel_lo=F32),
                         "reduced_purity": bounded("the purity of an 8-dimensional density matrix", 1 / 8, 1, F32, rel_lo=F32),
@@ -519,6 +558,7 @@ GROUPS: dict[str, tuple] = {
     "ablations": (("rows", ("hidden", "lr"), _never, ("hidden", "lr", "seed")),
                   ("supervised", ("hidden",), _never, ("hidden", "seed")),
                   ("full_state", ("model",), _never, ("model", "seed"))),
+    "testbeds": (("rows", ("testbed", "model"), _never, ("testbed", "model", "seed")),),
 }
 
 

@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 LAYERS = (
     ("ground", ("uwm", "uwm.paths", "uwm.profiles", "uwm.kinds", "uwm.numbers", "uwm.stats", "uwm.probes", "uwm.schemas",
                 "uwm.provenance", "uwm.datafile", "uwm.style", "uwm.authors")),
-    ("model", ("uwm.env", "uwm.density", "uwm.model", "uwm.baselines", "uwm.posterior", "uwm.testbeds*")),
+    ("model", ("uwm.env", "uwm.alphabet", "uwm.density", "uwm.model", "uwm.baselines", "uwm.posterior", "uwm.testbeds*")),
     ("loop", ("uwm.train",)),
     ("ensemble", ("uwm.ensemble",)),
     ("runs", ("uwm.runs",)),

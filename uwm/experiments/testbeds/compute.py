@@ -22,9 +22,11 @@ Per run, on held-out episodes from evaluation seeds shared by every model:
   none), shuffled (within the batch) and wrong actions;
 - **regime fingerprints** (UWM-JEPA): purity and distance to I/16 of the context states; the
   effective rank of every model's context latents;
-- **on the ring**, against the exact posterior (the forward algorithm): the held-out R² of a
-  probe from the context latent to the posterior over the cells, and (UWM-JEPA) the Spearman
-  correlation of S(ρ_S) with the posterior's Shannon entropy.
+- **on the ring**, against the exact posterior (the forward algorithm), notebook 09's tests:
+  the posterior itself (held-out R² of a probe from the context latent to the posterior over the
+  cells), its uncertainty (R² of a probe to its Shannon entropy; for UWM-JEPA the Spearman
+  correlation of S(ρ_S) with that entropy) and calibration (a logistic readout of the cell from
+  the latent beside the posterior: accuracy, log-loss, expected calibration error, KL).
 
 Per testbed, without a model: the chosen label's class balance and leakage on the evaluation
 episodes, and the share of labels the testbed flips when the true actions are replaced
@@ -218,19 +220,57 @@ def _posterior(ep) -> np.ndarray:
 
 
 @torch.no_grad()
-def _belief(model, prof, probe) -> dict:
+def _belief(model, prof, probe, readout) -> dict:
     """The ring's exact posterior over the cells at t against the context latent."""
     tr, ev = episodes("ring", prof, prof.n_train, T_NOW + 1, 500), episodes("ring", prof, prof.n_eval, T_NOW + 1, 501)
     p_tr, p_ev = _posterior(tr), _posterior(ev)
     s_tr, s_ev = _context(model, tr, T_NOW), _context(model, ev, T_NOW)
-    out = {"posterior_r2": probes.linear_probe_r2(latent(model, s_tr), p_tr, latent(model, s_ev), p_ev, probe=probe)}
+    Z_tr, Z_ev = latent(model, s_tr), latent(model, s_ev)
+    H_tr, H_ev = _shannon(p_tr), _shannon(p_ev)
+    out = {"posterior_r2": probes.linear_probe_r2(Z_tr, p_tr, Z_ev, p_ev, probe=probe),
+           "entropy_r2": probes.linear_probe_r2(Z_tr, H_tr, Z_ev, H_ev, probe=probe),
+           "calibration": _calibration(Z_tr, tr.state[:, T_NOW, 0], Z_ev, ev.state[:, T_NOW, 0], p_ev, readout)}
     if model.kind == "uwm":
         rho = s_ev.to(torch.complex128)
         rho = rho / dm.trace(rho).real[..., None, None]
         S = dm.von_neumann_entropy(dm.partial_trace_env(rho, model.cfg.d_env)).numpy()
-        H = -(p_ev * np.log(np.clip(p_ev, 1e-300, None))).sum(1)
-        out["entropy_spearman"] = float(sstats.spearmanr(S, H).statistic)
+        out["entropy_spearman"] = float(sstats.spearmanr(S, H_ev).statistic)
     return out
+
+
+def _shannon(p: np.ndarray) -> np.ndarray:
+    return -(p * np.log(np.clip(p, 1e-300, None))).sum(1)
+
+
+CALIBRATION_BINS = 10
+"""Equal-width confidence bins of the expected calibration error."""
+
+
+def _ece(prob: np.ndarray, cell: np.ndarray) -> float:
+    """Expected calibration error of the most probable cell: Σ_b (n_b/n)·|accuracy_b − confidence_b|
+    over `CALIBRATION_BINS` equal-width bins of the confidence."""
+    conf, right = prob.max(1), prob.argmax(1) == cell
+    bins = np.minimum((conf * CALIBRATION_BINS).astype(int), CALIBRATION_BINS - 1)
+    return float(sum(abs(right[bins == b].mean() - conf[bins == b].mean()) * (bins == b).mean()
+                     for b in np.unique(bins)))
+
+
+def _calibration(Z_tr, s_tr, Z_ev, s_ev, p_ev, readout) -> dict:
+    """A multinomial logistic readout of the walker's cell at t from the latent (the universe's
+    readout, fitted on the training episodes), against the exact posterior on the same held-out
+    episodes: accuracy, log-loss and expected calibration error of each, and the readout's mean
+    KL divergence from the posterior. Descriptive: protocol §13 fixed no rule on them."""
+    s_tr, s_ev = s_tr.astype(np.int64), s_ev.astype(np.int64)
+    clf = probes.logistic_readout(Z_tr, s_tr, readout=readout)
+    q = np.zeros_like(p_ev)
+    q[:, clf.classes_] = clf.predict_proba(Z_ev)
+    eps = 1e-12
+    pick = lambda p: np.clip(p[np.arange(len(s_ev)), s_ev], eps, None)
+    return {"readout_accuracy": float((q.argmax(1) == s_ev).mean()),
+            "posterior_accuracy": float((p_ev.argmax(1) == s_ev).mean()),
+            "readout_log_loss": float(-np.log(pick(q)).mean()), "posterior_log_loss": float(-np.log(pick(p_ev)).mean()),
+            "readout_ece": _ece(q, s_ev), "posterior_ece": _ece(p_ev, s_ev),
+            "kl_posterior_readout": float((p_ev * (np.log(np.clip(p_ev, eps, None)) - np.log(np.clip(q, eps, None)))).sum(1).mean())}
 
 
 def evaluate_run(model, name: str, prof, universe) -> dict:
@@ -240,7 +280,7 @@ def evaluate_run(model, name: str, prof, universe) -> dict:
            "indicator": _indicator(model, name, prof, universe.readout, choice["label"]),
            "fingerprints": _fingerprints(model, name, prof)}
     if name == "ring":
-        row["belief"] = _belief(model, prof, universe.probe)
+        row["belief"] = _belief(model, prof, universe.probe, universe.readout)
     return row
 
 
