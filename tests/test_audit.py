@@ -167,6 +167,22 @@ def paper_like() -> dict:
                "coverage": {"0": {t: _jitter(c, i, 0.005) for t, c in
                                   (("all", 0.9), ("narrow", 0.87), ("middle", 0.9), ("wide", 0.93))}}}
               for m in ("uwm", "lstm_matched") for i, s in enumerate(S3)])
+    leak = {"n": 1000, "class_balance": 0.5, "majority_accuracy": 0.5, "last_token_accuracy": 0.55,
+            "last_tokens_accuracy": 0.6, "n_last": 3}
+    good = {"uwm": {"dr": 0.1, "ctx": 0.9, "acc": 0.8, "post": 0.5}, "lstm": {"dr": 1.0, "ctx": 0.8, "acc": 0.6, "post": 0.2}}
+    d["testbeds"] = _file(
+        "testbeds", config={"models": ["uwm", "lstm"], "n_eval": N, "n_train": 1000, "horizons": [1, 3, 5],
+                            "validation_seeds": [9001, 9002, 9003]},
+        testbeds={t: {"label": "x", "training_testbed": t, "label_candidates": {"x": leak},
+                      "diagnostics": {"leakage": leak, "flip_share": {"wrong": 0.3}, "n_actions": 3, "n_tokens": 5, "a0": 1}}
+                  for t in ("ring", "cartpole", "pendulum")},
+        rows=[{"testbed": t, "model": m, "seed": s, "context_r2": _jitter(g["ctx"], i, 0.01),
+               "delta_r2": {k: _jitter(g["dr"], i, 0.01) for k in ("1", "3", "5")},
+               "indicator": {"target": 0.9, "conditions": {"correct": _jitter(0.8, i, 0.01), "none": 0.7,
+                                                           "shuffled_batch": _jitter(0.6, i, 0.01), "wrong": _jitter(0.6, i, 0.01)}},
+               **({"belief": {"posterior_r2": _jitter(g["post"], i, 0.01),
+                              **({"entropy_spearman": _jitter(0.6, i, 0.01)} if m == "uwm" else {})}} if t == "ring" else {})}
+              for t in ("ring", "cartpole", "pendulum") for m, g in good.items() for i, s in enumerate(S3)])
     return d
 
 
@@ -706,7 +722,7 @@ def _paper_results():
     return out
 
 
-OURS_EXPERIMENTS = ("predictors", "belief")
+OURS_EXPERIMENTS = ("predictors", "belief", "testbeds")
 OURS_CONVENTIONS = {0.1: "the 'not decodable' R² bound and the per-third calibration tolerance of our "
                          "belief claims (docs/protocol.md §10); equal to a paper number by coincidence"}
 """Bounds of our own claims that happen to equal a number of the paper. Our claims compare with
@@ -998,8 +1014,19 @@ def test_each_of_our_rules_says_does_not_hold_when_the_effect_is_reversed(paper_
             r["entropy_spearman_reduced"]["0"] -= 0.7
             r["coverage"]["0"]["all"] -= 0.2
     (data / "belief.json").write_text(json.dumps(bel))
+    tb = json.loads((data / "testbeds.json").read_text())
+    for r in tb["rows"]:
+        if r["model"] == "uwm":  # more lost blind, worse context, actions of no use, no belief
+            r["delta_r2"] = {k: v + 5.0 for k, v in r["delta_r2"].items()}
+            r["context_r2"] -= 0.5
+            c = r["indicator"]["conditions"]
+            c["wrong"] = c["shuffled_batch"] = c["correct"] + 0.1
+            if "belief" in r:
+                r["belief"]["posterior_r2"] -= 0.6
+                r["belief"]["entropy_spearman"] -= 0.7
+    (data / "testbeds.json").write_text(json.dumps(tb))
     ours = audit.claims(data, ids=[i for i in audit.NUMBER_CLAIMS if i.startswith("ours-")])
-    assert len(ours) == 9
+    assert len(ours) == 20
     assert {c["id"]: c["verdict"] for c in ours} == {c["id"]: "not reproduced" for c in ours}
 
 

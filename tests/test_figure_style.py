@@ -105,6 +105,8 @@ FIGURES = {
     "ours_fig_multiverse": ("text", lambda: _plots("multiverse").fig_multiverse(_claims())),
     "ours_fig_predictors": ("text", lambda: _plots("predictors").fig_predictors(_load("predictors"))),
     "ours_fig_belief": ("text", lambda: _plots("belief").fig_belief(_load("belief"))),
+    "ours_fig_testbeds": ("text", lambda: _plots("testbeds").fig_testbeds(
+        _load("testbeds"), {n: _load(n) for n in ("context_probe", "blind_rollout", "action_binding")})),
     "ours_fig_regime": ("text", lambda: _plots("regime").fig_regime(_load("regime"))),
 }
 

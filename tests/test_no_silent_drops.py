@@ -20,9 +20,10 @@ from uwm import audit, paths, schemas, style
 from uwm.experiments.action_binding import claims as action_binding_claims
 from uwm.experiments.action_binding import plots as action_binding_plots
 
-EXPERIMENTS = ("invariants", "collapse", "context_probe", "blind_rollout", "action_binding", "ablations")
+EXPERIMENTS = ("invariants", "collapse", "context_probe", "blind_rollout", "action_binding", "ablations",
+               "testbeds")
 NOTEBOOK = {"invariants": "01", "collapse": "02", "context_probe": "03", "blind_rollout": "04",
-            "action_binding": "05", "ablations": "06"}
+            "action_binding": "05", "ablations": "06", "testbeds": "12"}
 
 
 def _raw(name):
@@ -71,9 +72,19 @@ def _calls(name):
     return sorted(set(re.findall(r"\b(plots|prose)\.([a-z0-9_]+)\(data[,)]", text)))
 
 
-OTHER_DATA = {"tuning": "lstm_tuning"}
+OTHER_DATA = {"tuning": "lstm_tuning", "spring": ("context_probe", "blind_rollout", "action_binding")}
 """A notebook function's further data arguments, by parameter name: the notebooks pass the
-data file of this experiment (clean; only `data` is poisoned)."""
+data file of this experiment, or a dict of several (clean; only `data` is poisoned); `claims`
+is the audit's verdicts on the clean files."""
+
+
+def _other(p):
+    if p == "claims":
+        from uwm.experiments.testbeds import prose as testbeds_prose
+
+        return audit.claims(paths.DATA, ids=testbeds_prose.TRANSFER_CLAIMS)
+    name = OTHER_DATA[p]
+    return {n: _raw(n) for n in name} if isinstance(name, tuple) else _raw(name)
 
 
 def _with_others(fn):
@@ -82,7 +93,7 @@ def _with_others(fn):
 
     extra = [p for p in list(inspect.signature(fn).parameters)[1:]
              if inspect.signature(fn).parameters[p].default is inspect.Parameter.empty]
-    return functools.partial(fn, **{p: _raw(OTHER_DATA[p]) for p in extra})
+    return functools.partial(fn, **{p: _other(p) for p in extra})
 
 
 CASES = [pytest.param(n, m, f, id=f"{n}-{m}.{f}") for n in EXPERIMENTS for m, f in _calls(n)]
@@ -126,7 +137,8 @@ def test_figure_functions_do_raise():
     assert len(figs) >= 6
     for name, fn in figs:
         with pytest.raises((TypeError, ValueError)):
-            getattr(importlib.import_module(f"uwm.experiments.{name}.plots"), fn)(poison(name, _raw(name), "nan"))
+            _with_others(getattr(importlib.import_module(f"uwm.experiments.{name}.plots"), fn))(
+                poison(name, _raw(name), "nan"))
 
 
 @pytest.mark.parametrize("how", HOW)
