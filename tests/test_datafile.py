@@ -327,3 +327,22 @@ def test_minimal_files_pass_the_bounds(repo, name):
     write(repo, name, minimal(name))
     assert load(name, repo)["experiment"] == name
     assert schemas.bounds_problem(name, minimal(name)) is None
+
+
+def test_the_testbeds_file_holds_its_relations():
+    """ΔR² is teacher − blind, the chosen label is a candidate, and the "no action" condition
+    exists exactly where the testbed has a "do nothing" action."""
+    import copy
+
+    clean = json.loads((paths.DATA / "testbeds.json").read_text(encoding="utf-8"))
+    assert schemas.bounds_problem("testbeds", clean) is None
+    ring = next(i for i, r in enumerate(clean["rows"]) if r["testbed"] == "ring")
+    bad = copy.deepcopy(clean)
+    bad["rows"][ring]["delta_r2"]["1"] += 1.0
+    assert "not teacher − blind" in schemas.bounds_problem("testbeds", bad)
+    bad = copy.deepcopy(clean)
+    bad["rows"][ring]["indicator"]["conditions"]["none"] = None
+    assert 'with a "do nothing" action' in schemas.bounds_problem("testbeds", bad)
+    bad = copy.deepcopy(clean)
+    bad["testbeds"]["ring"]["label"] = "moon"
+    assert "not one of its candidates" in schemas.bounds_problem("testbeds", bad)

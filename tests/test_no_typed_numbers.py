@@ -143,8 +143,10 @@ def typed_numbers(markdown: str, paper: set[float], config: set[float]) -> list[
 
 
 def readme_outside_results(text: str) -> str:
-    """The README without its generated sections (findings, results, reproduction cost)."""
-    for start, end in (findings.MARKERS, audit.MARKERS, audit.COST_MARKERS):
+    """The README without its generated sections (findings, results, reproduction cost, testbeds)."""
+    from uwm.experiments.testbeds import prose as testbeds_prose
+
+    for start, end in (findings.MARKERS, audit.MARKERS, audit.COST_MARKERS, testbeds_prose.README_MARKERS):
         if start in text and end in text:
             text = text[: text.index(start)] + text[text.index(end) + len(end):]
     return text
@@ -201,6 +203,19 @@ def test_readme_cost_section_is_what_the_data_files_give():
     start, end = audit.COST_MARKERS
     inside = text[text.index(start) + len(start): text.index(end)]
     assert inside == "\n" + audit.cost_markdown(paths.DATA)
+
+
+def test_readme_testbeds_section_is_what_the_data_give():
+    """Skipping the testbeds' lines is safe only if they are exactly the generator's output, from
+    the committed data file and the audit's verdicts of the claims they name."""
+    from uwm import experiments
+    from uwm.experiments.testbeds import prose as testbeds_prose
+
+    text = paths.README.read_text(encoding="utf-8")
+    start, end = testbeds_prose.README_MARKERS
+    inside = text[text.index(start) + len(start): text.index(end)]
+    claims = audit.claims(paths.DATA, ids=testbeds_prose.TRANSFER_CLAIMS)
+    assert inside == "\n" + testbeds_prose.readme_block(experiments.load("testbeds", paths.DATA), claims)
 
 
 def test_readme_findings_section_is_what_the_claims_give():

@@ -980,6 +980,30 @@ def _belief_problem(data: dict) -> str | None:
     return None
 
 
+def _testbeds_problem(data: dict) -> str | None:
+    tbs = data.get("testbeds") or {}
+    for t, e in tbs.items():
+        if e.get("label") not in (e.get("label_candidates") or {}):
+            return f"chose label {e.get('label')!r} at `testbeds.{t}.label`, which is not one of its candidates"
+        rules = e.get("termination_candidates")
+        if rules and e.get("training_testbed") not in rules:
+            return f"trains on {e.get('training_testbed')!r} at `testbeds.{t}.training_testbed`, not one of its termination candidates"
+    for i, r in enumerate(data.get("rows") or []):
+        where = f"rows[{i}]"
+        if r.get("testbed") not in tbs:
+            return f"has testbed {r.get('testbed')!r} at `{where}.testbed`, which `testbeds` does not describe"
+        no_a0 = (tbs[r["testbed"]].get("diagnostics") or {}).get("a0", 0) is None
+        none = ((r.get("indicator") or {}).get("conditions") or {}).get("none", 0)
+        if no_a0 != (none is None):
+            return (f"has {'no' if none is None else 'a'} `{where}.indicator.conditions.none` on a testbed "
+                    f"{'without' if no_a0 else 'with'} a \"do nothing\" action")
+        for k, d in (r.get("delta_r2") or {}).items():
+            te, bl = (r.get("teacher_r2") or {}).get(k), (r.get("blind_r2") or {}).get(k)
+            if _num(d) and _num(te) and _num(bl) and not math.isclose(d, te - bl, rel_tol=1e-9, abs_tol=1e-12):
+                return f"has ΔR² {d} at `{where}.delta_r2.{k}`, not teacher − blind = {te - bl}"
+    return None
+
+
 def _runs_problem(data: dict) -> str | None:
     s, rs = data.get("summary") or {}, data.get("rows") or []
     if all(isinstance(s.get(k), int) for k in ("runs", "trained", "cached")) and s["trained"] + s["cached"] != s["runs"]:
@@ -1062,6 +1086,7 @@ BOUNDS: dict[str, tuple[Callable[[dict], str | None], ...]] = {
     "protocol_validation": (_protocol_validation_problem,),
     "predictors": (_rollout_problem, lambda d: _indicator_problem(d, "indicator")),
     "belief": (_belief_problem,),
+    "testbeds": (_testbeds_problem,),
     "multiverse": (_multiverse_problem,),
     "regime": (_regime_universe_problem,),
     "paper_reported": (_paper_problem,),
