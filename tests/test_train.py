@@ -8,6 +8,7 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -178,3 +179,27 @@ def test_train_many_says_what_it_reuses(tmp_path, caplog):
     caplog.clear()
     R.train_many(cfgs, cache=tmp_path)  # all cached: still said
     assert "2 of 2 runs cached; training 0" in caplog.text
+
+
+def test_a_kept_testbed_stream_is_the_simulated_one(tmp_path):
+    """The first run on a testbed keeps its stream; a run of another model on the same seed reads
+    it back; both train exactly as without the folder (lone and in an ensemble)."""
+    from uwm import ensemble
+
+    lstm = T.TrainConfig(model="lstm", testbed="ring", target="teacher", steps=6, log_every=2)
+    uwm = replace(lstm, model="uwm")
+    plain = T.train(lstm, quiet=True)[1]["loss_curve"]
+    kept = T.train(lstm, quiet=True, streams=tmp_path)[1]["loss_curve"]
+    files = list(tmp_path.glob("*.npz"))
+    assert len(files) == 1 and files[0] == T.stream_file(lstm, tmp_path) == T.stream_file(uwm, tmp_path)
+    assert plain == kept
+    read = T.train(lstm, quiet=True, streams=tmp_path)[1]["loss_curve"]
+    assert read == plain
+    assert ensemble.train_ensemble([uwm, replace(uwm, seed=7)], streams=tmp_path)[0][1]["loss_curve"] == \
+        ensemble.train_ensemble([uwm, replace(uwm, seed=7)])[0][1]["loss_curve"]
+    assert len(list(tmp_path.glob("*.npz"))) == 2  # seed 7's stream kept too
+    assert T.stream_file(replace(lstm, seed=8), tmp_path) != files[0]
+    assert T.stream_file(replace(lstm, target="counterfactual"), tmp_path) != files[0]
+    for a, b in zip(T.batches(lstm, np.random.default_rng(lstm.seed)),
+                    T.batches(lstm, np.random.default_rng(0), streams=tmp_path)):  # the file, not the generator
+        assert all(torch.equal(x, y) and x.dtype == y.dtype for x, y in zip(a, b))

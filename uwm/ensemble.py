@@ -316,17 +316,18 @@ def supervised_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
     return F.binary_cross_entropy_with_logits(logits, y, reduction="none").mean(-1)
 
 
-def _stacked_batches(cfgs, rngs):
+def _stacked_batches(cfgs, rngs, streams=None):
     """One batch per member per step, stacked along the run axis. Each member's iterator is
-    `train.batches` on its own generator: the stream a lone run of that seed sees."""
+    `train.batches` on its own generator: the stream a lone run of that seed sees (kept in
+    `streams` on a testbed, as a lone run keeps it)."""
     make = T.supervised_batch if cfgs[0].model == "supervised" else T.jepa_batch
-    streams = [T.batches(c, r, make) for c, r in zip(cfgs, rngs)]
-    for parts in zip(*streams):
+    iters = [T.batches(c, r, make, streams) for c, r in zip(cfgs, rngs)]
+    for parts in zip(*iters):
         yield parts
 
 
-def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
-    """Train the configs (equal up to the seed) as one ensemble.
+def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) -> list:
+    """Train the configs (equal up to the seed) as one ensemble (`streams`: `train.batches`).
 
     Returns, in order, (model, record) for every member, or None for a member that diverged
     (reported on the log; a lone run would have raised `train.TrainingDiverged`)."""
@@ -350,7 +351,7 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True) -> list:
     t0 = time.perf_counter()
     bar = T.progress(cfg, quiet, desc=f"{cfg.model}/{cfg.target}/{cfg.regulariser} ×{len(cfgs)}")
     with bar:
-        for step, parts in enumerate(_stacked_batches(cfgs, rngs)):
+        for step, parts in enumerate(_stacked_batches(cfgs, rngs, streams)):
             while alive:
                 batch = tuple(torch.stack([parts[i][f] for i in alive]) for f in range(len(parts[0])))
                 losses = losses_fn(cfg, stack, batch)

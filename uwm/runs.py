@@ -144,6 +144,12 @@ def get_or_train(cfg: TrainConfig, cache: Path | None = None, quiet: bool = True
     return model, record
 
 
+def streams_dir(cache: Path | None) -> Path:
+    """Where the testbeds' training streams are kept (`train.batches`): beside the runs, one folder
+    per code version, so a code edit never reads a stream its code would not simulate."""
+    return (cache or cache_dir()) / "streams" / code_version()
+
+
 def fetch(cfg: TrainConfig, cache: Path | None, quiet: bool):
     """`get_or_train`, and whether this call trained the run (False: it was cached, or another
     process trained it while this one waited on the lock)."""
@@ -153,13 +159,13 @@ def fetch(cfg: TrainConfig, cache: Path | None, quiet: bool):
         if hit is not None:
             return (*hit, False)
         if ensemble.compatible(cfg):
-            result = ensemble.train_ensemble([cfg], quiet=quiet)[0]
+            result = ensemble.train_ensemble([cfg], quiet=quiet, streams=streams_dir(cache))[0]
             if result is None:
                 raise T.TrainingDiverged(f"{cfg.model} seed {cfg.seed}: the loss became NaN or "
                                        "infinite; no record was written")
             model, record = result
         else:
-            model, record = T.train(cfg, quiet=quiet)
+            model, record = T.train(cfg, quiet=quiet, streams=streams_dir(cache))
         save_run(model, record, folder)
     return model.eval(), record, True
 
@@ -182,7 +188,7 @@ def train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, f
                     continue
                 if not is_cached(c, cache):
                     mine.append(c)
-            results = ensemble.train_ensemble(mine) if mine else []
+            results = ensemble.train_ensemble(mine, streams=streams_dir(cache)) if mine else []
             for c, res in zip(mine, results):
                 if res is not None:
                     save_run(*res, (cache or cache_dir()) / run_key(c))

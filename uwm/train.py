@@ -8,11 +8,15 @@ stacks runs reuses its parts (`uwm.ensemble`).
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import math
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -319,14 +323,53 @@ def _testbed_batch(cfg: TrainConfig, tb, rng: np.random.Generator, n: int):
             T(np.ascontiguousarray(full.actions[:, : t + k])))
 
 
-def batches(cfg: TrainConfig, rng: np.random.Generator, make=None):
-    """The run's `cfg.steps` training batches, simulated `DATA_CHUNK` steps at a time."""
+def batches(cfg: TrainConfig, rng: np.random.Generator, make=None, streams: Path | None = None):
+    """The run's `cfg.steps` training batches, simulated `DATA_CHUNK` steps at a time.
+
+    `streams`: a folder for testbed streams (`stream_file`). A testbed's simulator can cost more
+    than a model's updates (POPGym steps its environments in Python, one episode at a time), and
+    every model trained on the same seed sees the same stream, so the first run keeps the whole
+    stream there and the others read it back: the same arrays, bit for bit (tested)."""
     make = make or jepa_batch
-    for start in range(0, cfg.steps, DATA_CHUNK):
-        n = min(DATA_CHUNK, cfg.steps - start)
-        chunk = make(cfg, rng, n * cfg.batch)
+    sizes = [min(DATA_CHUNK, cfg.steps - start) for start in range(0, cfg.steps, DATA_CHUNK)]
+    if streams is not None and cfg.testbed != "spring" and make is jepa_batch:
+        chunks = _kept_stream(cfg, rng, sizes, Path(streams))
+    else:
+        chunks = (make(cfg, rng, n * cfg.batch) for n in sizes)
+    for n, chunk in zip(sizes, chunks):
         for i in range(n):
             yield tuple(x[i * cfg.batch : (i + 1) * cfg.batch] for x in chunk)
+
+
+def stream_file(cfg: TrainConfig, streams: Path) -> Path:
+    """Where a testbed run's training stream is kept: named by everything the stream depends on
+    (the testbed, the seed, the batch and step counts, the windows, the target and the fed
+    actions; the folder itself is per code version, `uwm.runs.streams_dir`), not by the model."""
+    what = {"testbed": cfg.testbed, "seed": cfg.seed, "steps": cfg.steps, "batch": cfg.batch,
+            "horizon": cfg.horizon, "target": cfg.target, "fed_actions": cfg.fed_actions,
+            "env": asdict(cfg.env), "chunk": DATA_CHUNK}
+    key = hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
+    return streams / f"{cfg.testbed}-s{cfg.seed}-{key}.npz"
+
+
+def _kept_stream(cfg: TrainConfig, rng: np.random.Generator, sizes: list[int], streams: Path) -> list:
+    """The chunks of `jepa_batch` for `sizes`, read from `stream_file` or simulated and kept there
+    (written atomically: a reader never sees half a file; two writers write the same bytes)."""
+    path = stream_file(cfg, streams)
+    if path.exists():
+        with np.load(path) as z:
+            arrays = [z[f"a{i}"].astype(np.int64) for i in range(len(z.files))]
+        cuts = np.cumsum([n * cfg.batch for n in sizes])[:-1]
+        return [tuple(torch.from_numpy(np.ascontiguousarray(p)) for p in parts)
+                for parts in zip(*(np.split(a, cuts) for a in arrays))]
+    chunks = [jepa_batch(cfg, rng, n * cfg.batch) for n in sizes]
+    arrays = [torch.cat(parts).numpy() for parts in zip(*chunks)]
+    small = all(a.min() >= 0 and a.max() < 256 for a in arrays)  # tokens and action indices
+    streams.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+    np.savez(tmp, **{f"a{i}": a.astype(np.uint8) if small else a for i, a in enumerate(arrays)})
+    os.replace(tmp, path)
+    return chunks
 
 
 def ema_update(model, tau: float):
@@ -408,8 +451,9 @@ def jepa_step(cfg: TrainConfig, model, opt, batch, step: int = 0) -> torch.Tenso
     return loss.detach()
 
 
-def train(cfg: TrainConfig, quiet: bool = False):
-    """Train one model; returns (model, record). Raises TrainingDiverged on a NaN/inf loss."""
+def train(cfg: TrainConfig, quiet: bool = False, streams: Path | None = None):
+    """Train one model; returns (model, record). Raises TrainingDiverged on a NaN/inf loss.
+    `streams`: where testbed training streams are kept (`batches`)."""
     provenance.set_determinism(cfg.seed, cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     model = build_model(cfg)
@@ -420,7 +464,7 @@ def train(cfg: TrainConfig, quiet: bool = False):
     # ‖H1‖/‖H0‖ against the number of updates applied: 0 (the initialisation), then logged steps
     ratio_curve = [[0, model.action_ratio()]] if cfg.model == "uwm" else []
     with progress(cfg, quiet) as bar:
-        for step, batch in enumerate(batches(cfg, rng)):
+        for step, batch in enumerate(batches(cfg, rng, streams=streams)):
             try:
                 loss = jepa_step(cfg, model, opt, batch, step)
             except TrainingDiverged as e:
