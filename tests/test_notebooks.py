@@ -1,8 +1,8 @@
 """Notebook checks: static rules for every notebook, then a smoke run of the whole sequence.
 
 The smoke run is three tests: two chains of notebooks that share nothing (`GROUPS`), which the
-two xdist workers run side by side, then 07 and 10 on the data of both (`AUDITS`: they audit
-what the others write). Each chain starts from an empty data folder, so its first notebook still
+two xdist workers run side by side, then 07, 12 and 10 on the data of both (`AUDITS`: they read
+what the others write; 07 and 12 side by side, as the two workers are free by then). Each chain starts from an empty data folder, so its first notebook still
 runs the validation experiments (the search and the tying check) before its own; their trained
 runs and the search's study come from the run cache the whole test session shares (conftest's
 smoke validation), not from a second training.
@@ -16,6 +16,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 import pytest
 
@@ -105,9 +106,11 @@ def test_make_dry_run_lists_every_notebook(target):
 
 # ------------------------------------------------------------------ smoke execution
 
-AUDITS = ("07_multiverse", "12_testbeds", "10_claim_audit")
+AUDIT_STAGES = (("07_multiverse", "12_testbeds"), ("10_claim_audit",))
 """Read the smoke data of other notebooks (the Makefile's SMOKE_AUDIT and its rule for 12): they
-run last. 12 puts the testbeds beside the spring's 03, 04 and 05; 10 audits 12's claims too."""
+run last, each stage's notebooks side by side (they share no file: 07 writes the multiverse, 12
+the testbeds). 12 puts the testbeds beside the spring's 03, 04 and 05; 10 audits 12's claims too."""
+AUDITS = tuple(n for stage in AUDIT_STAGES for n in stage)
 GROUPS = {"claims": ("00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
                      "04_blind_rollout", "05_action_binding", "06_ablations"),
           "ours": ("08_predictors", "09_belief", "11_regime")}
@@ -122,6 +125,17 @@ def _snapshot():
             for f in files if f.is_file()}
 
 
+def _folders(folder):
+    """folder/{data,figures,executed}, made, with the committed paper numbers the audit reads."""
+    data, figures, executed = folder / "data", folder / "figures", folder / "executed"
+    for d in (data, figures, executed):
+        d.mkdir(parents=True, exist_ok=True)
+    reference = paths.DATA / "paper_reported.json"  # committed; the audit compares against it
+    if reference.exists() and not (data / reference.name).exists():
+        shutil.copy(reference, data / reference.name)
+    return data, figures, executed
+
+
 def _run(names, folder, runs) -> list[str]:
     """Run notebooks `names` in order (the Makefile's runner: the kernel over IPC, the executed
     copy written once) into folder/{data,figures,executed}; one line per failure."""
@@ -129,12 +143,7 @@ def _run(names, folder, runs) -> list[str]:
 
     from uwm.build import papermill_runner
 
-    data, figures, executed = folder / "data", folder / "figures", folder / "executed"
-    for d in (data, figures, executed):
-        d.mkdir(parents=True, exist_ok=True)
-    reference = paths.DATA / "paper_reported.json"  # committed; the audit compares against it
-    if reference.exists() and not (data / reference.name).exists():
-        shutil.copy(reference, data / reference.name)
+    data, figures, executed = _folders(folder)
     env = {**os.environ, "TQDM_DISABLE": "1", "UWM_RUNS": str(runs)}  # never the paper-profile run cache
     failures = []
     old = dict(os.environ)
@@ -153,6 +162,29 @@ def _run(names, folder, runs) -> list[str]:
     finally:
         os.environ.clear()
         os.environ.update(old)
+    return failures
+
+
+def _run_side_by_side(names, folder, runs) -> list[str]:
+    """`_run` for notebooks that share no file, all at once, each through the Makefile's command
+    line (`python -m uwm.build.papermill_runner`) in a process of its own; one line per failure."""
+    data, figures, executed = _folders(folder)
+    env = {**os.environ, "TQDM_DISABLE": "1", "UWM_RUNS": str(runs)}
+    procs = []
+    for name in names:
+        nb = paths.NOTEBOOKS / f"{name}.ipynb"
+        params = {"PROFILE": "smoke", "RETRAIN": "True", "DATA_DIR": str(data), "FIGURES_DIR": str(figures)}
+        cmd = [sys.executable, "-m", "uwm.build.papermill_runner", str(nb), str(executed / nb.name), "-q",
+               "--cwd", str(paths.NOTEBOOKS), "--timeout", str(CELL_TIMEOUT_S),
+               *[x for k, v in params.items() for x in ("-p", k, v)]]
+        procs.append((nb.name, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                                text=True)))
+    failures = []
+    for name, proc in procs:
+        _, err = proc.communicate()
+        if proc.returncode:
+            lines = err.strip().splitlines()
+            failures.append(f"{name}: {lines[-1] if lines else f'exit status {proc.returncode}'}")
     return failures
 
 
@@ -217,7 +249,11 @@ def test_notebooks_smoke_audit(tmp_path, smoke_validation_runs, _smoke_groups):
         for f in (folder / "data").glob("*.json"):
             shutil.copy(f, data / f.name)  # the validation files of both chains are the same choices
     before = _snapshot()
-    failures = _run(AUDITS, tmp_path, smoke_validation_runs)
+    failures = []
+    for stage in AUDIT_STAGES:  # both workers are free by now: a stage's notebooks run at once
+        failures += _run_side_by_side(stage, tmp_path, smoke_validation_runs)
+        if failures:
+            break
     assert not failures, "notebooks failed (executed copies in %s):\n  %s" % (tmp_path / "executed", "\n  ".join(failures))
     assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
     assert (data / "multiverse.json").exists() and (tmp_path / "figures" / "claims.json").exists()

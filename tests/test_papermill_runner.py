@@ -47,3 +47,10 @@ def test_failure_is_one_sentence(tmp_path):
 def test_values_are_read_as_papermill_reads_them():
     assert [papermill_runner._value(v) for v in ("True", "False", "None", "3", "0.5", "../data")] == \
         [True, False, None, 3, 0.5, "../data"]
+
+
+@pytest.mark.slow
+def test_a_cell_longer_than_the_timeout_fails_in_one_sentence(tmp_path):
+    r = _run(tmp_path, "import time; time.sleep(30)", "--timeout", "2")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "in.ipynb failed" in r.stderr, r.stderr

@@ -64,16 +64,20 @@ def _without_kernel_chatter():
     fd 2 while the notebook runs and pass on every line but the kernel's own log lines."""
     sys.stderr.flush()
     saved = os.dup(2)
+    failed = True
     with tempfile.TemporaryFile() as caught:
         os.dup2(caught.fileno(), 2)
         try:
             yield
+            failed = False
         finally:
             sys.stderr.flush()
             os.dup2(saved, 2)
             os.close(saved)
+            # a failed notebook is reported in one sentence by the caller: what a kernel stopped
+            # mid-cell prints on its way down (its traceback, the client's timeout line) is not
             caught.seek(0)
-            for line in caught:
+            for line in ([] if failed else caught):
                 if not line.startswith(b"[IPKernelApp]"):
                     sys.stderr.buffer.write(line)
             sys.stderr.flush()
@@ -86,6 +90,7 @@ def main(argv=None) -> int:
     ap.add_argument("-p", "--parameters", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     ap.add_argument("-k", "--kernel", default="python3")
     ap.add_argument("--cwd", default=None)
+    ap.add_argument("--timeout", type=float, default=None, help="seconds a cell may run (default: no limit)")
     ap.add_argument("-v", "--verbose", action="store_true", help="also papermill's own log")
     ap.add_argument("-q", "--quiet", action="store_true", help="errors only")
     args = ap.parse_args(argv)
@@ -98,13 +103,14 @@ def main(argv=None) -> int:
     params = {name: _value(value) for name, value in args.parameters}
     name = Path(args.input).name
     try:
-        seconds = run(args.input, args.output, params, kernel=args.kernel, cwd=args.cwd)
+        seconds = run(args.input, args.output, params, kernel=args.kernel, cwd=args.cwd,
+                      execution_timeout=args.timeout)
     except pm.PapermillExecutionError as e:
         log.error("%s failed at cell %s: %s: %s (executed copy with the error: %s)",
                   name, e.cell_index, e.ename, e.evalue, args.output)
         return 1
     except Exception as e:  # kernel death, timeout, unreadable notebook: one sentence
-        log.error("%s failed: %s: %s", name, type(e).__name__, e)
+        log.error("%s failed: %s: %s", name, type(e).__name__, (str(e).strip().splitlines() or [""])[0])
         return 1
     log.info("%-26s %6.1f s", name, seconds)
     return 0
