@@ -47,9 +47,11 @@ CAPTIONS = {
                                    "The spring's rows are notebook 04's action-free runs; \"—\": not run there.",
     "ours_table_testbeds_belief": "The ring walker against its exact posterior (the forward algorithm): held-out "
                                   "R² of the linear probe from each context latent to the posterior over the "
-                                  "cells, and the Spearman rank correlation of UWM-JEPA's reduced-state entropy "
-                                  "S(ρ_S) with the posterior's Shannon entropy; mean [95 % bootstrap interval] "
-                                  "over {seeds}.",
+                                  "cells and to the posterior's Shannon entropy, the Spearman rank correlation of "
+                                  "UWM-JEPA's reduced-state entropy S(ρ_S) with that entropy, and a logistic "
+                                  "readout of the walker's cell from the latent beside the posterior itself "
+                                  "(expected calibration error, log-loss; the posterior is the best any readout "
+                                  "can do; descriptive, no rule); mean [95 % bootstrap interval] over {seeds}.",
     "ours_table_testbeds_fingerprints": "Regime fingerprints (protocol §11, not claims) of the context states on "
                                         "held-out episodes, per testbed and model: purity of the joint state ρ "
                                         "and of the reduced state ρ_S, Hilbert–Schmidt distance to the maximally "
