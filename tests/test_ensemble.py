@@ -95,8 +95,8 @@ def test_regularisers_use_each_members_own_batch(target, reg):
 
 
 def _reading_the_next_members_batch(real):
-    def stacked(cfgs, rngs):
-        for parts in real(cfgs, rngs):
+    def stacked(cfgs, rngs, streams=None):
+        for parts in real(cfgs, rngs, streams):
             yield tuple(parts[(i + 1) % len(parts)] for i in range(len(parts)))
     return stacked
 

@@ -8,6 +8,7 @@ the audit's `isinstance(..., (int, float))` filters dropped such values and aver
 from __future__ import annotations
 
 import copy
+import functools
 import importlib
 import io
 import json
@@ -78,11 +79,16 @@ data file of this experiment, or a dict of several (clean; only `data` is poison
 is the audit's verdicts on the clean files."""
 
 
-def _other(p):
-    if p == "claims":
-        from uwm.experiments.testbeds import prose as testbeds_prose
+@functools.lru_cache(maxsize=None)
+def _committed_claims() -> tuple:
+    from uwm.experiments.testbeds import prose as testbeds_prose
 
-        return audit.claims(paths.DATA, ids=testbeds_prose.TRANSFER_CLAIMS)
+    return tuple(audit.claims(paths.DATA, ids=testbeds_prose.TRANSFER_CLAIMS))
+
+
+def _other(p):
+    if p == "claims":  # computed once per process; each use gets its own copy
+        return copy.deepcopy(list(_committed_claims()))
     name = OTHER_DATA[p]
     return {n: _raw(n) for n in name} if isinstance(name, tuple) else _raw(name)
 

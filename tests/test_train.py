@@ -60,9 +60,9 @@ def test_run_cache_trains_once(tmp_path, monkeypatch, model):
 
     calls = []
     real, real_ens = T.train, ensemble.train_ensemble
-    monkeypatch.setattr(T, "train", lambda cfg, quiet=True: calls.append(cfg) or real(cfg, quiet))
+    monkeypatch.setattr(T, "train", lambda cfg, quiet=True, streams=None: calls.append(cfg) or real(cfg, quiet, streams))
     monkeypatch.setattr(ensemble, "train_ensemble",
-                        lambda cfgs, quiet=True: calls.extend(cfgs) or real_ens(cfgs, quiet))
+                        lambda cfgs, quiet=True, streams=None: calls.extend(cfgs) or real_ens(cfgs, quiet, streams))
     cfg = _cfg(model=model)
     R.get_or_train(cfg, tmp_path)
     R.get_or_train(cfg, tmp_path)

@@ -36,6 +36,13 @@ def paired(a: dict, b: dict, what: str) -> dict:
     return {**iv, "seeds": seeds}
 
 
+def seed_interval(values: dict) -> dict:
+    """The 95 % bootstrap interval of the mean of {seed: value}, with the seeds it used."""
+    if len(values) < 2:
+        raise Missing("fewer than two seeds")
+    return {**ustats.interval(list(values.values())), "seeds": sorted(values)}
+
+
 def side(iv: dict) -> str:
     """Where an interval lies against 0: above, below or contains."""
     if iv["low"] is None:

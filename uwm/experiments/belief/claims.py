@@ -2,9 +2,8 @@
 those of docs/protocol.md §10, committed before the experiment's runs."""
 from __future__ import annotations
 
-from ... import stats as ustats
-from ...audit.rules import Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
-from ...audit.rules_ours import by_seed, OURS_NOTE, paired, side, text
+from ...audit.rules import Data, Finding, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
+from ...audit.rules_ours import by_seed, OURS_NOTE, paired, seed_interval, side, text
 
 NOTEBOOK = "09_belief"
 NOMINAL = 0.90
@@ -17,12 +16,6 @@ def _at0(D: Data, model: str, key: str, *sub) -> dict:
             v = v.get(s) if isinstance(v, dict) else None
         return v
     return by_seed(D.rows("belief"), model, get, f"belief.json {key} {' '.join(sub)} at k = 0".strip())
-
-
-def _interval(values: dict) -> dict:
-    if len(values) < 2:
-        raise Missing("fewer than two seeds")
-    return {**ustats.interval(list(values.values())), "seeds": sorted(values)}
 
 
 @register_claim("ours-belief-mean", "UWM-JEPA's latent carries the posterior mean of v better than the matched "
@@ -45,7 +38,7 @@ def _belief_std(D: Data, P: Paper) -> Finding:
     """Held-out R² of the linear probe from the context latent to the posterior standard deviation
     of v. Holds when the interval's lower end is above 0.5; does not hold when its upper end is
     below 0.1; partly otherwise."""
-    iv = _interval(_at0(D, "uwm", "std_v_r2"))
+    iv = seed_interval(_at0(D, "uwm", "std_v_r2"))
     verdict = REPRODUCED if iv["low"] > 0.5 else NOT_REPRODUCED if iv["high"] < 0.1 else PARTLY
     reason = {REPRODUCED: "decodable (R² interval above 0.5)", NOT_REPRODUCED: "not decodable (below 0.1)",
               PARTLY: "between the two bounds"}[verdict]
@@ -58,7 +51,7 @@ def _belief_entropy(D: Data, P: Paper) -> Finding:
     """Spearman correlation between S(ρ_S) and the entropy of the posterior's covariance, per
     seed. Holds when the interval's lower end is above 0.3; does not hold when it contains 0 or
     lies below it; partly otherwise."""
-    iv = _interval(_at0(D, "uwm", "entropy_spearman_reduced"))
+    iv = seed_interval(_at0(D, "uwm", "entropy_spearman_reduced"))
     verdict = REPRODUCED if iv["low"] > 0.3 else NOT_REPRODUCED if iv["low"] <= 0 else PARTLY
     reason = {REPRODUCED: "a clear positive rank correlation", NOT_REPRODUCED: "no positive rank correlation",
               PARTLY: "positive but weak"}[verdict]
@@ -72,7 +65,7 @@ def _belief_calibration(D: Data, P: Paper) -> Finding:
     """Coverage of the readout's nominal 90 % interval on held-out data, mean over seeds, overall
     and within each third of the posterior's std. Holds when overall is within 0.05 of 0.90 and
     every third within 0.10; does not hold when overall is more than 0.05 off; partly otherwise."""
-    cov = {t: _interval(_at0(D, "uwm", "coverage", t)) for t in ("all", "narrow", "middle", "wide")}
+    cov = {t: seed_interval(_at0(D, "uwm", "coverage", t)) for t in ("all", "narrow", "middle", "wide")}
     off_all = abs(cov["all"]["mean"] - NOMINAL)
     off_thirds = {t: abs(cov[t]["mean"] - NOMINAL) for t in ("narrow", "middle", "wide")}
     verdict = (NOT_REPRODUCED if off_all > 0.05 else

@@ -3,9 +3,8 @@ those of docs/protocol.md §13, committed before the testbeds' paper-profile run
 states them in code, unchanged, before any of those runs finished."""
 from __future__ import annotations
 
-from ... import stats as ustats
-from ...audit.rules import Data, Finding, Missing, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
-from ...audit.rules_ours import by_seed, OURS_NOTE, paired, side, text
+from ...audit.rules import Data, Finding, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
+from ...audit.rules_ours import by_seed, OURS_NOTE, paired, seed_interval, side, text
 
 NOTEBOOK = "12_testbeds"
 TESTBEDS = ("ring", "cartpole", "pendulum")
@@ -83,19 +82,13 @@ for _tb in TESTBEDS:
                    evidence=("testbeds",), note=OURS_NOTE)(_binding(_tb))
 
 
-def _interval(values: dict) -> dict:
-    if len(values) < 2:
-        raise Missing("fewer than two seeds")
-    return {**ustats.interval(list(values.values())), "seeds": sorted(values)}
-
-
 @register_claim("ours-ring-entropy", "the entropy of UWM-JEPA's reduced state rises and falls with the exact "
                 "posterior's entropy on the ring walker", NOTEBOOK, evidence=("testbeds",), note=OURS_NOTE)
 def _ring_entropy(D: Data, P: Paper) -> Finding:
     """Spearman correlation of S(ρ_S) with the forward filter's Shannon entropy, per seed. Holds
     when the interval's lower end is above 0.3; does not hold when it contains 0 or lies below
     it; partly otherwise."""
-    iv = _interval(_values(D, "ring", "uwm", lambda r: (r.get("belief") or {}).get("entropy_spearman"),
+    iv = seed_interval(_values(D, "ring", "uwm", lambda r: (r.get("belief") or {}).get("entropy_spearman"),
                            "entropy Spearman"))
     verdict = REPRODUCED if iv["low"] > ENTROPY_BOUND else NOT_REPRODUCED if iv["low"] <= 0 else PARTLY
     reason = {REPRODUCED: "a clear positive rank correlation", NOT_REPRODUCED: "no positive rank correlation",

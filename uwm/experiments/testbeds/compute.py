@@ -312,7 +312,10 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
         rows.append({"testbed": name, "model": cfg.model, "seed": cfg.seed,
                      "parameters": rec["parameters"]["total"], "final_loss": rec["final_loss"],
                      **evaluate_run(model, name, prof, universe)})
-    return {"config": {"train": {n: c.to_dict() for n, c in {name: cfg for name, cfg in runs}.items()},
+    first = {}  # per testbed and model, the config of its first seed (the others differ only in it)
+    for name, cfg in runs:
+        first.setdefault(name, {}).setdefault(cfg.model, cfg.to_dict())
+    return {"config": {"train": first,
                        "models": list(MODELS), "window": WINDOW, "horizons": list(HORIZONS),
                        "t_now": T_NOW, "horizon": K, "n_train": prof.n_train, "n_eval": prof.n_eval,
                        "n_candidates": prof.n_candidates, "chance": 1 / prof.n_candidates,

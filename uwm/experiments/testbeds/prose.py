@@ -296,7 +296,7 @@ def what_transfers(data: dict, claims: list) -> str:
     ids=TRANSFER_CLAIMS)`): per finding, the spring's verdict beside each testbed's, then the
     testbeds grouped by verdict. Nothing is judged here; a claim without data says so."""
     by = {c.get("id"): c for c in claims or []}
-    target = lookup(data, "config", "train", "ring", "target")
+    target = lookup(data, "config", "train", "ring", "uwm", "target")
     lines, judged, transfer = [], False, {"every": [], "some": [], "none": []}
     every = plots.testbeds(data)
     for finding in FINDINGS + RING_FINDINGS:
