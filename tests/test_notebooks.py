@@ -1,8 +1,8 @@
 """Notebook checks: static rules for every notebook, then a smoke run of the whole sequence.
 
 The smoke run is three tests: two chains of notebooks that share nothing (`GROUPS`), which the
-two xdist workers run side by side, then 07, 12 and 10 on the data of both (`AUDITS`: they read
-what the others write; 07 and 12 side by side, as the two workers are free by then). Each chain starts from an empty data folder, so its first notebook still
+two xdist workers run side by side, then 07 and 10 on the data of both (`AUDITS`: they audit
+what the others write). Each chain starts from an empty data folder, so its first notebook still
 runs the validation experiments (the search and the tying check) before its own; their trained
 runs and the search's study come from the run cache the whole test session shares (conftest's
 smoke validation), not from a second training.
@@ -16,7 +16,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 
 import pytest
 
@@ -106,16 +105,16 @@ def test_make_dry_run_lists_every_notebook(target):
 
 # ------------------------------------------------------------------ smoke execution
 
-AUDIT_STAGES = (("07_multiverse", "12_testbeds"), ("10_claim_audit",))
-"""Read the smoke data of other notebooks (the Makefile's SMOKE_AUDIT and its rule for 12): they
-run last, each stage's notebooks side by side (they share no file: 07 writes the multiverse, 12
-the testbeds). 12 puts the testbeds beside the spring's 03, 04 and 05; 10 audits 12's claims too."""
-AUDITS = tuple(n for stage in AUDIT_STAGES for n in stage)
+AUDITS = ("07_multiverse", "10_claim_audit")
+"""Read the smoke data of every other notebook (the Makefile's SMOKE_AUDIT): they run last."""
 GROUPS = {"claims": ("00_theorem_check", "01_invariants", "02_collapse", "03_context_probe",
                      "04_blind_rollout", "05_action_binding", "06_ablations"),
-          "ours": ("08_predictors", "09_belief", "11_regime")}
+          "ours": ("08_predictors", "09_belief", "11_regime", "12_testbeds")}
 """The rest in two chains that share nothing but the validation's run cache, so the two xdist
-workers run them side by side: 09 reuses 08's runs, so they stay in one chain."""
+workers run them side by side: 09 reuses 08's runs, so they stay in one chain. 12 runs without
+the spring's smoke files of 03–05 (its figure and tables say which are absent; the paper-profile
+`make figures` and `tests/test_figure_style.py` draw it with them), so that the chains stay
+independent and about equally long."""
 
 
 def _snapshot():
@@ -162,29 +161,6 @@ def _run(names, folder, runs) -> list[str]:
     finally:
         os.environ.clear()
         os.environ.update(old)
-    return failures
-
-
-def _run_side_by_side(names, folder, runs) -> list[str]:
-    """`_run` for notebooks that share no file, all at once, each through the Makefile's command
-    line (`python -m uwm.build.papermill_runner`) in a process of its own; one line per failure."""
-    data, figures, executed = _folders(folder)
-    env = {**os.environ, "TQDM_DISABLE": "1", "UWM_RUNS": str(runs)}
-    procs = []
-    for name in names:
-        nb = paths.NOTEBOOKS / f"{name}.ipynb"
-        params = {"PROFILE": "smoke", "RETRAIN": "True", "DATA_DIR": str(data), "FIGURES_DIR": str(figures)}
-        cmd = [sys.executable, "-m", "uwm.build.papermill_runner", str(nb), str(executed / nb.name), "-q",
-               "--cwd", str(paths.NOTEBOOKS), "--timeout", str(CELL_TIMEOUT_S),
-               *[x for k, v in params.items() for x in ("-p", k, v)]]
-        procs.append((nb.name, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                                text=True)))
-    failures = []
-    for name, proc in procs:
-        _, err = proc.communicate()
-        if proc.returncode:
-            lines = err.strip().splitlines()
-            failures.append(f"{name}: {lines[-1] if lines else f'exit status {proc.returncode}'}")
     return failures
 
 
@@ -249,11 +225,7 @@ def test_notebooks_smoke_audit(tmp_path, smoke_validation_runs, _smoke_groups):
         for f in (folder / "data").glob("*.json"):
             shutil.copy(f, data / f.name)  # the validation files of both chains are the same choices
     before = _snapshot()
-    failures = []
-    for stage in AUDIT_STAGES:  # both workers are free by now: a stage's notebooks run at once
-        failures += _run_side_by_side(stage, tmp_path, smoke_validation_runs)
-        if failures:
-            break
+    failures = _run(AUDITS, tmp_path, smoke_validation_runs)
     assert not failures, "notebooks failed (executed copies in %s):\n  %s" % (tmp_path / "executed", "\n  ".join(failures))
     assert _snapshot() == before, "the smoke run wrote into data/, figures/ or README.md"
     assert (data / "multiverse.json").exists() and (tmp_path / "figures" / "claims.json").exists()
