@@ -96,10 +96,9 @@ def test_save_figure_identical_across_processes(tmp_path):
 
 @pytest.mark.slow
 def test_constrained_layout_identical_across_hash_seeds(tmp_path):
-    from uwm import audit
-
-    claims = tmp_path / "claims.json"
-    claims.write_text(json.dumps(audit.claims(paths.ROOT / "data")))
+    # the committed audit output (`.ci/figures-unchanged` holds it to the data): a figure with
+    # many labels, without computing the whole audit again here
+    claims = paths.FIGURES / "claims.json"
     procs = []
     for seed in ("0", "4", "5", "9"):
         env = {**os.environ, "PYTHONHASHSEED": seed, "PYTHONPATH": str(paths.ROOT)}
