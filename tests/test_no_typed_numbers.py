@@ -91,6 +91,9 @@ def config_constants() -> set[float]:
     out |= rule_thresholds()
     from uwm.testbeds import base as testbeds
     out |= set(_leaves([testbeds.BALANCE, testbeds.LEAKAGE_TIE]))  # protocol §13's choice rule
+    from uwm.audit import rules_ours
+    from uwm.experiments.testbeds import claims as testbeds_claims
+    out |= {rules_ours.ENTROPY_BOUND, testbeds_claims.CONTEXT_MARGIN}  # named thresholds of our rules
     return {abs(v) for v in out}
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from .. import numbers
 from .. import stats as ustats
-from .rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Missing, finite_value
+from .rules import NOT_REPRODUCED, PARTLY, REPRODUCED, Data, Finding, Missing, finite_value
 
 OURS_NOTE = "ours: the paper does not test this (docs/protocol.md §10)"
 """The `paper` cell of every one of our claims."""
@@ -41,6 +41,21 @@ def seed_interval(values: dict) -> dict:
     if len(values) < 2:
         raise Missing("fewer than two seeds")
     return {**ustats.interval(list(values.values())), "seeds": sorted(values)}
+
+
+ENTROPY_BOUND = 0.3
+"""The entropy-tracking claims (ours-belief-entropy, ours-ring-entropy): the lower end of the
+Spearman interval a clear positive rank correlation needs."""
+
+
+def entropy_tracking(iv: dict):
+    """The entropy-tracking rule on a Spearman interval over seeds: holds when its lower end is
+    above `ENTROPY_BOUND`; does not hold when it contains 0 or lies below it; partly otherwise."""
+    verdict = REPRODUCED if iv["low"] > ENTROPY_BOUND else NOT_REPRODUCED if iv["low"] <= 0 else PARTLY
+    reason = {REPRODUCED: "a clear positive rank correlation", NOT_REPRODUCED: "no positive rank correlation",
+              PARTLY: "positive but weak"}[verdict]
+    return Finding(verdict, f"Spearman S(ρ_S) vs posterior entropy: {text(iv)}", reason, {"spearman": iv},
+                   iv["seeds"])
 
 
 def side(iv: dict) -> str:

@@ -3,7 +3,7 @@ those of docs/protocol.md §10, committed before the experiment's runs."""
 from __future__ import annotations
 
 from ...audit.rules import Data, Finding, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
-from ...audit.rules_ours import by_seed, OURS_NOTE, paired, seed_interval, side, text
+from ...audit.rules_ours import by_seed, entropy_tracking, OURS_NOTE, paired, seed_interval, side, text
 
 NOTEBOOK = "09_belief"
 NOMINAL = 0.90
@@ -51,12 +51,7 @@ def _belief_entropy(D: Data, P: Paper) -> Finding:
     """Spearman correlation between S(ρ_S) and the entropy of the posterior's covariance, per
     seed. Holds when the interval's lower end is above 0.3; does not hold when it contains 0 or
     lies below it; partly otherwise."""
-    iv = seed_interval(_at0(D, "uwm", "entropy_spearman_reduced"))
-    verdict = REPRODUCED if iv["low"] > 0.3 else NOT_REPRODUCED if iv["low"] <= 0 else PARTLY
-    reason = {REPRODUCED: "a clear positive rank correlation", NOT_REPRODUCED: "no positive rank correlation",
-              PARTLY: "positive but weak"}[verdict]
-    return Finding(verdict, f"Spearman S(ρ_S) vs posterior entropy: {text(iv)}", reason, {"spearman": iv},
-                   iv["seeds"])
+    return entropy_tracking(seed_interval(_at0(D, "uwm", "entropy_spearman_reduced")))
 
 
 @register_claim("ours-belief-calibration", "a Gaussian readout of ρ_S gives calibrated 90 % intervals for v, where "

@@ -4,7 +4,7 @@ states them in code, unchanged, before any of those runs finished."""
 from __future__ import annotations
 
 from ...audit.rules import Data, Finding, NOT_REPRODUCED, Paper, PARTLY, register_claim, REPRODUCED
-from ...audit.rules_ours import by_seed, OURS_NOTE, paired, seed_interval, side, text
+from ...audit.rules_ours import by_seed, entropy_tracking, OURS_NOTE, paired, seed_interval, side, text
 
 NOTEBOOK = "12_testbeds"
 TESTBEDS = ("ring", "cartpole", "pendulum")
@@ -12,9 +12,6 @@ TESTBEDS = ("ring", "cartpole", "pendulum")
 HORIZONS = ("1", "3", "5")
 CONTEXT_MARGIN = -0.05
 """ours-X-context: "no worse" allows the UWM − LSTM difference of R² down to this."""
-ENTROPY_BOUND = 0.3
-"""ours-ring-entropy: the lower end of the interval a clear rank correlation needs (the rule of
-ours-belief-entropy)."""
 NAMES = {"ring": "the ring walker", "cartpole": "position-only CartPole", "pendulum": "position-only Pendulum"}
 
 
@@ -88,13 +85,8 @@ def _ring_entropy(D: Data, P: Paper) -> Finding:
     """Spearman correlation of S(ρ_S) with the forward filter's Shannon entropy, per seed. Holds
     when the interval's lower end is above 0.3; does not hold when it contains 0 or lies below
     it; partly otherwise."""
-    iv = seed_interval(_values(D, "ring", "uwm", lambda r: (r.get("belief") or {}).get("entropy_spearman"),
-                           "entropy Spearman"))
-    verdict = REPRODUCED if iv["low"] > ENTROPY_BOUND else NOT_REPRODUCED if iv["low"] <= 0 else PARTLY
-    reason = {REPRODUCED: "a clear positive rank correlation", NOT_REPRODUCED: "no positive rank correlation",
-              PARTLY: "positive but weak"}[verdict]
-    return Finding(verdict, f"Spearman S(ρ_S) vs posterior entropy: {text(iv)}", reason, {"spearman": iv},
-                   iv["seeds"])
+    return entropy_tracking(seed_interval(_values(
+        D, "ring", "uwm", lambda r: (r.get("belief") or {}).get("entropy_spearman"), "entropy Spearman")))
 
 
 @register_claim("ours-ring-mean", "UWM-JEPA's latent carries the exact posterior better than the matched "
