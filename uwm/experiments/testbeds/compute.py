@@ -204,8 +204,7 @@ def _fingerprints(model, name, prof) -> dict:
     out = {"effective_rank": probes.effective_rank(latent(model, state)), "latent_dim": int(model.latent_dim)
            if hasattr(model, "latent_dim") else None}
     if model.kind == "uwm":
-        rho = state.to(torch.complex128)
-        rho = rho / dm.trace(rho).real[..., None, None]
+        rho = _unit_trace(state)
         D = rho.shape[-1]
         out.update(purity=float(dm.purity(rho).mean()),
                    reduced_purity=float(dm.purity(dm.partial_trace_env(rho, model.cfg.d_env)).mean()),
@@ -213,17 +212,24 @@ def _fingerprints(model, name, prof) -> dict:
     return out
 
 
-def _posterior(ep) -> np.ndarray:
-    from ...testbeds.ring import forward
+def _unit_trace(state) -> torch.Tensor:
+    """UWM-JEPA's states in double precision with trace exactly 1 (spectra and purities)."""
+    rho = state.to(torch.complex128)
+    return rho / dm.trace(rho).real[..., None, None]
 
-    return forward(testbeds.get("ring").cfg, ep.tokens[:, : T_NOW + 1], ep.actions[:, :T_NOW])[0][:, -1]
+
+@functools.lru_cache(maxsize=8)
+def _ring_posterior(prof, n: int, offset: int) -> tuple:
+    """The ring's held-out episodes of `episodes(…, offset)` and the exact belief at t (the forward
+    algorithm, `RingWalker.posterior`): the same for every model and seed, computed once."""
+    ep = episodes("ring", prof, n, T_NOW + 1, offset)
+    return ep, testbeds.get("ring").posterior(ep.tokens[:, : T_NOW + 1], ep.actions[:, :T_NOW])
 
 
 @torch.no_grad()
 def _belief(model, prof, probe, readout) -> dict:
     """The ring's exact posterior over the cells at t against the context latent."""
-    tr, ev = episodes("ring", prof, prof.n_train, T_NOW + 1, 500), episodes("ring", prof, prof.n_eval, T_NOW + 1, 501)
-    p_tr, p_ev = _posterior(tr), _posterior(ev)
+    (tr, p_tr), (ev, p_ev) = _ring_posterior(prof, prof.n_train, 500), _ring_posterior(prof, prof.n_eval, 501)
     s_tr, s_ev = _context(model, tr, T_NOW), _context(model, ev, T_NOW)
     Z_tr, Z_ev = latent(model, s_tr), latent(model, s_ev)
     H_tr, H_ev = _shannon(p_tr), _shannon(p_ev)
@@ -231,8 +237,7 @@ def _belief(model, prof, probe, readout) -> dict:
            "entropy_r2": probes.linear_probe_r2(Z_tr, H_tr, Z_ev, H_ev, probe=probe),
            "calibration": _calibration(Z_tr, tr.state[:, T_NOW, 0], Z_ev, ev.state[:, T_NOW, 0], p_ev, readout)}
     if model.kind == "uwm":
-        rho = s_ev.to(torch.complex128)
-        rho = rho / dm.trace(rho).real[..., None, None]
+        rho = _unit_trace(s_ev)
         S = dm.von_neumann_entropy(dm.partial_trace_env(rho, model.cfg.d_env)).numpy()
         out["entropy_spearman"] = float(sstats.spearmanr(S, H_ev).statistic)
     return out
