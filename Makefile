@@ -12,6 +12,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 JOBS ?= 2
+# Where runs train: cpu (default) or cuda; evaluation always runs on the CPU.
+DEVICE ?= cpu
 DATA := data
 FIGURES := figures
 BUILD := build
@@ -127,11 +129,11 @@ $(DATA)/%.json:
 # then evaluates each experiment from the run cache, and writes data/runs.json (what was
 # trained or reused, and the total wall time). Interrupted, it resumes from the cache.
 data: $(STAMP)  ## retrain every experiment (paper profile, on 2 cores), then make figures
-	$(PY) -m uwm run all --profile paper --out $(DATA) --jobs $(JOBS)
+	$(PY) -m uwm run all --profile paper --out $(DATA) --jobs $(JOBS) --device $(DEVICE)
 	@$(MAKE) --no-print-directory figures
 
 $(EXPERIMENTS:%=data-%): data-%: $(STAMP)
-	$(PY) -m uwm run $* --profile paper --out $(DATA) --jobs $(JOBS)
+	$(PY) -m uwm run $* --profile paper --out $(DATA) --jobs $(JOBS) --device $(DEVICE)
 
 bench: $(STAMP)  ## timing benchmark, written to data/
 	$(PY) -m uwm bench --out $(DATA)

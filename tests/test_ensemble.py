@@ -207,8 +207,12 @@ def test_task_passes_over_runs_another_process_trains(tmp_path):
 
 
 def test_incompatible_configs_are_refused():
-    with pytest.raises(ValueError, match="differ only in their seed"):
-        E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, lr=1e-3)])
+    with pytest.raises(ValueError, match="differ only in their seed and member settings"):
+        E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, regulariser="ema_vicreg")])
+    with pytest.raises(ValueError, match="differ only in their seed and member settings"):
+        E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, tau=0.0)])  # no EMA target at all
+    with pytest.raises(ValueError, match="distinct configs"):
+        E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=1)])
     assert not E.compatible(_cfg("ortho", target="teacher"))
     assert not E.compatible(replace(_cfg("uwm"), uwm=replace(_cfg("uwm").uwm, head="mlp")))
 
@@ -221,3 +225,104 @@ def test_a_member_on_a_testbed_is_the_run_trained_alone(testbed, model):
     member = E.train_ensemble(cfgs)[0]
     alone = T.train(cfgs[0], quiet=True)
     _within(member, alone, cfgs[0])
+
+
+# -- ensembles over settings ---------------------------------------------------------------
+def _settings(model):
+    """Three members that differ in every member setting the model has, and in the data."""
+    from uwm.env import EnvConfig
+
+    if model == "supervised":
+        return [_cfg(model, seed=42),
+                _cfg(model, seed=7, lr=3e-3, weight_decay=1e-3, warmup=6, env=EnvConfig(process_noise=0.05)),
+                _cfg(model, seed=42, lr=5e-4, weight_decay=0.0, grad_clip=0.05)]
+    reg = {"regulariser": "ema_vicreg"}  # so that the regulariser's weight matters
+    return [_cfg(model, seed=42, **reg),
+            _cfg(model, seed=7, lr=1e-3 if model == "uwm" else 3e-3, weight_decay=1e-3, tau=0.9, tau_schedule="cosine",
+                 reg_weight=0.5, env=EnvConfig(obs_phase=2), **reg),
+            _cfg(model, seed=42, warmup=6, tau=0.999, reg_weight=0.02, grad_clip=0.05, **reg)]
+
+
+@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "mlp", "supervised"])
+def test_members_with_their_own_settings_are_their_lone_runs(model):
+    """Members that differ in learning rate, warm-up, weight decay, τ and its schedule, the
+    regulariser's weight, clipping and the observation phase (two of them even share a seed)
+    each equal their own lone run, within the same tolerance as a seed ensemble's members."""
+    cfgs = _settings(model)
+    out = E.train_ensemble(cfgs)
+    assert out[0][1]["ensemble"]["member_settings"]
+    for cfg, member in zip(cfgs, out):
+        _within(member, T.train(cfg, quiet=True), cfg)
+
+
+@pytest.mark.parametrize("model", ["uwm", "lstm", "supervised"])
+def test_a_member_does_not_depend_on_the_others_settings(model):
+    """Bit for bit: the same member beside others of other learning rates, decays, τ, weights
+    and clipping (each kernel call covers the rows of one setting; every operation is
+    elementwise or per member)."""
+    first, *others = _settings(model)
+    a = E.train_ensemble([first, others[0]])[0]
+    b = E.train_ensemble([first, others[1]])[0]
+    assert _max_dev(a, b) == 0.0
+
+
+def test_a_member_given_another_members_settings_is_caught():
+    """The settings tests can fail: a member updated with its neighbour's learning rate is far
+    outside the tolerance of its lone run."""
+    cfgs = _settings("uwm")[:2]
+    real = E.MemberAdam.step
+
+    def swapped(self, lr, weight_decay):
+        return real(self, lr[::-1], weight_decay)
+
+    alone = T.train(cfgs[0], quiet=True)
+    E.MemberAdam.step = swapped
+    try:
+        wrong = E.train_ensemble(cfgs)[0]
+    finally:
+        E.MemberAdam.step = real
+    (dp, _), (tp, _) = _devs(wrong, alone), _tol(cfgs[0])
+    assert dp > 100 * tp, (dp, tp)
+
+
+def test_plan_groups_runs_that_differ_in_member_settings(monkeypatch):
+    from uwm.env import EnvConfig
+
+    monkeypatch.setattr(R, "_bench_rows", lambda: [
+        {"model": "uwm", "size": 1, "ms_per_run_step": 5.0},
+        {"model": "uwm", "size": 16, "ms_per_run_step": 2.0}])
+    cfgs = [_cfg("uwm", seed=s, lr=lr, env=EnvConfig(obs_phase=ph))
+            for s in (1, 2) for lr in (1e-3, 3e-3) for ph in (0, 1)]
+    cfgs.append(_cfg("uwm", seed=1, regulariser="ema_vicreg"))  # another regulariser form
+    tasks = R.plan(cfgs)
+    assert sorted(len(t) for t in tasks) == [1, 8]
+
+
+# -- the device flag ------------------------------------------------------------------------------
+def test_a_run_records_its_device_and_loads_on_the_cpu(tmp_path):
+    cfgs = [_cfg("uwm", seed=s, steps=4) for s in (42, 7)]
+    member = E.train_ensemble(cfgs)[0]
+    model, record = T.train(cfgs[0], quiet=True)
+    assert member[1]["device"] == record["device"] == "cpu"
+    R.save_run(model, record, tmp_path / "run")
+    loaded, _ = R.load_run(tmp_path / "run")
+    assert all(t.device.type == "cpu" for t in loaded.state_dict().values())
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device on this machine")
+@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "mlp", "supervised", "ortho"])
+def test_a_run_on_cuda_is_its_cpu_run(model, tmp_path):
+    """On a GPU: a lone run and an ensemble member trained on CUDA equal the CPU's lone run
+    within the training tolerance (another device rounds differently), record their device, and
+    load back on the CPU."""
+    target = {"ortho": "teacher"}.get(model, "counterfactual")
+    cfgs = [_cfg(model, seed=s, **({} if model == "supervised" else {"target": target})) for s in (42, 7)]
+    cpu = T.train(cfgs[0], quiet=True)
+    gpu = T.train(cfgs[0], quiet=True, device="cuda")
+    assert gpu[1]["device"] == "cuda"
+    _within(gpu, cpu, cfgs[0])
+    if E.compatible(cfgs[0]):
+        member = E.train_ensemble(cfgs, device="cuda")[0]
+        _within(member, cpu, cfgs[0])
+    R.save_run(*gpu, tmp_path / "run")
+    _within(R.load_run(tmp_path / "run"), cpu, cfgs[0])

@@ -60,9 +60,9 @@ def test_run_cache_trains_once(tmp_path, monkeypatch, model):
 
     calls = []
     real, real_ens = T.train, ensemble.train_ensemble
-    monkeypatch.setattr(T, "train", lambda cfg, quiet=True, streams=None: calls.append(cfg) or real(cfg, quiet, streams))
+    monkeypatch.setattr(T, "train", lambda cfg, quiet=True, streams=None, device="cpu": calls.append(cfg) or real(cfg, quiet, streams, device))
     monkeypatch.setattr(ensemble, "train_ensemble",
-                        lambda cfgs, quiet=True, streams=None: calls.extend(cfgs) or real_ens(cfgs, quiet, streams))
+                        lambda cfgs, quiet=True, streams=None, device="cpu": calls.extend(cfgs) or real_ens(cfgs, quiet, streams, device))
     cfg = _cfg(model=model)
     R.get_or_train(cfg, tmp_path)
     R.get_or_train(cfg, tmp_path)
@@ -203,3 +203,15 @@ def test_a_kept_testbed_stream_is_the_simulated_one(tmp_path):
     for a, b in zip(T.batches(lstm, np.random.default_rng(lstm.seed)),
                     T.batches(lstm, np.random.default_rng(0), streams=tmp_path)):  # the file, not the generator
         assert all(torch.equal(x, y) and x.dtype == y.dtype for x, y in zip(a, b))
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")
+def test_device_cuda_without_a_gpu_is_one_sentence(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "uwm", "train", "--device", "cuda", "--steps", "2",
+                          "--out", str(tmp_path / "r")], capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "no CUDA device" in out.stderr, out.stderr
+    assert not (tmp_path / "r" / "record.json").exists()

@@ -108,7 +108,7 @@ def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):
     cfgs = [replace(cfg, seed=s) for s in range(size)]
     stack = (ensemble.UWMStack if cfg.model == "uwm" else ensemble.VectorStack)(
         cfgs, [build_model(c) for c in cfgs])
-    opt = optimiser(cfg, stack.trainable())
+    opt = ensemble.MemberAdam(stack.trainable())
     rngs = [np.random.default_rng(s) for s in range(size)]
     batches = [tuple(torch.stack(x) for x in zip(*[jepa_batch(cfg, r) for r in rngs]))
                for _ in range(steps)]
@@ -119,7 +119,9 @@ def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):
             losses = ensemble.jepa_losses(cfg, stack, batch)
             opt.zero_grad(set_to_none=True)
             losses.sum().backward()
-            opt.step()
+            opt.step([c.lr for c in cfgs], [c.weight_decay for c in cfgs])
+            if stack.ema:
+                stack.ema_update([1 - c.tau for c in cfgs])
         return 1e3 * (time.perf_counter() - t0) / steps / size
 
     return run

@@ -18,6 +18,8 @@ from urllib.parse import urlsplit
 
 log = logging.getLogger("uwm")
 
+DEVICES = ("cpu", "cuda")
+"""Where `train` and `run` can train (`--device`, `DEVICE=` for make)."""
 SCHEDULER_TIMEOUT_S = 3.0
 """How long `--scheduler` may take to accept a TCP connection before the run is refused."""
 
@@ -93,10 +95,21 @@ def _writable_cache() -> Path:
     return cache
 
 
+def _check_device(device: str) -> None:
+    """`--device cuda` on a machine without a usable GPU: one sentence, not a CUDA traceback."""
+    if device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UsageError("--device cuda: this torch build sees no CUDA device "
+                             f"(torch {torch.__version__}); train with --device cpu")
+
+
 def _cmd_train(args) -> int:
     from . import runs, train
 
     _at_least_one("--threads", args.threads)
+    _check_device(args.device)
     try:
         cfg = train.TrainConfig(model=args.model, target=args.target, regulariser=args.regulariser,
                                 steps=args.steps, batch=args.batch,
@@ -107,7 +120,7 @@ def _cmd_train(args) -> int:
         raise UsageError(str(e))
     out = _writable_dir(args.out)
     try:
-        model, record = train.train(cfg, quiet=args.quiet)
+        model, record = train.train(cfg, quiet=args.quiet, device=args.device)
     except train.TrainingDiverged as e:
         raise UsageError(f"training diverged: {e}")
     runs.save_run(model, record, out)
@@ -160,6 +173,7 @@ def _cmd_run(args) -> int:
         raise UsageError(f"unknown experiment {args.experiment!r}; known: "
                          f"{', '.join(experiments.REGISTRY)} (or all)")
     _at_least_one("--jobs", args.jobs)
+    _check_device(args.device)
     _check_seeds(args.seeds)
     if args.scheduler:
         _probe_scheduler(args.scheduler)
@@ -170,13 +184,13 @@ def _cmd_run(args) -> int:
         log.warning("removed %s, left by a killed write", p)
     if args.experiment == "all":
         path = experiments.run_all(args.profile, args.seeds, out, jobs=args.jobs,
-                                   scheduler=args.scheduler)
+                                   scheduler=args.scheduler, device=args.device)
         summary = json.loads(path.read_text())["summary"]
         log.info("wrote every experiment and %s: %s runs (%s trained, %s cached), %.1f min", path,
                  summary["runs"], summary["trained"], summary["cached"], summary["wall_time_s"] / 60)
         return 0
     path = experiments.run_experiment(args.experiment, args.profile, args.seeds, out,
-                                      jobs=args.jobs, scheduler=args.scheduler)
+                                      jobs=args.jobs, scheduler=args.scheduler, device=args.device)
     log.info("wrote %s", path)
     return 0
 
@@ -241,6 +255,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, default=42, help="seed (default 42)")
     t.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     t.add_argument("--out", required=True, help="folder for record.json and model.pt")
+    t.add_argument("--device", default="cpu", choices=DEVICES, help="where to train (default cpu)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_train)
 
@@ -255,6 +270,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="data", help="output folder (default data)")
     r.add_argument("--jobs", type=int, default=1, help="parallel training processes (default 1)")
     r.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port) to train on a cluster")
+    r.add_argument("--device", default="cpu", choices=DEVICES,
+                   help="where runs train (default cpu; evaluation always runs on the CPU)")
     r.set_defaults(func=_cmd_run)
 
     pl = sub.add_parser("plan", help="what `run` would train: runs planned, cached, still to train")

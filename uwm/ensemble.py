@@ -1,17 +1,21 @@
 """Ensemble training: S runs of one model kind trained together, as one vectorised run.
 
 At the paper's batch of 8 a training step is mostly dispatch overhead, so S runs whose configs
-differ only in their seed are stacked along a leading *run axis* and stepped together:
+have the same model, shapes, target and regulariser form are stacked along a leading *run
+axis* and stepped together. Members may differ in their seed and in every setting that acts
+elementwise in the update or only on their own data (`MEMBER_SETTINGS`, `SIMULATOR_SETTINGS`):
 
 - every parameter is one tensor of shape (S, …), initialised member by member exactly as a
   lone run initialises it (same torch seed, same `train.build_model`);
 - every member draws its own batches from its own generator (`train.batches`), so member i
   sees exactly the stream it would see alone;
-- the loss is the sum of the members' losses. Member i's parameters enter only member i's
-  loss, so the gradient of the sum is each member's own gradient; Adam, weight decay and the
-  EMA are elementwise, so one optimiser step serves every member and nothing couples them
-  (no global-norm clipping, no statistics across members: every batch statistic of a
-  regulariser is taken over a member's own batch, dim −2);
+- the loss is the sum of the members' losses, each with its own regulariser weight. Member
+  i's parameters enter only member i's loss, so the gradient of the sum is each member's own
+  gradient; Adam, weight decay and the EMA are elementwise, so one update (`MemberAdam`, with
+  each member's learning rate, warm-up and weight decay; the EMA with each member's τ
+  schedule) serves every member and nothing couples them (clipping uses each member's own
+  norm and threshold; every batch statistic of a regulariser is taken over a member's own
+  batch, dim −2);
 - a member whose loss turns NaN/inf is reported and dropped; the others go on.
 
 The forward passes below mirror `UWMJEPA` and `VectorJEPA` operation by operation with the run
@@ -22,8 +26,9 @@ training each member is unstacked into an ordinary model and gets the ordinary r
 from __future__ import annotations
 
 import logging
+import math
 import time
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 import torch
@@ -32,6 +37,7 @@ import torch.nn.functional as F
 from . import density as dm
 from . import provenance
 from . import train as T
+from .env import EnvConfig
 from .model import chain, filter_state, measurement_generators
 
 log = logging.getLogger(__name__)
@@ -41,11 +47,12 @@ MODELS = ("uwm", "lstm", "gru", "mlp", "supervised")
 with a learned head g_φ train alone through `train.train`."""
 
 
-VECTOR_MAX_WORK = 8 * 32
+VECTOR_MAX_WORK = 8 * 128
 """Largest batch × hidden for which a stacked recurrent cell beats `nn.LSTM` run alone (measured
-on this machine, one thread, fwd + bwd over 20 steps: at hidden 12, batch 8, ten stacked runs
-cost 3.2 ms against 4.4 ms alone; at hidden 63, batch 64, three cost 21.6 against 8.0 ms). Larger
-runs (the supervised control's batch 64, Table S2's hidden 63 and 255) train alone."""
+on this machine, one thread, a whole training step, the bench's interleaved repeats: LSTM-JEPA
+at hidden 63, batch 8 (504), ten stacked members cost 0.40× a lone run each; the supervised
+control at hidden 12, batch 64 (768), 0.65×; but LSTM-JEPA at hidden 255 (2040) 1.4× and the
+supervised control at hidden 63 (4032) 1.3× at four members and more at ten: those train alone)."""
 
 
 def compatible(cfg: T.TrainConfig) -> bool:
@@ -60,9 +67,74 @@ def compatible(cfg: T.TrainConfig) -> bool:
     return cfg.model == "supervised" or cfg.vector.predictor in ("mlp", "residual")
 
 
+MEMBER_SETTINGS = ("seed", "lr", "weight_decay", "tau", "tau_schedule", "warmup", "reg_weight",
+                   "grad_clip")
+"""`TrainConfig` fields in which the members of one ensemble may differ: the seed (its own
+initialisation and data stream) and the settings of the update, each applied per member
+(learning rate and warm-up, weight decay, the EMA's τ and schedule, the regulariser's weight,
+the clipping threshold). Whether an EMA target exists at all (τ > 0) is structure and must be
+equal."""
+
+SIMULATOR_SETTINGS = tuple(f.name for f in fields(EnvConfig)
+                           if f.name not in ("n_bins", "context_len", "horizon"))
+"""`EnvConfig` fields only the simulator reads (the observation phase and stride, the spring's
+physics and noise): each member draws its own batches from its own config, so they may differ.
+The token alphabet (n_bins) and the windows (context length, horizon) set the shapes and
+must be equal."""
+
+
 def group_key(cfg: T.TrainConfig):
-    """Configs with equal keys differ only in their seed and can share an ensemble."""
-    return replace(cfg, seed=0) if compatible(cfg) else None
+    """Configs with equal keys can share an ensemble: equal in everything but `MEMBER_SETTINGS`
+    and `SIMULATOR_SETTINGS` (None: the config trains alone)."""
+    if not compatible(cfg):
+        return None
+    env = replace(cfg.env, **{f: getattr(EnvConfig, f) for f in SIMULATOR_SETTINGS})
+    return replace(cfg, seed=0, lr=1.0, weight_decay=0.0, tau=float(cfg.ema_tau > 0),
+                   tau_schedule="constant", warmup=0, reg_weight=0.0, grad_clip=0.0, env=env)
+
+
+class MemberAdam:
+    """`train.optimiser`'s Adam (torch's fused kernel, coupled L2 weight decay) over stacked
+    tensors, where row i of every tensor is member i's and takes member i's learning rate and
+    weight decay: the kernel is called once per distinct (lr, weight decay) on the rows of the
+    members that have it. The kernel is elementwise, so a member's update is, bit for bit, the
+    update its lone run makes, whoever else is in the ensemble."""
+
+    betas, eps = (0.9, 0.999), 1e-8
+
+    def __init__(self, params: list, state: list | None = None, step: int = 0):
+        self.params = list(params)
+        self.state = state or [(torch.zeros_like(p), torch.zeros_like(p)) for p in self.params]
+        # Adam's step t (float32, where the lone run's fused Adam keeps it), shared: members step together
+        self.count = torch.tensor(float(step), device=self.params[0].device)
+        self.rows = [[t.unbind(0) for t in (p, m, v)] for p, (m, v) in zip(self.params, self.state)]
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self, lr: list[float], weight_decay: list[float]) -> None:
+        """One update; `lr` and `weight_decay` hold one value per member (row)."""
+        self.count += 1
+        live = [(rows, p.grad.unbind(0)) for rows, p in zip(self.rows, self.params) if p.grad is not None]
+        groups: dict = {}
+        for i, setting in enumerate(zip(lr, weight_decay)):
+            groups.setdefault(setting, []).append(i)
+        for (rate, decay), members in groups.items():
+            ps, gs, ms, vs = [], [], [], []
+            for (p, m, v), g in live:
+                for i in members:
+                    ps.append(p[i]), gs.append(g[i]), ms.append(m[i]), vs.append(v[i])
+            torch._fused_adam_(ps, gs, ms, vs, [], [self.count] * len(ps), amsgrad=False, lr=rate,
+                               beta1=self.betas[0], beta2=self.betas[1], weight_decay=decay,
+                               eps=self.eps, maximize=False)
+
+    def select(self, keep: list[int], params: list) -> "MemberAdam":
+        """The optimiser of the members `keep` only, over their new leaf tensors `params`."""
+        idx = torch.tensor(keep, device=self.params[0].device)
+        return MemberAdam(params, [(m[idx].clone(), v[idx].clone()) for m, v in self.state],
+                          int(self.count))
 
 
 # -- stacked building blocks (leading run axis S) ---------------------------------------------
@@ -89,7 +161,7 @@ def _mlp(P, name, x, norm: str = "none", act: str = "gelu"):
 def _gather(table, idx):
     """table (S, n, …) indexed per member by idx (S, …) → (S, …, …)."""
     S, n = table.shape[:2]
-    off = torch.arange(S).reshape(S, *([1] * (idx.dim() - 1))) * n
+    off = torch.arange(S, device=idx.device).reshape(S, *([1] * (idx.dim() - 1))) * n
     return table.reshape(S * n, *table.shape[2:])[idx + off]
 
 
@@ -127,8 +199,8 @@ def gru(P, name, x):
 class _Stack:
     """Stacked parameters of S freshly built models of one config (up to the seed)."""
 
-    def __init__(self, cfgs, models):
-        self.cfg, self.template = cfgs[0], models[0]
+    def __init__(self, cfgs, models, device: str = "cpu"):
+        self.cfg, self.template = cfgs[0], models[0].to(device)
         # a shared parameter (UWM-JEPA's filter tying) has several names; the stack holds one
         # tensor per parameter, under every name it has
         names = list(models[0].state_dict())
@@ -139,8 +211,8 @@ class _Stack:
             raise ValueError(f"{self.cfg.model}: state entries that are not parameters: "
                              f"{sorted(set(names) - set(self.canonical))}")
         states = [dict(m.named_parameters(remove_duplicate=False)) for m in models]
-        own = {n: torch.stack([s[n].detach() for s in states]).requires_grad_(states[0][n].requires_grad)
-               for n in set(self.canonical.values())}
+        own = {n: torch.stack([s[n].detach().to(device) for s in states])
+               .requires_grad_(states[0][n].requires_grad) for n in set(self.canonical.values())}
         self.P = {n: own[c] for n, c in self.canonical.items()}
         # EMA pairs (target name, online name), from the model's own `target_modules`
         prefix = {id(m): n for n, m in models[0].named_modules(remove_duplicate=False)}
@@ -159,18 +231,33 @@ class _Stack:
 
     def select(self, keep: list[int]) -> dict:
         """New leaf tensors holding only the members `keep` (a diverged member is dropped)."""
-        idx = torch.tensor(keep)
+        idx = torch.tensor(keep, device=next(iter(self.P.values())).device)
         own = {n: p.detach()[idx].clone().requires_grad_(p.requires_grad) for n, p in self.own().items()}
         return {n: own[c] for n, c in self.canonical.items()}
 
     def member_state(self, i: int) -> dict:
-        return {n: p.detach()[i].clone() for n, p in self.P.items()}
+        return {n: p.detach()[i].cpu().clone() for n, p in self.P.items()}
 
-    def clip(self, max_norm: float) -> None:
-        """`clip_grad_norm_` applied to each member alone: its own global norm, its own scale."""
+    @torch.no_grad()
+    def ema_update(self, weight: list[float]) -> None:
+        """ξ ← ξ + w(θ − ξ) for every EMA pair, w = 1 − τ of each member: one fused lerp per
+        distinct w over the rows of the members that have it (a lone run's `train.ema_update`)."""
+        pairs = [(self.P[t].unbind(0), self.P[o].unbind(0)) for t, o in self.ema]
+        groups: dict = {}
+        for i, w in enumerate(weight):
+            groups.setdefault(w, []).append(i)
+        for w, members in groups.items():
+            torch._foreach_lerp_([t[i] for t, _ in pairs for i in members],
+                                 [o[i] for _, o in pairs for i in members], w)
+
+
+    def clip(self, max_norm: list[float]) -> None:
+        """`clip_grad_norm_` applied to each member alone: its own global norm, its own
+        threshold (0: that member is not clipped), its own scale."""
         grads = [p.grad for p in self.trainable() if p.grad is not None]
         norms = torch.stack([g.flatten(1).square().sum(1) for g in grads]).sum(0).sqrt()  # (S,)
-        scale = (max_norm / (norms + 1e-6)).clamp(max=1.0)
+        limit = torch.tensor(max_norm, dtype=norms.dtype, device=norms.device)
+        scale = torch.where(limit > 0, (limit / (norms + 1e-6)).clamp(max=1.0), 1.0)
         for g in grads:
             g.mul_(scale.reshape(-1, *([1] * (g.dim() - 1))))
 
@@ -179,28 +266,34 @@ class UWMStack(_Stack):
     """`UWMJEPA` (no learned head) with a run axis: the same operator tables, filter, predictor
     and readout, for S members at once."""
 
-    def operators(self):
-        """`UWMJEPA.step_operators` for every member: one batched eigh for all S × 15 U(a) and
-        one for all S × 2 × 16 K(o)."""
+    def operators(self, target: bool = True):
+        """`UWMJEPA.step_operators` for every member: one batched eigh for all S × 10 online
+        U(a) and one for all S × 16 online K(o); the target encoder's tables (when `target`)
+        by two more under no_grad, so that autograd records nothing of the frozen branch."""
         P, cfg = self.P, self.cfg.uwm
-        S, d = next(iter(P.values())).shape[0], cfg.d_sys * cfg.d_env
-        names = [f"{m}.{h}.theta" for m in ("encoder.dyn", "predictor", "target_encoder.dyn")
-                 for h in ("H0", "H1")]
-        theta = torch.stack([P[n] for n in names], 1)  # (S, 6, d²)
-        H01 = dm.hermitian_from_vector(theta, d).reshape(S, 3, 2, d, d)
+        online = self._tables(("encoder.dyn", "predictor"), "encoder.A.theta")
+        out = {"encoder": (online[0], online[1][:, 0]), "predictor": online[1][:, 1]}
+        if target:
+            with torch.no_grad():
+                K, U = self._tables(("target_encoder.dyn",), "target_encoder.A.theta")
+            out["target"] = (K, U[:, 0])
+        return out
+
+    def _tables(self, dyn: tuple, meas: str):
+        """(K(o) ⊗ I_env for each token with the mask's identity, (S, vocab, d, d); U(a) of each
+        generator pair in `dyn`, (S, len(dyn), actions, d, d)) of every member."""
+        P, cfg = self.P, self.cfg.uwm
+        S, d = P[meas].shape[0], cfg.d_sys * cfg.d_env
+        theta = torch.stack([P[f"{m}.{h}.theta"] for m in dyn for h in ("H0", "H1")], 1)
+        H01 = dm.hermitian_from_vector(theta, d).reshape(S, len(dyn), 2, d, d)
         a = self.template.predictor.a.to(H01.real.dtype)[None, None, :, None, None]
-        H = H01[:, :, :1] + a * H01[:, :, 1:]  # (S, 3, 5, d, d): H0 + a·H1
-        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * cfg.dt).reshape(S, 3, a.shape[2], d, d)
-        A = torch.cat([P["encoder.A.theta"], P["target_encoder.A.theta"]], 1)  # (S, 2·bins, 64)
-        K = dm.expm_hermitian(measurement_generators(dm.hermitian_from_vector(A, cfg.d_sys), cfg),
+        H = H01[:, :, :1] + a * H01[:, :, 1:]  # (S, n, actions, d, d): H0 + a·H1
+        U = dm.expm_hermitian(H.reshape(-1, d, d), -1j * cfg.dt).reshape(S, len(dyn), a.shape[2], d, d)
+        K = dm.expm_hermitian(measurement_generators(dm.hermitian_from_vector(P[meas], cfg.d_sys), cfg),
                               shift=True)
-        bins = P["encoder.A.theta"].shape[1]
         # K(o) ⊗ I_env for each bin, and the identity for the mask token (`lift_measurements`)
-        eye = torch.eye(cfg.d_sys, dtype=K.dtype).expand(S, 1, cfg.d_sys, cfg.d_sys)
-        K_enc = dm.lift(torch.cat([K[:, :bins], eye], 1), cfg.d_env)
-        K_tgt = dm.lift(torch.cat([K[:, bins:].detach(), eye], 1), cfg.d_env)
-        return {"encoder": (K_enc, U[:, 0]), "predictor": U[:, 1],
-                "target": (K_tgt, U[:, 2].detach())}
+        eye = torch.eye(cfg.d_sys, dtype=K.dtype, device=K.device).expand(S, 1, cfg.d_sys, cfg.d_sys)
+        return dm.lift(torch.cat([K, eye], 1), cfg.d_env), U
 
     def encode(self, tokens, actions, ops):
         """`UWMEncoder.forward` (`model.filter_state`, the same code) with per-run tables."""
@@ -279,16 +372,17 @@ class VectorStack(_Stack):
 
 
 # -- the ensemble training step (the paper's algorithm, with a run axis) ------------------------
-def jepa_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
-    """The S members' losses (S,) of one step of `train.jepa_step`, before backward."""
+def jepa_losses(cfg: T.TrainConfig, stack, batch, reg_weight=None) -> torch.Tensor:
+    """The S members' losses (S,) of one step of `train.jepa_step`, before backward;
+    `reg_weight`: each member's regulariser weight (S,) (default: `cfg.reg_weight` for all)."""
     ctx_tok, ctx_act, fed, tgt_tok, tgt_act = batch
     uwm = cfg.model == "uwm"
     # Step 0. operator tables, once per step for every member
-    ops = stack.operators() if uwm else None
+    use_target = cfg.ema_tau > 0
+    ops = stack.operators(target=use_target) if uwm else None
     # Step 1. encode the context (online) and the target sequence (EMA, no gradient)
     if cfg.online_sees_future:
         ctx_tok, ctx_act = tgt_tok, tgt_act
-    use_target = cfg.ema_tau > 0
     if uwm:
         z_t = stack.encode(ctx_tok, ctx_act, ops["encoder"])
         with torch.no_grad():
@@ -305,12 +399,13 @@ def jepa_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
     losses = T.jepa_loss(h_hat, h_plus, cfg.loss_norm)
     reg = T.REG_TERMS.get(cfg.regulariser)
     if reg is not None:
-        losses = losses + cfg.reg_weight * reg(*T.reg_inputs(cfg.regulariser, stack, z_t, z_hat,
+        weight = cfg.reg_weight if reg_weight is None else reg_weight
+        losses = losses + weight * reg(*T.reg_inputs(cfg.regulariser, stack, z_t, z_hat,
                                                                z_plus, h_hat, h_plus, cfg.reg_on))
     return losses
 
 
-def supervised_losses(cfg: T.TrainConfig, stack, batch) -> torch.Tensor:
+def supervised_losses(cfg: T.TrainConfig, stack, batch, reg_weight=None) -> torch.Tensor:
     tok, act, y = batch
     logits = stack.logit(tok, act)
     return F.binary_cross_entropy_with_logits(logits, y, reduction="none").mean(-1)
@@ -326,25 +421,29 @@ def _stacked_batches(cfgs, rngs, streams=None):
         yield parts
 
 
-def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) -> list:
-    """Train the configs (equal up to the seed) as one ensemble (`streams`: `train.batches`).
+def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None,
+                   device: str = "cpu") -> list:
+    """Train the configs (equal up to `MEMBER_SETTINGS` and `SIMULATOR_SETTINGS`) as one
+    ensemble (`streams`: `train.batches`) on `device` (models are built and seeded on the CPU,
+    as a lone run builds them, then moved).
 
     Returns, in order, (model, record) for every member, or None for a member that diverged
     (reported on the log; a lone run would have raised `train.TrainingDiverged`)."""
     keys = {group_key(c) for c in cfgs}
     if None in keys or len(keys) != 1:
-        raise ValueError("an ensemble needs compatible configs that differ only in their seed")
-    if len({c.seed for c in cfgs}) != len(cfgs):
-        raise ValueError("an ensemble's members need distinct seeds")
+        raise ValueError("an ensemble needs compatible configs that differ only in their seed and "
+                         "member settings (ensemble.MEMBER_SETTINGS, ensemble.SIMULATOR_SETTINGS)")
+    if len(set(cfgs)) != len(cfgs):
+        raise ValueError("an ensemble's members need distinct configs")
     cfg = cfgs[0]
     models, rngs = [], []
     for c in cfgs:  # exactly the lone run's start: seed, generator, model
         provenance.set_determinism(c.seed, c.threads)
         rngs.append(np.random.default_rng(c.seed))
         models.append(T.build_model(c))
-    stack = (UWMStack if cfg.model == "uwm" else VectorStack)(cfgs, models)
+    stack = (UWMStack if cfg.model == "uwm" else VectorStack)(cfgs, models, device)
     losses_fn = supervised_losses if cfg.model == "supervised" else jepa_losses
-    opt = T.optimiser(cfg, stack.trainable())
+    opt = MemberAdam(stack.trainable())
     alive = list(range(len(cfgs)))  # member indices still training, in stack order
     curves = [[] for _ in cfgs]
     ratio = [[[0, r]] for r in stack.action_ratio()] if cfg.model == "uwm" else None
@@ -353,8 +452,11 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) 
     with bar:
         for step, parts in enumerate(_stacked_batches(cfgs, rngs, streams)):
             while alive:
-                batch = tuple(torch.stack([parts[i][f] for i in alive]) for f in range(len(parts[0])))
-                losses = losses_fn(cfg, stack, batch)
+                live = [cfgs[i] for i in alive]
+                batch = tuple(torch.stack([parts[i][f] for i in alive]).to(device)
+                              for f in range(len(parts[0])))
+                reg_weight = torch.tensor([c.reg_weight for c in live], device=device)
+                losses = losses_fn(cfg, stack, batch, reg_weight)
                 bad = [i for i, ok in zip(alive, torch.isfinite(losses.detach()).tolist()) if not ok]
                 if not bad:
                     break
@@ -367,18 +469,13 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) 
                 break
             opt.zero_grad(set_to_none=True)
             losses.sum().backward()  # member i's parameters reach only member i's loss
-            if cfg.grad_clip:
-                stack.clip(cfg.grad_clip)
-            if cfg.warmup:
-                for g in opt.param_groups:
-                    g["lr"] = cfg.lr_at(step)
-            opt.step()
-            # Step 4. ξ ← τξ + (1−τ)θ for every member at once
+            live = [cfgs[i] for i in alive]
+            if any(c.grad_clip for c in live):
+                stack.clip([c.grad_clip for c in live])
+            opt.step([c.lr_at(step) for c in live], [c.weight_decay for c in live])
+            # Step 4. ξ ← τξ + (1−τ)θ for every member at once, each at its own τ
             if stack.ema:
-                with torch.no_grad():
-                    tgt = [stack.P[t] for t, _ in stack.ema]
-                    torch._foreach_lerp_(tgt, [stack.P[o] for _, o in stack.ema],
-                                         1 - cfg.tau_at(step + 1))
+                stack.ema_update([1 - c.tau_at(step + 1) for c in live])
             bar.update()
             # Step 5. log every member
             if step % cfg.log_every == 0 or step == cfg.steps - 1:
@@ -390,15 +487,15 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) 
     wall = time.perf_counter() - t0
     out = [None] * len(cfgs)
     for pos, i in enumerate(alive):
-        model = models[i]
+        model = models[i].cpu()  # a record and its weights live on the CPU (`runs.save_run`)
         model.load_state_dict(stack.member_state(pos))
         if not T.weights_finite(model):  # the last update, after the last loss check
             log.warning("ensemble member seed %d: the weights became NaN or infinite in the last "
                         "update; no record is written", cfgs[i].seed)
             continue
-        record = T.run_record(cfgs[i], model, curves[i], wall / len(cfgs))
+        record = T.run_record(cfgs[i], model, curves[i], wall / len(cfgs), device)
         record["ensemble"] = {"size": len(cfgs), "seeds": [c.seed for c in cfgs],
-                              "wall_time_s": wall}
+                              "member_settings": varying(cfgs), "wall_time_s": wall}
         if cfg.model == "uwm":
             record["h1_h0_ratio"] = model.action_ratio()
             record["commutator_ratio"] = model.commutator_ratio()
@@ -407,15 +504,14 @@ def train_ensemble(cfgs: list[T.TrainConfig], quiet: bool = True, streams=None) 
     return out
 
 
+def varying(cfgs) -> list[str]:
+    """The member settings in which an ensemble's members differ (besides the seed)."""
+    out = [f for f in MEMBER_SETTINGS[1:] if len({getattr(c, f) for c in cfgs}) > 1]
+    return out + [f"env.{f}" for f in SIMULATOR_SETTINGS if len({getattr(c.env, f) for c in cfgs}) > 1]
+
+
 def _drop(stack, opt, alive, bad):
     """Remove the diverged members from the stack and from Adam's state; returns a new optimiser."""
     keep = [pos for pos, i in enumerate(alive) if i not in bad]
-    old = stack.own()
     stack.P = stack.select(keep)
-    new_opt = T.optimiser(stack.cfg, stack.trainable())
-    idx = torch.tensor(keep)
-    for n, p in stack.own().items():
-        st = opt.state.get(old[n])
-        if p.requires_grad and st:
-            new_opt.state[p] = {k: (v if v.dim() == 0 else v[idx].clone()) for k, v in st.items()}
-    return new_opt
+    return opt.select(keep, stack.trainable())

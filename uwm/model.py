@@ -235,7 +235,7 @@ class UWMEncoder(nn.Module):
 
     def lift_measurements(self, K: torch.Tensor) -> torch.Tensor:
         """(bins, 8, 8) K(o) → (vocab, 16, 16) K(o) ⊗ I_env, with the mask token's identity."""
-        eye = torch.eye(self.cfg.d_sys, dtype=K.dtype)
+        eye = torch.eye(self.cfg.d_sys, dtype=K.dtype, device=K.device)
         return dm.lift(torch.cat([K, eye[None]], 0), self.cfg.d_env)
 
     def ops(self, exact: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
@@ -255,7 +255,7 @@ class UWMEncoder(nn.Module):
         """States E(o≤s) for every s in `starts`, by one sequential scan (evaluation)."""
         K, U = self.ops(exact=True)
         K, U = K[tokens], U[actions]
-        out, A = {}, torch.eye(K.shape[-1], dtype=K.dtype).expand(K.shape[0], -1, -1)
+        out, A = {}, torch.eye(K.shape[-1], dtype=K.dtype, device=K.device).expand(K.shape[0], -1, -1)
         for j in range(max(starts) + 1):
             A = K[:, j] @ A  # after measuring o_j
             if j in starts:
@@ -357,7 +357,7 @@ class UWMJEPA(nn.Module):
     def latent(self, rho) -> torch.Tensor:
         """(B, 63) real features of Tr_env ρ: what the probes and g_φ read. Partial trace and
         feature map are linear (affine), so they run as one real matmul (`readout_map`)."""
-        M, offset = readout_map(self.cfg.d_sys, self.cfg.d_env, rho.real.dtype)
+        M, offset = (t.to(rho.device) for t in readout_map(self.cfg.d_sys, self.cfg.d_env, rho.real.dtype))
         flat = torch.view_as_real(rho.resolve_conj()).reshape(*rho.shape[:-2], -1)
         return self.cfg.feature_scale * (flat @ M + offset)
 

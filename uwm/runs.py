@@ -95,8 +95,9 @@ def save_run(model, record: dict, out: Path) -> None:
 
 
 def load_run(out: Path):
-    """Load a saved run. `weights_only=True`: a checkpoint can never execute code."""
-    ckpt = torch.load(Path(out) / "model.pt", weights_only=True)
+    """Load a saved run, on the CPU whatever device trained it (evaluation runs there).
+    `weights_only=True`: a checkpoint can never execute code."""
+    ckpt = torch.load(Path(out) / "model.pt", weights_only=True, map_location="cpu")
     cfg = TrainConfig.from_dict(ckpt["config"])
     model = build_model(cfg)
     model.load_state_dict(ckpt["state_dict"])
@@ -150,33 +151,34 @@ def streams_dir(cache: Path | None) -> Path:
     return (cache or cache_dir()) / "streams" / code_version()
 
 
-def fetch(cfg: TrainConfig, cache: Path | None, quiet: bool):
+def fetch(cfg: TrainConfig, cache: Path | None, quiet: bool, device: str = "cpu"):
     """`get_or_train`, and whether this call trained the run (False: it was cached, or another
-    process trained it while this one waited on the lock)."""
+    process trained it while this one waited on the lock); a run it trains trains on `device`."""
     folder = (cache or cache_dir()) / run_key(cfg)
     with lock(cfg, cache):
         hit = load_cached(folder)
         if hit is not None:
             return (*hit, False)
         if ensemble.compatible(cfg):
-            result = ensemble.train_ensemble([cfg], quiet=quiet, streams=streams_dir(cache))[0]
+            result = ensemble.train_ensemble([cfg], quiet=quiet, streams=streams_dir(cache),
+                                             device=device)[0]
             if result is None:
                 raise T.TrainingDiverged(f"{cfg.model} seed {cfg.seed}: the loss became NaN or "
                                        "infinite; no record was written")
             model, record = result
         else:
-            model, record = T.train(cfg, quiet=quiet, streams=streams_dir(cache))
+            model, record = T.train(cfg, quiet=quiet, streams=streams_dir(cache), device=device)
         save_run(model, record, folder)
     return model.eval(), record, True
 
 
-def train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, float]]:
-    """Train one planned task: a lone run, or an ensemble of runs equal up to the seed. Members
-    another process is training (their lock is held) or has finished are passed over."""
+def train_task(cfgs: list[TrainConfig], cache: Path | None, device: str = "cpu") -> list[tuple[str, float]]:
+    """Train one planned task on `device`: a lone run, or an ensemble (`ensemble.group_key`).
+    Members another process is training (their lock is held) or has finished are passed over."""
     logging.basicConfig(level=logging.INFO, format="%(message)s")  # a worker process's status lines
     t0 = time.perf_counter()
     if len(cfgs) == 1:
-        done = cfgs if fetch(cfgs[0], cache, True)[2] else []
+        done = cfgs if fetch(cfgs[0], cache, True, device)[2] else []
     else:
         with ExitStack() as held:
             mine = []
@@ -188,7 +190,8 @@ def train_task(cfgs: list[TrainConfig], cache: Path | None) -> list[tuple[str, f
                     continue
                 if not is_cached(c, cache):
                     mine.append(c)
-            results = ensemble.train_ensemble(mine, streams=streams_dir(cache)) if mine else []
+            results = (ensemble.train_ensemble(mine, streams=streams_dir(cache), device=device)
+                       if mine else [])
             for c, res in zip(mine, results):
                 if res is not None:
                     save_run(*res, (cache or cache_dir()) / run_key(c))
@@ -267,7 +270,7 @@ def is_cached(cfg: TrainConfig, cache: Path | None = None) -> bool:
 
 
 def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | None = None,
-               scheduler: str | None = None) -> list:
+               scheduler: str | None = None, device: str = "cpu") -> list:
     """Train every config not yet cached, and return the (model, record) pairs in order,
     loaded from the cache.
 
@@ -291,7 +294,7 @@ def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | N
 
             def run(backend_kwargs):
                 gen = joblib.Parallel(return_as="generator_unordered", **backend_kwargs)(
-                    joblib.delayed(train_task)(t, cache) for t in tasks)
+                    joblib.delayed(train_task)(t, cache, device) for t in tasks)
                 for done in gen:
                     bar.update(len(done))
 
@@ -305,7 +308,7 @@ def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | N
                 run({"n_jobs": jobs, "backend": "loky"})
         else:
             for t in tasks:
-                bar.update(len(train_task(t, cache)))
+                bar.update(len(train_task(t, cache, device)))
     return [get_or_train(c, cache) for c in cfgs]
 
 
@@ -320,7 +323,10 @@ class Runner:
     """a Dask scheduler's address to train on a cluster, or None"""
     cache: Path | None = None
     """the run cache (None: `cache_dir()`)"""
+    device: str = "cpu"
+    """where runs train: cpu | cuda (evaluation is always on the CPU; a cached run loads on any
+    device, and its record says where it trained)"""
 
     def train_many(self, cfgs: list[TrainConfig]) -> list:
-        """`train_many(cfgs)` with this command's jobs, scheduler and cache."""
-        return train_many(cfgs, self.jobs, self.cache, self.scheduler)
+        """`train_many(cfgs)` with this command's jobs, scheduler, cache and device."""
+        return train_many(cfgs, self.jobs, self.cache, self.scheduler, self.device)

@@ -227,14 +227,14 @@ def _barlow(h, h_plus, lam=5e-3):
 
 
 def _logdet(h, h_plus, eps=1e-3):
-    c = _cov(h) + eps * torch.eye(h.shape[-1])
+    c = _cov(h) + eps * torch.eye(h.shape[-1], device=h.device)
     return -torch.logdet(c) / h.shape[-1]
 
 
 def _infonce(h, h_plus, temperature=0.1):
     logits = -torch.cdist(h, h_plus) ** 2 / temperature  # (…, B, B)
     B = h.shape[-2]
-    target = torch.arange(B).expand(logits.shape[:-1])
+    target = torch.arange(B, device=h.device).expand(logits.shape[:-1])
     return F.cross_entropy(logits.reshape(-1, B), target.reshape(-1),
                            reduction="none").reshape(logits.shape[:-1]).mean(-1)
 
@@ -451,20 +451,23 @@ def jepa_step(cfg: TrainConfig, model, opt, batch, step: int = 0) -> torch.Tenso
     return loss.detach()
 
 
-def train(cfg: TrainConfig, quiet: bool = False, streams: Path | None = None):
+def train(cfg: TrainConfig, quiet: bool = False, streams: Path | None = None, device: str = "cpu"):
     """Train one model; returns (model, record). Raises TrainingDiverged on a NaN/inf loss.
-    `streams`: where testbed training streams are kept (`batches`)."""
+    `streams`: where testbed training streams are kept (`batches`). `device`: where it trains
+    (cpu | cuda); the model is built and seeded on the CPU, as everywhere, then moved, and the
+    trained model is returned on the CPU."""
     provenance.set_determinism(cfg.seed, cfg.threads)
     rng = np.random.default_rng(cfg.seed)
-    model = build_model(cfg)
+    model = build_model(cfg).to(device)
     if cfg.model == "supervised":
-        return _train_supervised(cfg, model, rng, quiet)
+        return _train_supervised(cfg, model, rng, quiet, device)
     opt = optimiser(cfg, model)
     curve, t0 = [], time.perf_counter()
     # ‖H1‖/‖H0‖ against the number of updates applied: 0 (the initialisation), then logged steps
     ratio_curve = [[0, model.action_ratio()]] if cfg.model == "uwm" else []
     with progress(cfg, quiet) as bar:
         for step, batch in enumerate(batches(cfg, rng, streams=streams)):
+            batch = tuple(x.to(device) for x in batch)
             try:
                 loss = jepa_step(cfg, model, opt, batch, step)
             except TrainingDiverged as e:
@@ -478,7 +481,8 @@ def train(cfg: TrainConfig, quiet: bool = False, streams: Path | None = None):
     if not weights_finite(model):
         raise TrainingDiverged(f"the weights became NaN or infinite in the last update (step "
                                f"{cfg.steps - 1}); no record was written")
-    record = run_record(cfg, model, curve, time.perf_counter() - t0)
+    model = model.cpu()
+    record = run_record(cfg, model, curve, time.perf_counter() - t0, device)
     if cfg.model == "uwm":
         record["h1_h0_ratio"] = model.action_ratio()
         record["commutator_ratio"] = model.commutator_ratio()
@@ -499,11 +503,12 @@ def supervised_batch(cfg: TrainConfig, rng, n: int | None = None, actions: str =
     return torch.from_numpy(tok), torch.from_numpy(act), torch.from_numpy(ind.labels).float()
 
 
-def _train_supervised(cfg, model, rng, quiet):
+def _train_supervised(cfg, model, rng, quiet, device="cpu"):
     opt = optimiser(cfg, model)
     curve, t0 = [], time.perf_counter()
     with progress(cfg, quiet) as bar:
-        for step, (tok, act, y) in enumerate(batches(cfg, rng, supervised_batch)):
+        for step, batch in enumerate(batches(cfg, rng, supervised_batch)):
+            tok, act, y = (x.to(device) for x in batch)
             loss = F.binary_cross_entropy_with_logits(model(tok, act), y)
             _update(cfg, opt, loss, step, f"supervised, step {step}")
             bar.update()
@@ -512,7 +517,7 @@ def _train_supervised(cfg, model, rng, quiet):
     if not weights_finite(model):
         raise TrainingDiverged("the supervised control's weights became NaN or infinite in the "
                                "last update; no record was written")
-    return model, run_record(cfg, model, curve, time.perf_counter() - t0)
+    return model.cpu(), run_record(cfg, model.cpu(), curve, time.perf_counter() - t0, device)
 
 
 def weights_finite(model) -> bool:
@@ -523,10 +528,12 @@ def weights_finite(model) -> bool:
                if t.is_floating_point() or t.is_complex())
 
 
-def run_record(cfg, model, curve, wall):
-    """The JSON-able record of a trained run: its config, parameter counts, loss curve and wall
-    time, with provenance (the ensemble writes the same record for each member)."""
+def run_record(cfg, model, curve, wall, device: str = "cpu"):
+    """The JSON-able record of a trained run: its config, parameter counts, loss curve, wall
+    time and the device it trained on, with provenance (the ensemble writes the same record
+    for each member)."""
     return {"config": cfg.to_dict(), "seed": cfg.seed, "parameters": parameter_counts(model),
             "loss_curve": curve, "final_loss": curve[-1][1], "wall_time_s": wall,
+            "device": str(device),
             "provenance": provenance.provenance(cfg.to_dict(), [cfg.seed], "run", wall,
                                                 "uwm.train")}

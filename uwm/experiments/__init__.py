@@ -106,6 +106,11 @@ REGISTRY = {e.name: e for e in [
     Experiment("testbeds", "12_testbeds", "ours: the core experiments on a ring walker (exact belief) and POPGym's position-only CartPole and Pendulum", "testbeds"),
     Experiment("multiverse", "07_multiverse", "the claims' experiments under every reading of the paper's open choices", "multiverse"),
 ]}
+SEARCH_BATCH = 8
+"""Trials an Optuna search (`lstm_tuning`, `regime`) asks before it tells any: one batch is one
+`train_many` call, whose runs the planner stacks into ensembles over settings. Fixed, not the
+number of jobs, so that a search is a function of its own history on any machine: the first
+batch of a 24-trial search is trial 0 and the random start-up trials, then two of TPE's."""
 EVAL_THREADS = 1
 """torch threads of every experiment's evaluation (`run_experiment`); the runs train at
 `TrainConfig.threads`, also 1."""
@@ -178,7 +183,7 @@ def universe_for(name: str, prof: Profile, data_dir) -> protocols.Universe:
 
 
 def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.DATA,
-                   jobs: int = 1, scheduler: str | None = None) -> Path:
+                   jobs: int = 1, scheduler: str | None = None, device: str = "cpu") -> Path:
     """Run experiment `name` and write `out_dir/<name>.json` (atomically, with provenance).
 
     The profile and the universe are resolved here, once, and handed down:
@@ -191,7 +196,7 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     module = REGISTRY[name].load_module()
     seeds = list(seeds) if seeds else None
     universe = universe_for(name, prof, out_dir)
-    runner = runs.Runner(jobs=jobs, scheduler=scheduler)
+    runner = runs.Runner(jobs=jobs, scheduler=scheduler, device=device)
     # Evaluation at one fixed thread count: otherwise it ran at the machine's default when every
     # run came from the cache and at the training's count when one trained in this process.
     train.torch.set_num_threads(EVAL_THREADS)
@@ -223,7 +228,7 @@ def planned_runs(name: str, profile: str = "paper", seeds=None, data_dir=paths.D
 
 
 def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 1,
-            scheduler: str | None = None) -> Path:
+            scheduler: str | None = None, device: str = "cpu") -> Path:
     """`make data`: plan every experiment's runs, train the union once (longest first, so both
     cores stay busy to the end), then run each experiment from the run cache. Writes
     `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
@@ -239,7 +244,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     for name in [n for n in VALIDATION if n in REGISTRY]:
         before = {p.parent.name for p in cache.glob("*/record.json")} if cache.exists() else set()
         t1 = time.perf_counter()
-        run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler)
+        run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler, device=device)
         walls[name] = time.perf_counter() - t1
         plans[name] = validation_configs(name, profile, out_dir)
         cached |= {runs.run_key(c) for c in plans[name] if runs.run_key(c) in before}
@@ -250,11 +255,11 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     todo = list(dict.fromkeys(c for n in rest if n not in SEARCHES for c in plans[n]))
     cached |= {runs.run_key(c) for c in todo if runs.is_cached(c)}
     t1 = time.perf_counter()
-    runs.train_many(todo, jobs=jobs, scheduler=scheduler)
+    runs.train_many(todo, jobs=jobs, scheduler=scheduler, device=device)
     t_train = time.perf_counter() - t1
     # 3. each experiment from the run cache, side by side where `jobs` allows (`evaluate_all`)
     t1 = time.perf_counter()
-    walls.update(evaluate_all(rest, profile, seeds, out_dir, jobs, scheduler))
+    walls.update(evaluate_all(rest, profile, seeds, out_dir, jobs, scheduler, device))
     t_eval = time.perf_counter() - t1
     for name in rest:
         if name in SEARCHES:
@@ -268,6 +273,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                      "regulariser": c.regulariser, "seed": c.seed, "steps": c.steps,
                      "cached": runs.run_key(c) in cached, "wall_time_s": rec["wall_time_s"],
                      "ensemble_size": rec.get("ensemble", {}).get("size", 1),
+                     "device": rec.get("device", "cpu"),
                      "used_by": [n for n, cfgs in plans.items() if c in cfgs]})
     out = {"experiment": "runs", "profile": get_profile(profile).name,
            "provenance": provenance.provenance({"jobs": jobs, "scheduler": scheduler}, seeds or [],
@@ -275,7 +281,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                                                f"python -m uwm run all --profile {profile} --jobs {jobs}"),
            "summary": {"runs": len(union), "trained": len(union) - len(cached), "cached": len(cached),
                        "cache_empty_at_start": empty_at_start,
-                       "jobs": jobs, "cpu_count": os.cpu_count(),
+                       "jobs": jobs, "cpu_count": os.cpu_count(), "device": device,
                        "wall_time_s": wall, "training_wall_time_s": t_train,
                        "evaluation_wall_time_s": t_eval,
                        "experiment_wall_time_s": walls,
@@ -299,16 +305,17 @@ def stages(names) -> list[list[str]]:
     return out
 
 
-def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler) -> tuple[str, float]:
+def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") -> tuple[str, float]:
     import logging as _logging
 
     _logging.basicConfig(level=_logging.INFO, format="%(message)s")  # a worker's status lines
     t0 = time.perf_counter()
-    run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler)
+    run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler, device=device)
     return name, time.perf_counter() - t0
 
 
-def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: str | None = None) -> dict:
+def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: str | None = None,
+                 device: str = "cpu") -> dict:
     """Run every experiment of `names` from the run cache and write its data file; returns each
     one's wall time. With `jobs` > 1 the experiments of one stage (`stages`) run side by side in
     `jobs` processes, each at one torch thread, and each gets the jobs left over for training
@@ -319,14 +326,15 @@ def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: 
         width = min(jobs, len(stage))
         if width <= 1:
             for name in stage:
-                walls.update([_evaluate_one(name, profile, seeds, out_dir, jobs, scheduler)])
+                walls.update([_evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device)])
             continue
         import concurrent.futures
         import multiprocessing
 
         share = max(1, jobs // width)
         with concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler) for name in stage]
+            futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler, device)
+                       for name in stage]
             walls.update(f.result() for f in futures)
     return {name: walls[name] for name in names}
 

@@ -12,8 +12,9 @@ many tried settings. So the vector protocol gets a search of its own, with Optun
 - **objective** (`OBJECTIVE`, fixed before the search): the collapse dashboard's held-out probe
   R² of the LSTM-JEPA (teacher target), mean over the validation seeds, a seed the collapse rule
   marks collapsed counting 0. Never a reporting seed, never a paper number;
-- **sampler**: TPE, no pruning. Trials are asked `jobs` at a time and each batch is trained
-  together (`runs.train_many`), and the sampler is re-seeded from the trial number, so the
+- **sampler**: TPE, no pruning. Trials are asked `ex.SEARCH_BATCH` at a time, whatever the
+  number of jobs, and each batch is trained together (`runs.train_many`, which stacks its runs
+  into ensembles over settings), and the sampler is re-seeded from the trial number, so the
   search is a function of its own history: the same on any number of jobs, and a search
   killed and started again (the SQLite study under the run cache resumes; a trial left
   RUNNING is evaluated again from the run cache) asks the same trials.
@@ -127,7 +128,7 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
     if set(seeds) & set(REPORTING_SEEDS):
         raise ValueError("the tuning must run on validation seeds, disjoint from the reporting seeds")
     study, name = ex.optuna_study("lstm_tuning", prof.name, "maximize")
-    n_trials, jobs = N_TRIALS[prof.name], max(1, runner.jobs)  # a batch: one trial per job
+    n_trials = N_TRIALS[prof.name]
     if not study.trials:
         study.enqueue_trial({k: AUTHORS[k] for k in ("lr", "warmup", "tau", "tau_schedule", "loss_norm",
                                                      "regulariser", "head_norm", "head_act",
@@ -141,7 +142,7 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
         for t in pending:  # killed mid-trial, or enqueued: evaluate again (the cache has the runs)
             if t.state == TrialState.RUNNING:
                 batch.append((t.number, suggest(optuna.trial.FixedTrial(t.params))))
-        while len(batch) < jobs and len(done) + len(batch) < n_trials:
+        while len(batch) < ex.SEARCH_BATCH and len(done) + len(batch) < n_trials:
             study.sampler = optuna.samplers.TPESampler(seed=SAMPLER_SEED + len(study.trials),
                                                        n_startup_trials=N_STARTUP)
             trial = study.ask()

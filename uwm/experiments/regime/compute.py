@@ -312,7 +312,7 @@ def search(prof, universe, seeds, runner, authors) -> dict:
             break
         batch = [(t.number, suggest(optuna.trial.FixedTrial(t.params)))
                  for t in study.trials if t.state == TrialState.RUNNING]  # killed mid-trial
-        while len(batch) < max(1, runner.jobs) and len(done) + len(batch) < n_trials:
+        while len(batch) < ex.SEARCH_BATCH and len(done) + len(batch) < n_trials:
             study.sampler = optuna.samplers.TPESampler(seed=SAMPLER_SEED + len(study.trials),
                                                        n_startup_trials=N_STARTUP)
             trial = study.ask()
