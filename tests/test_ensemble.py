@@ -59,7 +59,7 @@ def _within(a, b, cfg) -> None:
     assert dl <= tl, f"loss curve deviates by {dl:.3g}, tolerance {tl:.3g}"
 
 
-@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "mlp", "supervised"])
+@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "ortho", "mlp", "supervised"])
 def test_member_equals_the_run_trained_alone(model):
     cfgs = [_cfg(model, seed=s) for s in (42, 7, 8, 9)]
     member = E.train_ensemble(cfgs)[0]
@@ -68,7 +68,7 @@ def test_member_equals_the_run_trained_alone(model):
     assert member[1]["loss_curve"][0][0] == 0 and len(member[1]["loss_curve"]) == len(alone[1]["loss_curve"])
 
 
-@pytest.mark.parametrize("model", ["uwm", "lstm", "supervised"])
+@pytest.mark.parametrize("model", ["uwm", "lstm", "ortho", "supervised"])
 def test_member_does_not_depend_on_the_others(model):
     a = E.train_ensemble([_cfg(model, seed=s) for s in (42, 7, 8)])[0]
     b = E.train_ensemble([_cfg(model, seed=s) for s in (42, 99, 8)])[0]
@@ -134,10 +134,14 @@ def _vector_with(**kw):
     ("lstm", _vector_with(head_norm="layernorm", head_act="relu")),
     ("lstm", {"warmup": 10, "tau_schedule": "cosine", "grad_clip": 0.05, "loss_norm": "l2"}),
     ("lstm", {"regulariser": "ema_vicreg", "reg_on": "projection"}),
-    ("gru", {"regulariser": "ema_barlow", "reg_on": "latent"})])
+    ("gru", {"regulariser": "ema_barlow", "reg_on": "latent"}),
+    ("lstm", _vector_with(predictor="lie")), ("lstm", _vector_with(predictor="ssm")),
+    ("lstm", _vector_with(predictor="ode")), ("lstm", _vector_with(predictor="transformer")),
+    ("gru", _vector_with(predictor="residual", head_norm="layernorm"))])
 def test_protocol_axes_train_alike_in_the_engine(model, kw):
-    """Filter tying, the vector protocol's tuning axes, and the schedules: a member is the run
-    trained alone (clipping uses each member's own gradient norm)."""
+    """Filter tying, the vector protocol's tuning axes, the schedules, and every vector
+    predictor (notebook 08's Lie, diagonal-SSM, neural-ODE and Transformer predictors): a member
+    is the run trained alone (clipping uses each member's own gradient norm)."""
     cfgs = [_cfg(model, seed=s, **kw) for s in (42, 7)]
     member = E.train_ensemble(cfgs)[0]
     alone = T.train(cfgs[0], quiet=True)
@@ -190,12 +194,13 @@ def test_plan_groups_runs_equal_up_to_the_seed(monkeypatch):
     uwm = [_cfg("uwm", seed=s) for s in range(10)]
     lstm = [_cfg("lstm", seed=s) for s in range(5)]
     ortho = [_cfg("ortho", target="teacher", seed=s) for s in range(2)]
-    tasks = R.plan(uwm + lstm + ortho)
+    head = [replace(_cfg("uwm", seed=s), uwm=replace(_cfg("uwm").uwm, head="mlp")) for s in range(2)]
+    tasks = R.plan(uwm + lstm + ortho + head)
     sizes = sorted(len(t) for t in tasks)
-    assert sizes == [1, 1, 3, 3, 4, 5]  # UWM: size 4 measured best, 10 runs split evenly
+    assert sizes == [1, 1, 2, 3, 3, 4, 5]  # UWM: size 4 measured best, 10 runs split evenly; g_φ alone
     for t in tasks:
         assert len({E.group_key(c) for c in t}) == 1
-    assert sorted(c.seed for t in tasks for c in t if c.model == "uwm") == list(range(10))
+    assert sorted(c.seed for t in tasks for c in t if c.model == "uwm" and c.uwm.head == "none") == list(range(10))
 
 
 def test_task_passes_over_runs_another_process_trains(tmp_path):
@@ -213,7 +218,7 @@ def test_incompatible_configs_are_refused():
         E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, tau=0.0)])  # no EMA target at all
     with pytest.raises(ValueError, match="distinct configs"):
         E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=1)])
-    assert not E.compatible(_cfg("ortho", target="teacher"))
+    assert not E.compatible(replace(_cfg("lstm"), vector=replace(_cfg("lstm").vector, hidden=255)))
     assert not E.compatible(replace(_cfg("uwm"), uwm=replace(_cfg("uwm").uwm, head="mlp")))
 
 
@@ -243,7 +248,7 @@ def _settings(model):
             _cfg(model, seed=42, warmup=6, tau=0.999, reg_weight=0.02, grad_clip=0.05, **reg)]
 
 
-@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "mlp", "supervised"])
+@pytest.mark.parametrize("model", ["uwm", "lstm", "gru", "ortho", "mlp", "supervised"])
 def test_members_with_their_own_settings_are_their_lone_runs(model):
     """Members that differ in learning rate, warm-up, weight decay, τ and its schedule, the
     regulariser's weight, clipping and the observation phase (two of them even share a seed)
@@ -326,3 +331,11 @@ def test_a_run_on_cuda_is_its_cpu_run(model, tmp_path):
         _within(member, cpu, cfgs[0])
     R.save_run(*gpu, tmp_path / "run")
     _within(R.load_run(tmp_path / "run"), cpu, cfgs[0])
+
+
+@pytest.mark.parametrize("predictor", ["lie", "ssm", "ode", "transformer"])
+def test_a_stacked_predictor_does_not_depend_on_the_others(predictor):
+    kw = _vector_with(predictor=predictor)
+    a = E.train_ensemble([_cfg("lstm", seed=s, steps=6, **kw) for s in (42, 7)])[0]
+    b = E.train_ensemble([_cfg("lstm", seed=s, steps=6, **kw) for s in (42, 99)])[0]
+    assert _max_dev(a, b) == 0.0

@@ -42,9 +42,12 @@ from .model import chain, filter_state, measurement_generators
 
 log = logging.getLogger(__name__)
 
-MODELS = ("uwm", "lstm", "gru", "mlp", "supervised")
-"""Model kinds the engine stacks; the orthogonal RNN (a parametrised weight) and UWM variants
-with a learned head g_φ train alone through `train.train`."""
+MODELS = ("uwm", "lstm", "gru", "ortho", "mlp", "supervised")
+"""Model kinds the engine stacks (every one); UWM-JEPA variants with a learned head g_φ or
+another dtype train alone through `train.train`."""
+
+PREDICTORS = ("mlp", "residual", "lie", "ssm", "ode", "transformer")
+"""The vector JEPAs' predictors the engine stacks (`VectorStack.predict`): all of them."""
 
 
 VECTOR_MAX_WORK = 8 * 128
@@ -64,7 +67,7 @@ def compatible(cfg: T.TrainConfig) -> bool:
         return u.head == "none" and u.encoder_actions and u.dtype == "complex64"
     if cfg.batch * cfg.vector.hidden > VECTOR_MAX_WORK:
         return False
-    return cfg.model == "supervised" or cfg.vector.predictor in ("mlp", "residual")
+    return cfg.model == "supervised" or cfg.vector.predictor in PREDICTORS
 
 
 MEMBER_SETTINGS = ("seed", "lr", "weight_decay", "tau", "tau_schedule", "warmup", "reg_weight",
@@ -158,6 +161,18 @@ def _mlp(P, name, x, norm: str = "none", act: str = "gelu"):
     return _linear(h, P[f"{name}.{last}.weight"], P[f"{name}.{last}.bias"])
 
 
+def _linear_nobias(x, W):
+    """x (S, …, in) @ W (S, out, in)ᵀ, one batched matmul."""
+    S, shape = x.shape[0], x.shape[1:-1]
+    return torch.bmm(x.reshape(S, -1, x.shape[-1]), W.mT).reshape(S, *shape, W.shape[1])
+
+
+def _layer_norm(x, w, b):
+    """`nn.LayerNorm` over the last axis of x (S, …, d) with member weights w, b (S, d)."""
+    view = (w.shape[0],) + (1,) * (x.dim() - 2) + (w.shape[-1],)
+    return F.layer_norm(x, (x.shape[-1],)) * w.view(view) + b.view(view)
+
+
 def _gather(table, idx):
     """table (S, n, …) indexed per member by idx (S, …) → (S, …, …)."""
     S, n = table.shape[:2]
@@ -195,6 +210,19 @@ def gru(P, name, x):
     return h
 
 
+def ortho(P, name, x):
+    """Final hidden state of `baselines.OrthoRNN` over x (S, B, T, d): h ← tanh(W_x x + W_h h + b),
+    W_h = base · exp(X.tril() − X.tril()ᵀ), torch's orthogonal parametrisation (its matrix_exp
+    map, the one a square weight gets) computed for every member in one batched matrix_exp."""
+    X = P[f"{name}.rec.parametrizations.weight.original"].tril()
+    W = P[f"{name}.rec.parametrizations.weight.0.base"] @ torch.matrix_exp(X - X.mT)
+    xs = _linear(x, P[f"{name}.inp.weight"], P[f"{name}.inp.bias"])
+    h = xs.new_zeros(xs.shape[0], xs.shape[1], W.shape[-1])
+    for j in range(xs.shape[2]):
+        h = torch.tanh(xs[:, :, j] + torch.bmm(h, W.mT))
+    return h
+
+
 # -- the two model families, stacked ------------------------------------------------------------
 class _Stack:
     """Stacked parameters of S freshly built models of one config (up to the seed)."""
@@ -207,10 +235,11 @@ class _Stack:
         first: dict = {}
         self.canonical = {n: first.setdefault(id(p), n)
                           for n, p in models[0].named_parameters(remove_duplicate=False)}
-        if set(names) != set(self.canonical):  # buffers would need stacking too; none has one
-            raise ValueError(f"{self.cfg.model}: state entries that are not parameters: "
-                             f"{sorted(set(names) - set(self.canonical))}")
-        states = [dict(m.named_parameters(remove_duplicate=False)) for m in models]
+        # a persistent buffer (the orthogonal parametrisation's base) is each member's constant
+        buffers = [n for n in names if n not in self.canonical]
+        self.canonical.update({n: n for n in buffers})
+        states = [dict(m.named_parameters(remove_duplicate=False)) | {n: m.get_buffer(n) for n in buffers}
+                  for m in models]
         own = {n: torch.stack([s[n].detach().to(device) for s in states])
                .requires_grad_(states[0][n].requires_grad) for n in set(self.canonical.values())}
         self.P = {n: own[c] for n, c in self.canonical.items()}
@@ -340,7 +369,7 @@ class VectorStack(_Stack):
                 actions = torch.cat([torch.full_like(pad, enc.a_pad), actions], -1)
             x = self.inputs(pre, tokens[..., -W:], actions[..., -(W - 1):] if W > 1 else actions[..., :0])
             return _mlp(self.P, f"{pre}.core", x.flatten(2))
-        core = {"lstm": lstm, "gru": gru}[kind]
+        core = {"lstm": lstm, "gru": gru, "ortho": ortho}[kind]
         return core(self.P, f"{pre}.core", self.inputs(pre, tokens, actions))
 
     def _head(self, name, x):
@@ -348,12 +377,70 @@ class VectorStack(_Stack):
         return _mlp(self.P, name, x, v.head_norm, v.head_act)
 
     def predict(self, z, actions, ops=None):
-        residual = self.cfg.vector.predictor == "residual"
+        """`VectorJEPA.predict`: the last of the k predicted latents, for every predictor."""
+        kind, P = self.cfg.vector.predictor, self.P
+        if kind == "transformer":
+            return self._transformer(z, _gather(P["encoder.act.weight"], actions))[:, :, -1]
+        rotations = self._rotations() if kind == "lie" else None
         for j in range(actions.shape[-1]):
-            a = _gather(self.P["encoder.act.weight"], actions[..., j])
-            dz = self._head("predictor", torch.cat([z, a], -1))
-            z = z + dz if residual else dz
+            a = actions[..., j]
+            if kind == "lie":  # `LiePredictor`: z ← exp(A0 + a·A1) z
+                z = (_gather(rotations, a) @ z[..., None])[..., 0]
+                continue
+            e = _gather(P["encoder.act.weight"], a)
+            if kind == "ssm":
+                z = self._ssm(z, e)
+            elif kind == "ode":
+                z = self._ode(z, e)
+            else:
+                dz = self._head("predictor", torch.cat([z, e], -1))
+                z = z + dz if kind == "residual" else dz
         return z
+
+    def _rotations(self):
+        """`LiePredictor.operators` of every member: (S, actions, d, d), one batched matrix_exp."""
+        tpl, A0, A1 = self.template.predictor, self.P["predictor.A0"], self.P["predictor.A1"]
+        S, d = A0.shape[0], tpl.d
+        def skew(w):
+            M = w.new_zeros(S, d, d)
+            M[:, tpl.rows[0], tpl.rows[1]] = w
+            return M - M.mT
+        a = tpl.a.to(A0.dtype)[None, :, None, None]
+        return torch.matrix_exp(skew(A0)[:, None] + a * skew(A1)[:, None])
+
+    def _ssm(self, z, e):
+        """`DiagonalSSM.forward` with member parameters (S, n) broadcast over the batch."""
+        P, n = self.P, self.template.predictor.n
+        mod = torch.exp(-torch.exp(P["predictor.nu"]))[:, None]
+        cos, sin = mod * torch.cos(P["predictor.theta"])[:, None], mod * torch.sin(P["predictor.theta"])[:, None]
+        re, im = z[..., :n], z[..., n:]
+        return (torch.cat([cos * re - sin * im, sin * re + cos * im], -1)
+                + _linear(e, P["predictor.B.weight"], P["predictor.B.bias"]))
+
+    def _ode(self, z, e):
+        """`ODEPredictor.forward`: torchdiffeq's fixed-step RK4 on the stacked state (each
+        member's and each sample's derivative is its own: the solver is elementwise)."""
+        from torchdiffeq import odeint
+
+        tpl, v = self.template.predictor, self.cfg.vector
+        f = lambda _, y: _mlp(self.P, "predictor.f", torch.cat([y, e], -1), v.head_norm, v.head_act)  # noqa: E731
+        return odeint(f, z, tpl.t, method="rk4", options={"step_size": tpl.step_size})[-1]
+
+    def _transformer(self, z, e):
+        """`TransformerPredictor.forward` with a run axis: (S, B, k, d)."""
+        from .baselines import sinusoidal_positions
+
+        P, tpl = self.P, self.template.predictor
+        x = torch.cat([z[:, :, None], _linear(e, P["predictor.action_in.weight"], P["predictor.action_in.bias"])], 2)
+        S, B, n, d = x.shape
+        x = x + sinusoidal_positions(n, d).to(x)
+        h = _layer_norm(x, P["predictor.norm.weight"], P["predictor.norm.bias"])
+        heads, dk = tpl.heads, tpl.d_key
+        q = _linear_nobias(h, P["predictor.q.weight"]).view(S, B, n, heads, dk).transpose(2, 3)
+        k = _linear_nobias(h, P["predictor.k.weight"]).view(S, B, n, heads, dk).transpose(2, 3)
+        val = _linear_nobias(h, P["predictor.v.weight"]).view(S, B, n, heads, d // heads).transpose(2, 3)
+        att = F.scaled_dot_product_attention(q, k, val, is_causal=True)
+        return (x + att.transpose(2, 3).reshape(S, B, n, d))[:, :, 1:]
 
     def latent(self, z):
         return z
