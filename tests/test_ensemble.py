@@ -218,7 +218,8 @@ def test_incompatible_configs_are_refused():
         E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=2, tau=0.0)])  # no EMA target at all
     with pytest.raises(ValueError, match="distinct configs"):
         E.train_ensemble([_cfg("uwm", seed=1), _cfg("uwm", seed=1)])
-    assert not E.compatible(replace(_cfg("lstm"), vector=replace(_cfg("lstm").vector, hidden=255)))
+    big = _cfg("supervised", batch=64)
+    assert not E.compatible(replace(big, vector=replace(big.vector, hidden=255)))
     assert not E.compatible(replace(_cfg("uwm"), uwm=replace(_cfg("uwm").uwm, head="mlp")))
 
 
@@ -339,3 +340,16 @@ def test_a_stacked_predictor_does_not_depend_on_the_others(predictor):
     a = E.train_ensemble([_cfg("lstm", seed=s, steps=6, **kw) for s in (42, 7)])[0]
     b = E.train_ensemble([_cfg("lstm", seed=s, steps=6, **kw) for s in (42, 99)])[0]
     assert _max_dev(a, b) == 0.0
+
+
+@pytest.mark.parametrize("model,hidden,batch", [("lstm", 255, 8), ("supervised", 63, 64), ("lstm", 63, 8)])
+def test_a_big_lstm_member_is_its_lone_run(model, hidden, batch):
+    """Table S2's hidden 255 and the supervised control's hidden 63 at batch 64 run their
+    recurrence through torch's fused LSTM kernel member by member; hidden 63 at batch 8 through
+    the stacked cell. Each member is its lone run within the tolerance."""
+    cfg = _cfg(model, batch=batch, steps=8)
+    cfgs = [replace(cfg, seed=s, vector=replace(cfg.vector, hidden=hidden)) for s in (42, 7)]
+    assert E.compatible(cfgs[0])
+    out = E.train_ensemble(cfgs)
+    for c, member in zip(cfgs, out):
+        _within(member, T.train(c, quiet=True), c)

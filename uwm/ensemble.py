@@ -51,11 +51,19 @@ PREDICTORS = ("mlp", "residual", "lie", "ssm", "ode", "transformer")
 
 
 VECTOR_MAX_WORK = 8 * 128
-"""Largest batch × hidden for which a stacked recurrent cell beats `nn.LSTM` run alone (measured
-on this machine, one thread, a whole training step, the bench's interleaved repeats: LSTM-JEPA
-at hidden 63, batch 8 (504), ten stacked members cost 0.40× a lone run each; the supervised
-control at hidden 12, batch 64 (768), 0.65×; but LSTM-JEPA at hidden 255 (2040) 1.4× and the
-supervised control at hidden 63 (4032) 1.3× at four members and more at ten: those train alone)."""
+"""Largest batch × hidden for which the stacked recurrent cell (one batched matmul per step for
+every member's gates) beats `nn.LSTM` run alone (measured on this machine, one thread, a whole
+training step, interleaved repeats: LSTM-JEPA at hidden 63, batch 8 (504), ten stacked members
+cost 0.40× a lone run each; the supervised control at hidden 12, batch 64 (768), 0.65×; but
+LSTM-JEPA at hidden 255 (2040) 1.2× at four members, the supervised control at hidden 63 (4032)
+1.4×)."""
+
+LSTM_MAX_FUSED_WORK = 64 * 63
+"""Largest batch × hidden for which an LSTM member is still cheaper in an ensemble when its
+recurrence runs through torch's fused LSTM kernel, member by member (`lstm`), with the heads
+and the update stacked: LSTM-JEPA at hidden 255, batch 8, 0.69× a lone run at ten members; the
+supervised control at hidden 63, batch 64, 0.85×; at hidden 255, batch 64 (16320) 1.3×: that
+one trains alone."""
 
 
 def compatible(cfg: T.TrainConfig) -> bool:
@@ -65,7 +73,8 @@ def compatible(cfg: T.TrainConfig) -> bool:
     if cfg.model == "uwm":
         u = cfg.uwm
         return u.head == "none" and u.encoder_actions and u.dtype == "complex64"
-    if cfg.batch * cfg.vector.hidden > VECTOR_MAX_WORK:
+    lstm_core = cfg.model in ("lstm", "supervised")
+    if cfg.batch * cfg.vector.hidden > (LSTM_MAX_FUSED_WORK if lstm_core else VECTOR_MAX_WORK):
         return False
     return cfg.model == "supervised" or cfg.vector.predictor in PREDICTORS
 
@@ -181,8 +190,12 @@ def _gather(table, idx):
 
 
 def lstm(P, name, x):
-    """Final hidden state of a 1-layer `nn.LSTM` (gate order i, f, g, o) over x (S, B, T, d)."""
+    """Final hidden state of a 1-layer `nn.LSTM` (gate order i, f, g, o) over x (S, B, T, d):
+    one batched matmul per step for every member's gates, or, above `VECTOR_MAX_WORK`, torch's
+    fused LSTM kernel member by member (the kernel `nn.LSTM` runs)."""
     W_ih, W_hh = P[f"{name}.weight_ih_l0"], P[f"{name}.weight_hh_l0"]
+    if x.shape[1] * W_hh.shape[-1] > VECTOR_MAX_WORK:
+        return _lstm_fused(P, name, x)
     b_hh = P[f"{name}.bias_hh_l0"]
     xs = _linear(x, W_ih, P[f"{name}.bias_ih_l0"])  # (S, B, T, 4h): input part for every step
     S, B, n_steps, _ = xs.shape
@@ -193,6 +206,18 @@ def lstm(P, name, x):
         c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
         h = torch.sigmoid(o) * torch.tanh(c)
     return h
+
+
+def _lstm_fused(P, name, x):
+    """`lstm` through `torch._VF.lstm`, the call `nn.LSTM.forward` makes, once per member."""
+    weights = zip(*(P[f"{name}.{k}_l0"].unbind(0) for k in ("weight_ih", "weight_hh", "bias_ih", "bias_hh")))
+    out = []
+    for xi, w in zip(x.unbind(0), weights):
+        h0 = xi.new_zeros(1, xi.shape[0], w[1].shape[-1])
+        # (input, (h0, c0), weights, bias, layers, dropout, train, bidirectional, batch_first)
+        _, h, _ = torch._VF.lstm(xi, (h0, h0), list(w), True, 1, 0.0, True, False, True)
+        out.append(h[0])
+    return torch.stack(out)
 
 
 def gru(P, name, x):

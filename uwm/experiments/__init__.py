@@ -314,14 +314,25 @@ def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") 
     return name, time.perf_counter() - t0
 
 
+def _last_walls(out_dir) -> dict:
+    """Each experiment's evaluation wall time in `out_dir/runs.json` from the last `run all`
+    (empty without one): it orders the work, and never enters a result."""
+    try:
+        walls = json.loads((Path(out_dir) / "runs.json").read_text())["summary"]["experiment_wall_time_s"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    return {k: float(v) for k, v in walls.items() if isinstance(v, (int, float))}
+
+
 def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: str | None = None,
                  device: str = "cpu") -> dict:
     """Run every experiment of `names` from the run cache and write its data file; returns each
     one's wall time. With `jobs` > 1 the experiments of one stage (`stages`) run side by side in
     `jobs` processes, each at one torch thread, and each gets the jobs left over for training
-    (a search trains as it goes). The files are those of a serial run: every experiment draws
+    (a search trains as it goes), the longest first (by the last `runs.json`'s wall times) so that
+    the two cores finish together. The files are those of a serial run: every experiment draws
     from its own seeded generators and reads only the files of earlier stages."""
-    walls = {}
+    walls, last = {}, _last_walls(out_dir)
     for stage in stages(names):
         width = min(jobs, len(stage))
         if width <= 1:
@@ -334,7 +345,7 @@ def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: 
         share = max(1, jobs // width)
         with concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler, device)
-                       for name in stage]
+                       for name in sorted(stage, key=lambda n: -last.get(n, 0.0))]
             walls.update(f.result() for f in futures)
     return {name: walls[name] for name in names}
 
