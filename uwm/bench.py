@@ -17,9 +17,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from . import ensemble, provenance
-from .train import TrainConfig, build_model, ema_update, jepa_batch, jepa_loss, jepa_step, optimiser
+from .baselines import VectorConfig
+from .train import (TrainConfig, build_model, ema_update, jepa_batch, jepa_loss, jepa_step, optimiser,
+                    supervised_batch)
 
 
 def _step_timer(cfg: TrainConfig, steps: int):
@@ -101,22 +104,35 @@ ENSEMBLE_SIZES = (1, 4, 16, 64)
 """Ensemble sizes the bench measures; the planner (`runs.ensemble_size`) takes the cheapest."""
 
 
+ENSEMBLE_KINDS = {
+    "uwm": TrainConfig(model="uwm", lr=3e-4),
+    "lstm": TrainConfig(model="lstm", lr=3e-4),
+    "supervised_b64": TrainConfig(model="supervised", target="label", batch=64, lr=1e-3),
+    "lstm_h255": TrainConfig(model="lstm", lr=3e-4, vector=VectorConfig(hidden=255)),
+}
+"""The runs the ensemble bench times: UWM-JEPA and LSTM-JEPA at the paper's shapes (the
+planner's ensemble sizes come from these two), the supervised control at batch 64 and Table
+S2's LSTM-JEPA at hidden 255 (the big vector runs)."""
+
+
 def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):
-    """Times one ensemble step (`ensemble.jepa_losses`, backward, Adam) of `size` members, on
-    pre-simulated batches; returns ms per run-step (the step's time over `size`)."""
+    """Times one ensemble step (the losses, backward, the members' Adam and EMA) of `size`
+    members, on pre-simulated batches; returns ms per run-step (the step's time over `size`)."""
     provenance.set_determinism(cfg.seed, 1)
     cfgs = [replace(cfg, seed=s) for s in range(size)]
     stack = (ensemble.UWMStack if cfg.model == "uwm" else ensemble.VectorStack)(
         cfgs, [build_model(c) for c in cfgs])
     opt = ensemble.MemberAdam(stack.trainable())
     rngs = [np.random.default_rng(s) for s in range(size)]
-    batches = [tuple(torch.stack(x) for x in zip(*[jepa_batch(cfg, r) for r in rngs]))
+    make = supervised_batch if cfg.model == "supervised" else jepa_batch
+    losses_fn = ensemble.supervised_losses if cfg.model == "supervised" else ensemble.jepa_losses
+    batches = [tuple(torch.stack(x) for x in zip(*[make(cfg, r) for r in rngs]))
                for _ in range(steps)]
 
     def run() -> float:
         t0 = time.perf_counter()
         for batch in batches:
-            losses = ensemble.jepa_losses(cfg, stack, batch)
+            losses = losses_fn(cfg, stack, batch)
             opt.zero_grad(set_to_none=True)
             losses.sum().backward()
             opt.step([c.lr for c in cfgs], [c.weight_decay for c in cfgs])
@@ -127,13 +143,20 @@ def _ensemble_timer(cfg: TrainConfig, size: int, steps: int):
     return run
 
 
-def measure_ensembles(repeats: int = 3, steps: int = 10, sizes=ENSEMBLE_SIZES) -> list[dict]:
-    """ms per run-step for UWM-JEPA and LSTM-JEPA at each ensemble size, all timers built
-    first and then interleaved (repeat by repeat), median over repeats."""
+def measure_ensembles(repeats: int = 3, steps: int = 10, sizes=ENSEMBLE_SIZES, kinds=None) -> list[dict]:
+    """ms per run-step for each of `ENSEMBLE_KINDS` at each ensemble size, all timers built
+    first and then interleaved (repeat by repeat), median over repeats. Size 1 is the engine's
+    ensemble of one; a kind the engine does not stack at all (`ensemble.compatible`) is timed
+    at size 1 only, which is then its lone run's step."""
     torch.set_num_threads(1)
-    base = TrainConfig(steps=steps)
-    timers = {(m, n): _ensemble_timer(replace(base, model=m, lr=3e-4), n, steps)
-              for m in ("uwm", "lstm") for n in sizes}
+    kinds = kinds or ENSEMBLE_KINDS
+    timers = {}
+    for m in kinds:
+        cfg = replace(ENSEMBLE_KINDS[m], steps=steps)
+        short = max(2, steps // 2) if cfg.batch * cfg.vector.hidden > ensemble.VECTOR_MAX_WORK else steps
+        for n in sizes if ensemble.compatible(cfg) else (1,):
+            timers[(m, n)] = (_ensemble_timer(cfg, n, short) if ensemble.compatible(cfg)
+                              else _lone_timer(cfg, short))
     for t in timers.values():
         t()  # warm-up
     samples = {k: [] for k in timers}
@@ -142,6 +165,27 @@ def measure_ensembles(repeats: int = 3, steps: int = 10, sizes=ENSEMBLE_SIZES) -
             samples[k].append(t())
     return [{"model": m, "size": n, "ms_per_run_step": statistics.median(samples[(m, n)]),
              "samples": samples[(m, n)]} for (m, n) in timers]
+
+
+def _lone_timer(cfg: TrainConfig, steps: int):
+    """ms per step of a run trained alone by `train.train`'s loop (JEPA or supervised)."""
+    if cfg.model != "supervised":
+        return _step_timer(cfg, steps)[1]
+    provenance.set_determinism(cfg.seed, 1)
+    model = build_model(cfg)
+    opt = optimiser(cfg, model)
+    rng = np.random.default_rng(0)
+    batches = [supervised_batch(cfg, rng) for _ in range(steps)]
+
+    def run() -> float:
+        t0 = time.perf_counter()
+        for tok, act, y in batches:
+            opt.zero_grad(set_to_none=True)
+            F.binary_cross_entropy_with_logits(model(tok, act), y).backward()
+            opt.step()
+        return 1e3 * (time.perf_counter() - t0) / steps
+
+    return run
 
 
 def measure(repeats: int = 5, steps: int = 40) -> dict:

@@ -230,10 +230,15 @@ def _family(model: str) -> str:
     return "uwm" if model == "uwm" else "vector"
 
 
+PLANNER_ROWS = {"uwm": "uwm", "vector": "lstm"}
+"""The bench's rows the planner reads, per family: UWM-JEPA's for UWM, LSTM-JEPA's (the paper's
+shapes) for every vector model; the bench's other kinds (the big vector runs) only report."""
+
+
 def ensemble_size(model: str) -> int:
     """The ensemble size the planner uses for `model`: the size with the lowest measured ms per
     run-step in `data/bench.json` (UWM-JEPA's for UWM, LSTM-JEPA's for every vector model)."""
-    rows = [r for r in _bench_rows() if _family(r["model"]) == _family(model)]
+    rows = [r for r in _bench_rows() if r["model"] == PLANNER_ROWS[_family(model)]]
     if not rows:
         return ENSEMBLE_FALLBACK[_family(model)]
     return min(rows, key=lambda r: r["ms_per_run_step"])["size"]
@@ -241,7 +246,8 @@ def ensemble_size(model: str) -> int:
 
 def ensemble_cost(model: str, size: int) -> float:
     """Measured ms per run-step at `size` over ms at size 1 (1.0 without a measurement)."""
-    rows = {r["size"]: r["ms_per_run_step"] for r in _bench_rows() if _family(r["model"]) == _family(model)}
+    rows = {r["size"]: r["ms_per_run_step"] for r in _bench_rows()
+            if r["model"] == PLANNER_ROWS[_family(model)]}
     if 1 not in rows or not rows:
         return 1.0
     near = min(rows, key=lambda s: abs(s - size))
