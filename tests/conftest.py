@@ -12,42 +12,70 @@ import torch  # noqa: E402
 torch.set_num_threads(1)
 
 
-def pytest_configure(config):
-    """pytest-xdist's default (`load`) scheduler hands each worker a quarter of its share of the
-    tests at the start: the first worker got the notebook smoke run together with every slow test
-    sorted after it, and ran them one after another while the other worker ran out of work. One
-    test at a time (after the two each worker starts with) lets the longest-first order work."""
-    if getattr(config.option, "maxschedchunk", "") is None:  # xdist present, option not given
-        config.option.maxschedchunk = 1
+XDIST_GROUPS = {
+    "notebooks-claims": ("tests/test_notebooks.py::test_notebooks_smoke[claims]",
+                         "tests/test_notebooks.py::test_notebooks_smoke_audit"),
+    "cpu-paths": ("tests/test_cpu_paths.py::",),
+}
+"""Tests that run one after another on one worker (node id prefixes). The audit follows the
+longer chain on its worker, instead of waiting on a worker of its own for the chain's lock; the
+emulated code paths share module fixtures computed under a lock, which a second worker would
+wait for."""
+
+
+def _xdist_group(nodeid: str) -> str:
+    return next((g for g, prefixes in XDIST_GROUPS.items() if nodeid.startswith(prefixes)), nodeid)
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """Under `-n` (the `load` default): xdist's group scheduler on `XDIST_GROUPS`, in the
+    collection order of `pytest_collection_modifyitems` (not reordered by group size). It hands
+    a worker its next unit when two tests are left, not a share of the whole collection at the
+    start as `load` does (which gave the first worker the notebook chain and every slow test
+    after it, while the other ran out of work)."""
+    if config.getvalue("dist") != "load":
+        return None  # a --dist the caller chose
+    from xdist.scheduler import LoadScopeScheduling
+
+    class Grouped(LoadScopeScheduling):
+        def _split_scope(self, nodeid):
+            return _xdist_group(nodeid)
+
+    config.option.loadscopereorder = False
+    return Grouped(config, log)
 
 
 def _rank(item) -> int:
     if item.get_closest_marker("notebook"):
-        return 5 if "audit" in item.name else 0  # the audit waits for both chains: last
+        return 0  # the chains; the audit is grouped after the claims chain (XDIST_GROUPS)
+    if item.nodeid.startswith(XDIST_GROUPS["cpu-paths"]):
+        return 1  # one group, about a minute: early, so the short tests fill around it
     if item.get_closest_marker("slow"):  # those on the shared smoke validation after the others:
-        return 2 if "smoke_validation" in item.fixturenames else 1  # it is being computed first
-    return 3
+        return 3 if "smoke_validation" in item.fixturenames else 2  # it is being computed first
+    return 4
 
 
 def pytest_collection_modifyitems(items):
     """Longest first, so that `-n 2` keeps both workers busy to the end: the two notebook chains
-    (one per worker), then every `slow` test, then the rest, and the smoke audit last (it waits
-    for both chains). xdist starts each worker with two tests, the second of which waits for the
-    first: after each chain comes a quick test (milliseconds), so the two chains start at once
-    on different workers."""
-    items.sort(key=_rank)
+    (one per worker, the smoke audit grouped after the claims chain), the emulated code paths,
+    every `slow` test, then the rest. xdist hands each worker a second work unit at the start,
+    which runs after its chain: two quick tests follow the chains, so that the code paths go to
+    the first worker that finishes its chain."""
+    items.sort(key=lambda it: (_rank(it), "audit" in it.name))
     chains = [it for it in items if _rank(it) == 0]
-    quick = [it for it in items if _rank(it) == 3]
-    if chains and len(quick) >= len(chains):
-        rest = [it for it in items if it not in chains and it not in quick[:len(chains)]]
-        head = [x for pair in zip(chains, quick) for x in pair]
-        items[:] = head + rest
+    quick = [it for it in items if _rank(it) == 4][:2]
+    items[:] = chains + quick + [it for it in items if _rank(it) != 0 and it not in quick]
+
+
+SMOKE_VALIDATION = ("lstm_tuning", "protocol_validation")
+"""The validation experiments (`experiments.VALIDATION`); neither reads the other's file."""
 
 
 @pytest.fixture(scope="session")
 def _smoke_validation_once(tmp_path_factory):
     """The smoke profile's validation experiments (the search and the tying check), computed once
-    for the whole test session, xdist workers included (a file lock in their shared folder)."""
+    for the whole test session, xdist workers included (a file lock each in their shared folder):
+    each worker starts with a different one, so the two start side by side, in one run cache."""
     import os
     import subprocess
     import sys
@@ -58,15 +86,17 @@ def _smoke_validation_once(tmp_path_factory):
     # xdist, basetemp's parent is shared by every session of the user, and would hand this session
     # the validation of an earlier one, made by other code or another smoke profile)
     base = tmp_path_factory.getbasetemp()
-    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    shared = base.parent if worker else base
     done = shared / "smoke-validation"
-    with FileLock(str(shared / "smoke-validation.lock")):
-        if not (done / "ok").exists():
-            env = {**os.environ, "UWM_RUNS": str(done / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
-            for name in ("lstm_tuning", "protocol_validation"):
+    first = int(worker.removeprefix("gw")) % len(SMOKE_VALIDATION) if worker else 0
+    for name in SMOKE_VALIDATION[first:] + SMOKE_VALIDATION[:first]:
+        with FileLock(str(shared / f"smoke-validation-{name}.lock")):
+            if not (done / f"{name}.ok").exists():
+                env = {**os.environ, "UWM_RUNS": str(done / "runs"), "TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1"}
                 subprocess.run([sys.executable, "-m", "uwm", "-q", "run", name, "--profile", "smoke",
                                 "--out", str(done / "data")], env=env, check=True, timeout=600)
-            (done / "ok").write_text("")
+                (done / f"{name}.ok").write_text("")
     return done
 
 

@@ -346,3 +346,21 @@ def test_the_testbeds_file_holds_its_relations():
     bad = copy.deepcopy(clean)
     bad["testbeds"]["ring"]["label"] = "moon"
     assert "not one of its candidates" in schemas.bounds_problem("testbeds", bad)
+
+
+def test_verdicts_kept_across_processes_are_read_back_and_keyed_by_the_text(tmp_path, monkeypatch):
+    import shutil
+
+    shutil.copy(paths.DATA / "paper_reported.json", tmp_path / "paper_reported.json")
+    store = tmp_path / "verdicts"
+    monkeypatch.setenv(datafile.VERDICTS_ENV, str(store))
+    monkeypatch.setattr(datafile, "_VERDICTS", {})
+    load("paper_reported", tmp_path)
+    (kept,) = store.glob("*.json")
+    kept.write_text(json.dumps({"verdict": "is judged from the store"}), encoding="utf-8")
+    monkeypatch.setattr(datafile, "_VERDICTS", {})  # another process: only the store remembers
+    with pytest.raises(DataFileError, match="is judged from the store"):
+        load("paper_reported", tmp_path)
+    (tmp_path / "paper_reported.json").write_text((paths.DATA / "paper_reported.json").read_text() + " ")
+    load("paper_reported", tmp_path)  # another text: judged afresh
+    assert len(list(store.glob("*.json"))) == 2

@@ -106,16 +106,20 @@ def test_a_validation_experiment_runs_in_the_texts_reading(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_search_is_a_function_of_its_history(tmp_path, monkeypatch):
+def test_the_search_is_a_function_of_its_history(tmp_path, monkeypatch, smoke_validation):
     """One job or two, and a search stopped after two trials and started again, ask the same
-    trials (the sampler is re-seeded from the trial number; the study lives in SQLite)."""
+    trials (the sampler is re-seeded from the trial number; the study lives in SQLite). The one-job
+    search from scratch is the session's smoke validation (`uwm run lstm_tuning`, one job)."""
+    import json
+
     monkeypatch.setitem(lstm_tuning.N_TRIALS, "smoke", 3)
 
     def search(cache, jobs):
         monkeypatch.setenv("UWM_RUNS", str(cache))
         return lstm_tuning.compute(ex.get_profile("smoke"), None, protocols.Universe(), R.Runner(jobs=jobs), None)
 
-    one = search(tmp_path / "a", 1)
+    one = json.loads((smoke_validation[0] / "lstm_tuning.json").read_text(encoding="utf-8"))
+    assert one["config"]["n_trials"] == 3 and "--jobs" not in one["provenance"]["command"]  # one job
     two = search(tmp_path / "b", 2)
     monkeypatch.setitem(lstm_tuning.N_TRIALS, "smoke", 2)
     search(tmp_path / "c", 1)

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
-from . import paths, schemas
+from . import paths, provenance, schemas
 
 EXPERIMENTS = (
     "theorem", "invariants", "collapse", "context_probe",
@@ -252,8 +252,9 @@ def load(name: str, data_dir: str | os.PathLike, required: tuple[str, ...] = (),
     expected = expected_profile(data_dir) if profile is None else profile
     key = (name, hashlib.blake2b(text.encode("utf-8"), digest_size=16).digest(), expected)
     if key not in _VERDICTS:  # the same text of the same file is judged once per process
-        _VERDICTS[key] = (schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
-                          or schemas.bounds_problem(name, obj) or schemas.profile_problem(obj, expected))
+        _VERDICTS[key] = _stored(key, lambda: (
+            schemas.schema_problem(name, obj) or schemas.consistency_problem(name, obj)
+            or schemas.bounds_problem(name, obj) or schemas.profile_problem(obj, expected)))
     if _VERDICTS[key]:
         fail(_VERDICTS[key])
     return obj
@@ -264,6 +265,30 @@ _VERDICTS: dict = {}
 the expected profile): the verdict is a function of these alone, and `check-data` after one
 broken file judged the fifteen unbroken ones again (a second of jsonschema each time). The
 text is still read and parsed at every load: an edited file is another key."""
+
+VERDICTS_ENV = "UWM_VERDICTS"
+"""A folder where `load`'s verdicts are kept across processes, set by the Makefile's figures rule
+only: `check-data` judges every file once and the notebooks' kernels, which load the same texts,
+read its verdicts. The key adds the code that judges (uwm/schemas.py), jsonschema's and Python's
+versions; a folder that is not set judges in-process only, as before."""
+
+
+def _stored(key: tuple, judge) -> str | None:
+    folder = os.environ.get(VERDICTS_ENV)
+    if not folder:
+        return judge()
+    from importlib.metadata import version
+
+    h = hashlib.blake2b(repr(key).encode("utf-8"), digest_size=20)
+    h.update(Path(schemas.__file__).read_bytes() + f"{version('jsonschema')} {sys.version}".encode())
+    path = Path(folder) / f"{h.hexdigest()}.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))["verdict"]
+    except (OSError, ValueError, KeyError, TypeError):  # not judged yet (or a torn file): judge it
+        pass
+    verdict = judge()
+    provenance.atomic_write_text(path, json.dumps({"verdict": verdict}))
+    return verdict
 
 
 def check_all(data_dir: str | os.PathLike, names=None) -> list[str]:

@@ -27,6 +27,7 @@ fixed generator seed.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import warnings
@@ -54,8 +55,18 @@ def _finite(values) -> np.ndarray:
 
 def interval(values, confidence: float = CONFIDENCE) -> dict:
     """{mean, low, high, n, method, confidence}: the bootstrap interval of the mean of the finite
-    `values` (see the module docstring for the method); low/high None below two values."""
+    `values` (see the module docstring for the method); low/high None below two values.
+
+    Memoised on the values themselves (every bootstrap draws from a generator of fixed seed, so
+    the same values give the same interval): an audit's stability asks for the intervals of the
+    same seed subsets again whenever it is recomputed in one process."""
     a = _finite(values)
+    return dict(_interval(tuple(a.tolist()), confidence))
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _interval(values: tuple, confidence: float) -> dict:
+    a = np.asarray(values, float)
     out = {"mean": float(a.mean()) if a.size else None, "low": None, "high": None, "n": int(a.size),
            "method": "none", "confidence": confidence}
     if a.size < 2:

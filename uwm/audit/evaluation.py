@@ -6,6 +6,7 @@ import importlib
 import importlib.util
 import inspect
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from ..profiles import PAPER_SEEDS_3, PAPER_SEEDS_5
 from .rules import (dig, AuditError, Claim, Data, Finding, Invalid, Missing, NO_DATA, NOT_REPRODUCED, Paper,
     PARTLY, REGISTRY, REPRODUCED, SMOKE, Validated)
 from . import ladder  # noqa: F401  (registers the rungs)
+from . import memo
 
 
 def _register_claims() -> None:
@@ -230,6 +232,17 @@ def claims(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
     marker (smoke data); `comparison` lists paper-vs-ours per quantity where they match; `check`
     holds a definitional rung's implementation check alone.
     """
+    wanted = list(ORDERED if ids is None else ids)
+    if os.environ.get(memo.ENV):  # a build's notebooks: the audit evaluated once (uwm.audit.memo)
+        done = memo.read(os.environ[memo.ENV], data_dir, reference_dir)
+        if done is not None:
+            by = {c["id"]: c for c in done}
+            return [by[i] for i in wanted if i in by]
+    return compute(data_dir, ids, reference_dir)
+
+
+def compute(data_dir="data", ids=None, reference_dir=None) -> list[dict]:
+    """`claims` evaluated afresh, never read from a memo."""
     wanted = list(ORDERED if ids is None else ids)
     need = set(wanted) | {s for i in wanted if i in REGISTRY for s in REGISTRY[i].supports}
     try:

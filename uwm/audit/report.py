@@ -398,12 +398,17 @@ def cost_markdown(data_dir) -> str:
             for r in ens:
                 per.setdefault(r["model"], {})[r["size"]] = r["ms_per_run_step"]
             out.append("- Per run in an ensemble (ms per run-step, and the share of a lone run's): " + "; ".join(
-                f"{'UWM-JEPA' if m == 'uwm' else 'LSTM-JEPA'} " + ", ".join(
+                f"{BENCH_NAMES.get(m, m)} " + ", ".join(
                     f"S = {n}: {v:.2f} ({v / sizes[1]:.2f}×)" if 1 in sizes else f"S = {n}: {v:.2f}"
                     for n, v in sorted(sizes.items())) for m, sizes in per.items()) + ".")
     else:
         out.append("- No `bench.json` here: `make bench` writes it.")
     return "\n".join(out) + "\n"
+
+
+BENCH_NAMES = {"uwm": "UWM-JEPA", "lstm": "LSTM-JEPA", "supervised_b64": "the supervised control (batch 64)",
+               "lstm_h255": "LSTM-JEPA at hidden 255"}
+"""How the cost block names the bench's kinds (`uwm.bench.ENSEMBLE_KINDS`)."""
 
 
 def _read_optional(data_dir: Path, name: str) -> dict | None:
