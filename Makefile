@@ -104,8 +104,7 @@ notebooks/executed/%.ipynb: $(BUILD)/executed/%.ipynb
 
 $(BUILD)/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D)
-	UWM_AUDIT_MEMO=$(CURDIR)/$(AUDIT_MEMO) $(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md \
-		-p PROFILE paper -p RETRAIN False
+	UWM_AUDIT_MEMO=$(CURDIR)/$(AUDIT_MEMO) $(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md -p PROFILE paper -p RETRAIN False
 
 $(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb)) $(call nb_lib,$(nb))))
 

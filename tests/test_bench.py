@@ -30,9 +30,14 @@ def test_phases_cover_the_step():
 
 def test_ensemble_bench_rows_feed_the_planner(monkeypatch):
     rows = bench.measure_ensembles(repeats=1, steps=2, sizes=(1, 2))
-    assert {(r["model"], r["size"]) for r in rows} == {(m, n) for m in ("uwm", "lstm") for n in (1, 2)}
+    assert {(r["model"], r["size"]) for r in rows} == {(m, n) for m in bench.ENSEMBLE_KINDS for n in (1, 2)}
     assert all(r["ms_per_run_step"] > 0 and len(r["samples"]) == 1 for r in rows)
     monkeypatch.setattr(R, "_bench_rows", lambda: rows)
     best = {m: min((r for r in rows if r["model"] == m), key=lambda r: r["ms_per_run_step"])["size"]
             for m in ("uwm", "lstm")}
     assert R.ensemble_size("uwm") == best["uwm"] and R.ensemble_size("gru") == best["lstm"]
+    # the big vector runs' rows only report: a faster one never sets the vector models' size
+    fast = [dict(r, ms_per_run_step=1e-6) if r["model"] == "lstm_h255" and r["size"] != best["lstm"] else r
+            for r in rows]
+    monkeypatch.setattr(R, "_bench_rows", lambda: fast)
+    assert R.ensemble_size("lstm") == best["lstm"]
