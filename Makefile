@@ -104,7 +104,7 @@ notebooks/executed/%.ipynb: $(BUILD)/executed/%.ipynb
 
 $(BUILD)/executed/%.ipynb: notebooks/%.ipynb $(LIB) $(STAMP)
 	@mkdir -p $(@D)
-	UWM_AUDIT_MEMO=$(CURDIR)/$(AUDIT_MEMO) $(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md -p PROFILE paper -p RETRAIN False
+	UWM_AUDIT_MEMO=$(abspath $(AUDIT_MEMO)) $(RUN_NOTEBOOK) $< $@ --figures $(FIGURES) --readme README.md -p PROFILE paper -p RETRAIN False
 
 $(foreach nb,$(EXECUTED),$(eval $(nb): $(call nb_data,$(nb)) $(call nb_lib,$(nb))))
 
@@ -118,8 +118,9 @@ $(AUDIT_MEMO): $(wildcard uwm/*.py uwm/*/*.py uwm/*/*/*.py $(DATA)/*.json $(DATA
 	PYTHONHASHSEED=0 UWM_PROFILE=paper $(PY) -m uwm.build.audit_memo $(DATA) $@
 $(AUDITED): | $(AUDIT_MEMO)
 # The data files' verdicts (schema, seeds, bounds, profile), kept across the processes of one build:
-# check-data judges each file once, the kernels read the verdicts (uwm/datafile.py, VERDICTS_ENV).
-figures $(EXECUTED) $(AUDIT_MEMO): export UWM_VERDICTS = $(CURDIR)/$(BUILD)/verdicts
+# the first kernel to load a file judges it, the others read the verdict (uwm/datafile.py, VERDICTS_ENV);
+# check-data keeps none (a failed check leaves no build output).
+$(EXECUTED) $(AUDIT_MEMO): export UWM_VERDICTS = $(abspath $(BUILD))/verdicts
 # 10 and 12 both rewrite README blocks: one after the other, so neither publishes over the other.
 $(filter %/12_testbeds.ipynb,$(EXECUTED)): | $(filter %/10_claim_audit.ipynb,$(EXECUTED))
 $(foreach nb,$(SMOKE),$(eval $(nb): $(call nb_lib,$(nb))))
