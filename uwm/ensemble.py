@@ -26,7 +26,6 @@ training each member is unstacked into an ordinary model and gets the ordinary r
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import fields, replace
 
@@ -324,7 +323,6 @@ class UWMStack(_Stack):
         """`UWMJEPA.step_operators` for every member: one batched eigh for all S × 10 online
         U(a) and one for all S × 16 online K(o); the target encoder's tables (when `target`)
         by two more under no_grad, so that autograd records nothing of the frozen branch."""
-        P, cfg = self.P, self.cfg.uwm
         online = self._tables(("encoder.dyn", "predictor"), "encoder.A.theta")
         out = {"encoder": (online[0], online[1][:, 0]), "predictor": online[1][:, 1]}
         if target:
