@@ -26,13 +26,21 @@ def test_planned_runs_are_the_runs_compute_trains(monkeypatch, tmp_path, smoke_v
 
 def test_every_compute_takes_the_universe_it_is_handed():
     """The command resolves the profile and the universe once and hands them down: every
-    experiment's `compute` and `configs` take them as parameters, none reads a global."""
+    experiment's `compute` and `configs` take them as parameters, none reads a global. An
+    experiment computed in parts also takes the parts done elsewhere, by keyword only, and its
+    `compute_part` takes the same parameters and the part."""
     import inspect
 
     for name, e in ex.REGISTRY.items():
         module = e.load_module()
-        assert list(inspect.signature(module.compute).parameters) == \
-            ["prof", "seeds", "universe", "runner", "data_dir"], name
+        params = inspect.signature(module.compute).parameters
+        handed = ["prof", "seeds", "universe", "runner", "data_dir"]
+        if hasattr(module, "parts"):
+            assert list(params) == [*handed, "done"] and params["done"].kind is inspect.Parameter.KEYWORD_ONLY, name
+            assert list(inspect.signature(module.compute_part).parameters) == [*handed, "part"], name
+            assert list(inspect.signature(module.parts).parameters) == ["prof", "seeds", "universe"], name
+        else:
+            assert list(params) == handed, name
         if e.trains:
             assert list(inspect.signature(module.configs).parameters)[:3] == ["prof", "seeds", "universe"], name
 
@@ -103,20 +111,24 @@ def test_stages_refuse_a_circle(monkeypatch):
 @pytest.mark.slow
 def test_parallel_evaluation_writes_the_files_of_a_serial_one(monkeypatch, tmp_path, smoke_validation):
     """`evaluate_all` with two processes writes byte for byte the files one process writes,
-    but for the provenance block (wall times)."""
+    but for the provenance block (wall times): whole experiments, and the multiverse computed
+    universe by universe in the workers and assembled; so does `run_experiment` of the
+    multiverse alone with two jobs (`make data-multiverse`)."""
     import shutil
 
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
-    names = ["invariants", "blind_rollout"]
-    for d in "ab":
+    names = ["invariants", "multiverse"]  # the multiverse recomputes the blind rollout (04) in each universe
+    assert ex.parts("multiverse", "smoke", None, smoke_validation[0]) == [0, 1]
+    for d in "abc":
         shutil.copytree(smoke_validation[0], tmp_path / d)
     ex.evaluate_all(names, "smoke", None, tmp_path / "a", jobs=1)
     walls = ex.evaluate_all(names, "smoke", None, tmp_path / "b", jobs=2)
     assert set(walls) == set(names) and all(w > 0 for w in walls.values())
-    for name in names:
-        a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in "ab")
+    ex.run_experiment("multiverse", "smoke", None, tmp_path / "c", jobs=2)
+    for name, dirs in [(n, "ab") for n in names] + [("multiverse", "ac")]:
+        a, b = (json.loads((tmp_path / d / f"{name}.json").read_text()) for d in dirs)
         assert a.pop("provenance")["command"] == b.pop("provenance")["command"]
-        assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True), name
+        assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True), (name, dirs)
 
 
 def test_required_is_read_from_the_source_as_the_module_defines_it():

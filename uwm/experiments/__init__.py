@@ -183,11 +183,16 @@ def universe_for(name: str, prof: Profile, data_dir) -> protocols.Universe:
 
 
 def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.DATA,
-                   jobs: int = 1, scheduler: str | None = None, device: str = "cpu") -> Path:
+                   jobs: int = 1, scheduler: str | None = None, device: str = "cpu",
+                   done: dict | None = None) -> Path:
     """Run experiment `name` and write `out_dir/<name>.json` (atomically, with provenance).
 
     The profile and the universe are resolved here, once, and handed down:
-    `compute(prof, seeds, universe, runner, data_dir)`."""
+    `compute(prof, seeds, universe, runner, data_dir)`. An experiment made of parts (`parts`:
+    the multiverse's universes) is computed part by part in `jobs` processes when `jobs` > 1,
+    after its runs are trained in one call; `done` holds parts already computed elsewhere
+    (`compute_part`, by `evaluate_all`), with their wall times. Either way the parts are then
+    assembled by its `compute`, and their time counts in the file's."""
     from .. import runs, train
 
     if name not in REGISTRY:
@@ -201,10 +206,20 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     # run came from the cache and at the training's count when one trained in this process.
     train.torch.set_num_threads(EVAL_THREADS)
     t0 = time.perf_counter()
-    payload = module.compute(prof, seeds, universe, runner, Path(out_dir))
+    elsewhere = sum(w for _, w in (done or {}).values())  # parts computed by another process's call
+    if done is None and jobs > 1 and hasattr(module, "parts"):
+        # its runs first, all in one call (the planner stacks them), then its parts side by side
+        runner.train_many(module.configs(prof, seeds, universe))
+        done = _compute_parts(name, list(module.parts(prof, seeds, universe)), profile, seeds, out_dir, jobs,
+                              scheduler, device)
+    if done:
+        payload = module.compute(prof, seeds, universe, runner, Path(out_dir),
+                                 done={part: result for part, (result, _) in done.items()})
+    else:
+        payload = module.compute(prof, seeds, universe, runner, Path(out_dir))
     if name not in VALIDATION:  # the universe the experiment ran in, recorded
         payload.setdefault("config", {})["universe"] = protocols.record(universe)
-    wall = time.perf_counter() - t0
+    wall = time.perf_counter() - t0 + elsewhere
     used = payload.get("seeds") or seeds or []
     out = {"experiment": name, "profile": prof.name,
            "provenance": provenance.provenance(payload.get("config", {}), used, prof.name, wall,
@@ -314,6 +329,47 @@ def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") 
     return name, time.perf_counter() - t0
 
 
+def _evaluate_part(name, part, profile, seeds, out_dir, jobs, scheduler, device="cpu") -> tuple:
+    """One part of a parted experiment (`compute_part`), in a worker: (name, part, result, wall).
+    Set up as `run_experiment` sets up the whole: same profile, universe and thread count."""
+    import logging as _logging
+
+    from .. import runs, train
+
+    _logging.basicConfig(level=_logging.INFO, format="%(message)s")
+    t0 = time.perf_counter()
+    prof = get_profile(profile)
+    runner = runs.Runner(jobs=jobs, scheduler=scheduler, device=device)
+    train.torch.set_num_threads(EVAL_THREADS)
+    result = REGISTRY[name].load_module().compute_part(
+        prof, list(seeds) if seeds else None, universe_for(name, prof, out_dir), runner, Path(out_dir), part)
+    return name, part, result, time.perf_counter() - t0
+
+
+def _compute_parts(name, keys, profile, seeds, out_dir, jobs, scheduler, device) -> dict:
+    """Parts `keys` of experiment `name` in `jobs` processes (one torch thread each): {part:
+    (result, wall)}."""
+    import concurrent.futures
+    import multiprocessing
+
+    if not keys:
+        return {}
+    with concurrent.futures.ProcessPoolExecutor(min(jobs, len(keys)),
+                                                mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(_evaluate_part, name, k, profile, seeds, out_dir, 1, scheduler, device) for k in keys]
+        return {k: (result, wall) for _, k, result, wall in (f.result() for f in futures)}
+
+
+def parts(name: str, profile: str, seeds, out_dir) -> list:
+    """The independent parts experiment `name` can be computed in (`parts` of its compute
+    module: the multiverse's universes), or [] when it is computed whole."""
+    module = REGISTRY[name].load_module()
+    if not hasattr(module, "parts"):
+        return []
+    prof = get_profile(profile)
+    return list(module.parts(prof, list(seeds) if seeds else None, universe_for(name, prof, out_dir)))
+
+
 def _last_walls(out_dir) -> dict:
     """Each experiment's evaluation wall time in `out_dir/runs.json` from the last `run all`
     (empty without one): it orders the work, and never enters a result."""
@@ -327,26 +383,49 @@ def _last_walls(out_dir) -> dict:
 def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: str | None = None,
                  device: str = "cpu") -> dict:
     """Run every experiment of `names` from the run cache and write its data file; returns each
-    one's wall time. With `jobs` > 1 the experiments of one stage (`stages`) run side by side in
-    `jobs` processes, each at one torch thread, and each gets the jobs left over for training
-    (a search trains as it goes), the longest first (by the last `runs.json`'s wall times) so that
-    the two cores finish together. The files are those of a serial run: every experiment draws
-    from its own seeded generators and reads only the files of earlier stages."""
+    one's wall time. With `jobs` > 1 the work of one stage (`stages`) runs side by side in
+    `jobs` processes, each at one torch thread: whole experiments, and the parts of those that
+    have parts (`parts`: the multiverse's universes), each part then assembled into its file in
+    this process. The longest work goes first (by the last `runs.json`'s wall times, a part
+    getting its share), so that the cores finish together; each unit gets the jobs left over
+    for training (a search trains as it goes). The files are those of a serial run: every
+    experiment and every part draws from its own seeded generators and reads only the files of
+    earlier stages."""
     walls, last = {}, _last_walls(out_dir)
     for stage in stages(names):
-        width = min(jobs, len(stage))
-        if width <= 1:
+        if jobs <= 1 or (len(stage) == 1 and not parts(stage[0], profile, seeds, out_dir)):
             for name in stage:
                 walls.update([_evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device)])
             continue
         import concurrent.futures
         import multiprocessing
 
+        units = []  # (expected seconds, name, part or None)
+        split = {name: parts(name, profile, seeds, out_dir) for name in stage}
+        for name in stage:
+            cost = last.get(name, 0.0)
+            units += ([(cost / len(split[name]), name, p) for p in split[name]] if split[name]
+                      else [(cost, name, None)])
+        units.sort(key=lambda u: -u[0])  # stable: a stage's registry order breaks ties
+        width = min(jobs, len(units))
         share = max(1, jobs // width)
+        done: dict = {name: {} for name in stage if split[name]}
         with concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler, device)
-                       for name in sorted(stage, key=lambda n: -last.get(n, 0.0))]
-            walls.update(f.result() for f in futures)
+                       if part is None else
+                       pool.submit(_evaluate_part, name, part, profile, seeds, out_dir, share, scheduler, device)
+                       for _, name, part in units]
+            for f in futures:
+                out = f.result()
+                if len(out) == 2:
+                    walls[out[0]] = out[1]
+                else:
+                    done[out[0]][out[1]] = (out[2], out[3])
+        for name, results in done.items():
+            t0 = time.perf_counter()
+            run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler, device=device,
+                           done=results)
+            walls[name] = time.perf_counter() - t0 + sum(w for _, w in results.values())
     return {name: walls[name] for name in names}
 
 

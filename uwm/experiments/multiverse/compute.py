@@ -80,19 +80,33 @@ def configs(prof, seeds, universe) -> list:
     return _plans(prof, list(seeds or default_seeds(prof)), worlds(prof, universe))
 
 
-def compute(prof, seeds, universe, runner, data_dir) -> dict:
+def parts(prof, seeds, universe) -> list[int]:
+    """The universes, by index in `worlds`: each is computed on its own (`compute_part`), so
+    `evaluate_all` spreads them over its processes."""
+    return list(range(len(worlds(prof, universe))))
+
+
+def compute_part(prof, seeds, universe, runner, data_dir, part: int) -> dict:
+    """Universe `part` of `worlds`: experiments 03–05 computed again in it."""
+    seeds = list(seeds or default_seeds(prof))
+    u = worlds(prof, universe)[part]
+    log.info("multiverse: universe %d of %d: %s", part + 1, len(worlds(prof, universe)), u.label(universe))
+    data = {name: ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
+            for name in EXPERIMENTS}
+    return {"label": u.label(universe), "choices": u.choices(), "differs": u.differs(universe), "data": data}
+
+
+def compute(prof, seeds, universe, runner, data_dir, *, done: dict | None = None) -> dict:
+    """Every universe; `done` holds those already computed (`compute_part`, by index)."""
+    done = done or {}
     seeds = list(seeds or default_seeds(prof))
     default = universe
     mapped = worlds(prof, default)
-    # one call for every universe's runs: the planner stacks what it can
-    runner.train_many(_plans(prof, seeds, mapped))
-    out = []
-    for i, u in enumerate(mapped):
-        log.info("multiverse: universe %d of %d: %s", i + 1, len(mapped), u.label(default))
-        data = {name: ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
-                for name in EXPERIMENTS}
-        out.append({"label": u.label(default), "choices": u.choices(),
-                    "differs": u.differs(default), "data": data})
+    todo = [i for i in range(len(mapped)) if i not in done]
+    if todo:  # one call for every universe's runs left: the planner stacks what it can
+        runner.train_many(_plans(prof, seeds, [mapped[i] for i in todo]))
+    out = [done[i] if i in done else compute_part(prof, seeds, default, runner, data_dir, i)
+           for i in range(len(mapped))]
     return {"config": {"axes": {k: list(v) for k, v in protocols.AXES.items()},
                        "rules": protocols.DEFAULT_RULES, "experiments": list(EXPERIMENTS),
                        "design": "each other value of every axis, one at a time from the default; "
