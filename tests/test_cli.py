@@ -13,6 +13,21 @@ def run(*args, cwd=None):
                           cwd=cwd, env=env, timeout=300)
 
 
+# In-process (cli.main) where the process boundary is not what is tested: the same code path,
+# without a second interpreter importing torch (about 2 s a test).
+def _main(capsys, *args):
+    from uwm import cli
+
+    code = cli.main(list(args))
+    return code, capsys.readouterr().err
+
+
+def _one_line(code, err, needle):
+    assert code == 2, err
+    assert needle in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1, err
+
+
 @pytest.mark.parametrize("model", ["uwm", "lstm"])
 def test_train_writes_record(tmp_path, model):
     r = run("train", "--model", model, "--target", "counterfactual", "--steps", "20",
@@ -31,20 +46,17 @@ def test_train_writes_record(tmp_path, model):
     (["--steps", "-5"], "steps must be positive"),
     (["--batch", "0"], "batch must be"),
 ])
-def test_bad_input_one_line_exit_2(tmp_path, args, needle):
+def test_bad_input_one_line_exit_2(tmp_path, capsys, args, needle):
     out = tmp_path / "out"
-    r = run("train", *args, "--out", str(out))
-    assert r.returncode == 2
-    assert needle in r.stderr and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+    _one_line(*_main(capsys, "train", *args, "--out", str(out)), needle)
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_unwritable_out(tmp_path):
+def test_unwritable_out(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    r = run("train", "--steps", "1", "--out", str(blocker / "sub"))
-    assert r.returncode == 2 and "Traceback" not in r.stderr
+    code, err = _main(capsys, "train", "--steps", "1", "--out", str(blocker / "sub"))
+    assert code == 2 and "Traceback" not in err
 
 
 def test_diverging_run_leaves_no_record(tmp_path):
@@ -64,9 +76,8 @@ def test_list_and_help(capsys):
         assert e.value.code == 0 and f"usage: uwm {sub}" in capsys.readouterr().out
 
 
-def test_unknown_experiment(tmp_path):
-    r = run("run", "nonsense", "--out", str(tmp_path))
-    assert r.returncode == 2 and "unknown experiment" in r.stderr
+def test_unknown_experiment(tmp_path, capsys):
+    _one_line(*_main(capsys, "run", "nonsense", "--out", str(tmp_path)), "unknown experiment")
 
 
 def test_plan_counts_cached_and_missing_runs(tmp_path, monkeypatch, capsys):
@@ -101,26 +112,12 @@ def test_plan_refuses_without_the_validation_files(tmp_path, capsys):
     assert "no such folder" in capsys.readouterr().err
 
 
-def test_check_data_names_missing_file(tmp_path):
-    r = run("check-data", "--data", str(tmp_path))
-    assert r.returncode == 2 and "make data-" in r.stderr and "Traceback" not in r.stderr
+def test_check_data_names_missing_file(tmp_path, capsys):
+    code, err = _main(capsys, "check-data", "--data", str(tmp_path))
+    assert code == 2 and "make data-" in err and "Traceback" not in err
 
 
 # ------------------------------------------------------------------ bad input found by a new user (issue 15)
-# In-process (cli.main), as fast as the subprocess tests above are slow; same code path.
-
-def _main(capsys, *args):
-    from uwm import cli
-
-    code = cli.main(list(args))
-    return code, capsys.readouterr().err
-
-
-def _one_line(code, err, needle):
-    assert code == 2, err
-    assert needle in err and "Traceback" not in err, err
-    assert len(err.strip().splitlines()) == 1, err
-
 
 @pytest.mark.parametrize("args, needle", [
     (["train", "--threads", "0"], "--threads must be at least 1, got 0"),

@@ -7,11 +7,10 @@ regularisation strengths are module constants so that each data file can record 
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
-from sklearn.linear_model import LogisticRegression, Ridge, RidgeCV
-from sklearn.metrics import r2_score
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
+
+# scikit-learn and scipy.stats are imported where a probe is fitted, not here: `uwm.protocols`
+# reads this module's probe kinds, so every process that only draws or checks data would pay
+# about 1.5 s for them.
 
 RIDGE_ALPHA = 1.0
 """Ridge penalty of every regression probe (on standardised features)."""
@@ -49,12 +48,20 @@ def ridge_probe(X_train, y_train, *, probe: str):
     universe's (`Universe.probe`), always passed: a probe never guesses its universe."""
     _check(probe, PROBES, "probe")
     if probe == "raw_cv":
+        from sklearn.linear_model import RidgeCV
+
         return RidgeCV(alphas=RIDGE_CV_ALPHAS).fit(X_train, y_train)
+    from sklearn.linear_model import Ridge
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
     return make_pipeline(StandardScaler(), Ridge(alpha=RIDGE_ALPHA)).fit(X_train, y_train)
 
 
 def r2(probe, X, y) -> float:
     """Held-out R², averaged uniformly over outputs when y has several columns."""
+    from sklearn.metrics import r2_score
+
     return float(r2_score(y, probe.predict(X)))
 
 
@@ -67,6 +74,10 @@ def logistic_readout(X_train, y_train, *, readout: str):
     """A fitted linear classifier: standardise → logistic regression, or (`readout` raw)
     logistic regression on the raw features (`Universe.readout`, always passed)."""
     _check(readout, READOUTS, "readout")
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
     clf = LogisticRegression(C=LOGISTIC_C, max_iter=2000)
     if readout == "raw":
         return make_pipeline(clf).fit(X_train, y_train)
@@ -109,5 +120,7 @@ def mean_pairwise_distance(Z) -> float:
 
 def welch(a, b) -> dict:
     """Welch's unequal-variance t-test (scipy)."""
+    from scipy import stats
+
     res = stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False)
     return {"t": float(res.statistic), "p": float(res.pvalue)}
