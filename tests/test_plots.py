@@ -307,3 +307,14 @@ def test_lstm_tuning_summary_names_the_sampler_once_and_where_the_other_protocol
     assert "The other protocol (`vector_protocol=authors`) is a universe of the multiverse (notebook 07)." in text
     here = tuning_prose.lstm_tuning_summary(_tuning("authors"), in_multiverse=True)
     assert "notebook 07" not in here and "(`vector_protocol=tuned`) is one of the universes mapped below." in here
+
+
+def test_the_multiverse_strips_show_only_axes_a_universe_moves():
+    """An axis every mapped universe leaves at its default (the regime, in the multiverse's
+    own view) gets no strip; an axis one universe moves keeps its strip."""
+    from uwm.experiments.multiverse import plots as mp
+
+    base = {"obs_phase": 0, "probe": "standardised", "regime": "default"}
+    us = [{"label": "default", "choices": base}, {"label": "obs_phase=2", "choices": {**base, "obs_phase": 2}},
+          {"label": "probe=raw_cv", "choices": {**base, "probe": "raw_cv"}}]
+    assert mp._axes([{"holds_in": {"universes": us}}]) == ["obs_phase", "probe"]

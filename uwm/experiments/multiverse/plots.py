@@ -133,8 +133,14 @@ def fig_multiverse(claims: list[dict], paper: dict | None = None) -> Figure:
 
 
 def _axes(claims: list[dict]) -> list[str]:
-    """The axes the universes choose on: those of `AXIS_LABELS` in its order, then any other."""
-    seen = {a for c in claims for u in c["holds_in"]["universes"] for a in u.get("choices", {})}
+    """The axes some universe chooses otherwise than the default, those of `AXIS_LABELS` in its
+    order, then any other. An axis every universe of the view leaves at its default (the regime:
+    `multiverse_view` keeps its default universes only) would be an empty strip."""
+    seen = set()
+    for c in claims:
+        us = c["holds_in"]["universes"]
+        default = next(u["choices"] for u in us if u["label"] == "default")
+        seen |= {a for u in us for a, v in u.get("choices", {}).items() if v != default.get(a)}
     return [a for a in AXIS_LABELS if a in seen] + sorted(seen - set(AXIS_LABELS))
 
 
