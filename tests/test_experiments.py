@@ -111,14 +111,16 @@ def test_stages_refuse_a_circle(monkeypatch):
 @pytest.mark.slow
 def test_parallel_evaluation_writes_the_files_of_a_serial_one(monkeypatch, tmp_path, smoke_validation):
     """`evaluate_all` with two processes writes byte for byte the files one process writes,
-    but for the provenance block (wall times): whole experiments, and the multiverse computed
-    universe by universe in the workers and assembled; so does `run_experiment` of the
-    multiverse alone with two jobs (`make data-multiverse`)."""
+    but for the provenance block (wall times): whole experiments, the multiverse computed
+    universe by universe and the belief test's posterior piece by piece in the workers, and
+    assembled; so does `run_experiment` of the multiverse alone with two jobs
+    (`make data-multiverse`)."""
     import shutil
 
     monkeypatch.setenv("UWM_RUNS", str(smoke_validation[1]))
-    names = ["invariants", "multiverse"]  # the multiverse recomputes the blind rollout (04) in each universe
+    names = ["invariants", "multiverse", "belief"]  # the multiverse recomputes the blind rollout (04) in each universe
     assert ex.parts("multiverse", "smoke", None, smoke_validation[0]) == [0, 1]
+    assert ex.parts("belief", "smoke", None, smoke_validation[0]) == [("train", 0), ("eval", 0)]
     for d in "abc":
         shutil.copytree(smoke_validation[0], tmp_path / d)
     ex.evaluate_all(names, "smoke", None, tmp_path / "a", jobs=1)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from uwm import posterior as P
-from uwm.env import EnvConfig, sample_actions, step, tokenize
+from uwm.env import EnvConfig, sample_actions, step, tokenize, trajectories
 
 
 def _gaussian_grid(grid, m, C):
@@ -136,3 +136,18 @@ def test_defects_flag_sequences_the_grid_cannot_resolve_and_pass_ordinary_ones()
     spike = np.zeros((1, f.grid.nx, f.grid.nv))
     spike[0, 96, 96], spike[0, 96, 97], spike[0, 96, 95] = 1.0, -0.6, -0.6  # ringing that dominates
     assert f.defects(spike / spike.sum()).all()  # a non-positive variance
+
+
+def test_each_row_of_a_batch_moves_under_its_own_action():
+    # predict turns the shift into a phase once per distinct action and hands each row its
+    # own: a batch of mixed actions must filter every row as if it were alone
+    env = EnvConfig()
+    f = P.GridFilter(env, P.Grid(nx=128, nv=128))
+    b = trajectories(env, 6, 9, np.random.default_rng(3), passive=False)
+    tokens, actions, future = b.tokens[:, :7], b.actions[:, :6], b.actions[:, 6:8]
+    assert len(np.unique(actions[:, 0])) > 2  # the batch mixes actions at one step
+    batch = f.filter(tokens, actions, horizon=2, future_actions=future)
+    for i in range(len(tokens)):
+        alone = f.filter(tokens[i:i + 1], actions[i:i + 1], horizon=2, future_actions=future[i:i + 1])
+        for p, q in zip(batch, alone):
+            np.testing.assert_allclose(p[i], q[0], rtol=0, atol=1e-15)

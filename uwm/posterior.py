@@ -68,16 +68,22 @@ def _overlap(centres: np.ndarray, width: float, lo, hi) -> np.ndarray:
     return np.clip(b - a, 0, None) / width
 
 
-def _shift(p: np.ndarray, shift: np.ndarray, axis: int, width: float, sigma: float = 0.0) -> np.ndarray:
+def _shift(p: np.ndarray, shift: np.ndarray, axis: int, width: float, sigma: float = 0.0,
+           index: np.ndarray | None = None) -> np.ndarray:
     """p(·) moved by `shift` (in units of the axis, broadcast against p with the axis of length
     1) along `axis`, by the Fourier shift theorem; with sigma > 0 also convolved with
-    N(0, sigma²) along that axis."""
+    N(0, sigma²) along that axis. With `index` (N,), row i of p moves by `shift[index[i]]`: a
+    shift that many rows share (one per action) becomes a phase once, not once per row."""
     n = p.shape[axis]
     k = 2 * np.pi * np.fft.rfftfreq(n, d=width)  # angular wavenumbers
     shape = [1] * p.ndim
     shape[axis] = len(k)
     k = k.reshape(shape)
-    P = np.fft.rfft(p, axis=axis) * np.exp(-1j * k * shift)
+    phase = np.exp(-1j * k * shift)
+    if index is not None:
+        phase = phase[index]
+    P = np.fft.rfft(p, axis=axis)
+    P *= phase
     if sigma > 0:
         P *= np.exp(-0.5 * (k * sigma) ** 2)
     return np.fft.irfft(P, n=n, axis=axis)
@@ -104,14 +110,17 @@ class GridFilter:
     def predict(self, p: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """One step of `uwm.env.step` under (N,) action indices."""
         e, g = self.env, self.grid
-        force = e.force_scale * e.action_strength * ACTIONS[np.asarray(actions)]  # (N,)
+        # the complex exponential of the v shift cost half the filter's time when every row had
+        # its own; the drift depends on the row only through its action, so one per action
+        acts, index = np.unique(np.asarray(actions), return_inverse=True)
+        force = e.force_scale * e.action_strength * ACTIONS[acts]  # (U,), U distinct actions
         scale = 1 - e.dt * e.damping
         if scale != 1:  # v ← scale·v: resample the v axis by a cubic spline (no shift theorem)
             from scipy.interpolate import CubicSpline
 
             p = self._clean(np.nan_to_num(CubicSpline(g.v, p, axis=2, extrapolate=False)(g.v / scale)))
-        drift = e.dt * (-(e.omega ** 2) * g.x[None, :, None] + force[:, None, None])  # (N, nx, 1)
-        p = _shift(p, drift, axis=2, width=g.dv, sigma=e.process_noise)
+        drift = e.dt * (-(e.omega ** 2) * g.x[None, :, None] + force[:, None, None])  # (U, nx, 1)
+        p = _shift(p, drift, axis=2, width=g.dv, sigma=e.process_noise, index=index.reshape(-1))
         p = _shift(p, e.dt * g.v[None, None, :], axis=1, width=g.dx)
         return self._clean(p)
 

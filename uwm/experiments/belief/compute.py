@@ -95,8 +95,8 @@ def exact_posterior(env, b, grid: posterior.Grid = posterior.Grid()) -> tuple[li
     return per_k, {"defect": bad, "entropy_falls": falls}
 
 
-def _keep(b, keep: np.ndarray):
-    """The trajectories of batch `b` where `keep` is true."""
+def _keep(b, keep):
+    """The trajectories of batch `b` where `keep` (a mask or a slice) picks them."""
     from dataclasses import replace
 
     return replace(b, tokens=b.tokens[keep], actions=b.actions[keep], x=b.x[keep], v=b.v[keep])
@@ -177,7 +177,37 @@ def configs(prof, seeds, universe) -> list:
     return [c for cfgs in by_model(prof, seeds, universe).values() for c in cfgs]
 
 
-def compute(prof, seeds, universe, runner, data_dir) -> dict:
+SPLITS = ("train", "eval")
+
+
+def parts(prof, seeds, universe) -> list[tuple[str, int]]:
+    """The exact posterior in pieces of `CHUNK` sequences, (split, first sequence): the grid
+    filter is most of this experiment's time and filters each sequence on its own, so
+    `evaluate_all` spreads the pieces over its processes."""
+    return [(split, lo) for split, n in zip(SPLITS, (prof.n_train, prof.n_eval)) for lo in range(0, n, CHUNK)]
+
+
+def compute_part(prof, seeds, universe, runner, data_dir, part: tuple[str, int]) -> tuple:
+    """Piece `part` of `parts`: `exact_posterior` of those sequences."""
+    split, lo = part
+    env = configs(prof, list(seeds or predictors.default_seeds(prof)), universe)[0].env
+    b = _sets(env, prof)[SPLITS.index(split)]
+    return exact_posterior(env, _keep(b, slice(lo, lo + CHUNK)), GRIDS[prof.name])
+
+
+def _joined(pieces: list[tuple]) -> tuple[list[dict], dict]:
+    """`exact_posterior` of a whole split from those of its pieces, in order: the same arrays,
+    as the pieces are the chunks it filters one at a time (a batch of another size may round
+    differently in the last bit: the moments are BLAS products over the batch)."""
+    per_k = [{key: np.concatenate([m[k][key] for m, _ in pieces]) for key in pieces[0][0][k]}
+             for k in range(len(HORIZONS))]
+    return per_k, {r: np.concatenate([why[r] for _, why in pieces]) for r in pieces[0][1]}
+
+
+def compute(prof, seeds, universe, runner, data_dir, *, done: dict | None = None) -> dict:
+    """The posterior (its pieces in `done` already computed, by `compute_part`), then every
+    model against it."""
+    done = done or {}
     seeds = list(seeds or predictors.default_seeds(prof))  # notebook 08's runs
     plan = by_model(prof, seeds, universe)
     every = configs(prof, seeds, universe)
@@ -187,8 +217,10 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
     log.info("belief: exact posteriors of %d sequences", sum(len(b.tokens) for b in sets))
     post, excluded, bads = [], {}, []
     grid = GRIDS[prof.name]
-    for split, b in zip(("train", "eval"), sets):
-        moments, why = exact_posterior(env, b, grid)
+    for split, b in zip(SPLITS, sets):
+        moments, why = _joined([done[(split, lo)] if (split, lo) in done
+                                else exact_posterior(env, _keep(b, slice(lo, lo + CHUNK)), grid)
+                                for lo in range(0, len(b.tokens), CHUNK)])
         bad = why["defect"] | why["entropy_falls"]
         bads.append(bad)
         # A sequence the grid cannot resolve has no reference posterior: it leaves the test for
