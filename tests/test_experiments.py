@@ -138,3 +138,20 @@ def test_required_is_read_from_the_source_as_the_module_defines_it():
     exactly what the imported module holds."""
     for name, e in ex.REGISTRY.items():
         assert ex.required(name) == tuple(e.load_module().REQUIRED), name
+
+
+def test_a_search_run_without_a_record_is_listed_as_diverged_and_any_other_is_an_error(tmp_path):
+    """`run all`'s bookkeeping: a search's diverged run (weights, no record) is listed apart in
+    runs.json; a run without a record that another experiment used stops it with one sentence."""
+    from uwm import protocols
+
+    prof, u = ex.get_profile("smoke"), protocols.Universe()
+    a, b = ex.REGISTRY["invariants"].load_module().configs(prof, None, u)[:2]
+    c = ex.REGISTRY["blind_rollout"].load_module().configs(prof, None, u)[0]
+    for cfg in (a, c):
+        (tmp_path / R.run_key(cfg)).mkdir()
+        (tmp_path / R.run_key(cfg) / "record.json").write_text("{}")
+    out = ex.unrecorded_runs([a, b, c], {"regime": [a, b], "invariants": [c]}, tmp_path)
+    assert [d["key"] for d in out] == [R.run_key(b)] and out[0]["used_by"] == ["regime"]
+    with pytest.raises(ex.datafile.DataFileError, match="has no record in the run cache"):
+        ex.unrecorded_runs([a, b, c], {"regime": [a, b], "invariants": [b, c]}, tmp_path)

@@ -372,6 +372,9 @@ def cost_markdown(data_dir) -> str:
         out.append(f"- `make data` ({pv['command']}, git {pv['git_commit']}): {sm['runs']} training runs"
                    + (f" ({ens} of them in ensembles)" if ens else "") + ", "
                    f"{sm['trained']} trained and {sm['cached']} found in the run cache"
+                   + (" (empty at the start)" if sm.get("cache_empty_at_start") else "")
+                   + (f"; {sm['diverged']} more runs of the search diverged and left no record"
+                      if sm.get("diverged") else "")
                    + (f", on a machine with {sm['cpu_count']} CPUs" if sm.get("cpu_count") else "")
                    + f": **{sm['wall_time_s'] / 60:.1f} min** wall in all, of which "
                    f"{sm['training_wall_time_s'] / 60:.1f} min training (the runs' own times add up to "

@@ -247,7 +247,8 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     """`make data`: plan every experiment's runs, train the union once (longest first, so both
     cores stay busy to the end), then run each experiment from the run cache. Writes
     `out_dir/runs.json`: each run, whether this call trained it or found it cached, its
-    training time, and the total wall time of the whole reproduction."""
+    training time, and the total wall time of the whole reproduction; a search's diverged runs
+    (no record, so no training time) are listed apart, under `diverged`."""
     from .. import runs
 
     t0 = time.perf_counter()
@@ -281,6 +282,8 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
             plans[name] = validation_configs(name, profile, out_dir)
     union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
     wall = time.perf_counter() - t0
+    diverged = unrecorded_runs(union, plans, cache)
+    union = [c for c in union if runs.run_key(c) not in {d["key"] for d in diverged}]
     rows = []
     for c in union:
         rec = json.loads((cache / runs.run_key(c) / "record.json").read_text())
@@ -300,11 +303,34 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                        "wall_time_s": wall, "training_wall_time_s": t_train,
                        "evaluation_wall_time_s": t_eval,
                        "experiment_wall_time_s": walls,
-                       "training_time_s_summed": sum(r["wall_time_s"] for r in rows)},
-           "rows": rows}
+                       "training_time_s_summed": sum(r["wall_time_s"] for r in rows),
+                       "diverged": len(diverged)},
+           "rows": rows, "diverged": diverged}
     path = Path(out_dir) / "runs.json"
     provenance.atomic_write_json(path, out)
     return path
+
+
+def unrecorded_runs(union: list, plans: dict, cache: Path) -> list[dict]:
+    """The runs of `union` with no record in `cache`, each with the experiments that planned it
+    (`plans`: name -> configs). Only a search may have them: its diverged runs keep their weights
+    but no record (`runs.save_run` refuses a record with a NaN; the search records the trial as
+    diverged), so their training time is unknown. Any other is a broken cache, an error, never
+    a row left out quietly."""
+    from .. import runs
+
+    out = []
+    for c in union:
+        if (cache / runs.run_key(c) / "record.json").exists():
+            continue
+        users = [n for n, cfgs in plans.items() if c in cfgs]
+        if set(users) - set(SEARCHES):
+            raise datafile.DataFileError(
+                f"run {runs.run_key(c)} of {', '.join(users)} has no record in the run cache "
+                f"{datafile.display_path(cache)}; run `uwm run all` again to train it")
+        out.append({"key": runs.run_key(c), "model": c.model, "target": c.target, "regulariser": c.regulariser,
+                    "seed": c.seed, "steps": c.steps, "used_by": users})
+    return out
 
 
 def stages(names) -> list[list[str]]:
