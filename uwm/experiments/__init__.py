@@ -252,24 +252,23 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     from .. import runs
 
     t0 = time.perf_counter()
-    walls, plans, cached = {}, {}, set()
+    walls, plans = {}, {}
     cache = runs.cache_dir()
-    empty_at_start = not any(cache.glob("*/record.json")) if cache.exists() else True
+    # "cached": the run's record was there when this call began; every other run, this call
+    # trained (a search's runs too, which are known only once it has run)
+    at_start = {p.parent.name for p in cache.glob("*/record.json")} if cache.exists() else set()
     # 1. the validation experiments fix the default universe (on the validation seeds); the
     # Optuna search asks for its runs batch by batch, so its runs are listed from its data
     for name in [n for n in VALIDATION if n in REGISTRY]:
-        before = {p.parent.name for p in cache.glob("*/record.json")} if cache.exists() else set()
         t1 = time.perf_counter()
         run_experiment(name, profile, None, out_dir, jobs=jobs, scheduler=scheduler, device=device)
         walls[name] = time.perf_counter() - t1
         plans[name] = validation_configs(name, profile, out_dir)
-        cached |= {runs.run_key(c) for c in plans[name] if runs.run_key(c) in before}
     # 2. every other experiment's runs, planned in that universe, trained as one union
     rest = [n for n in REGISTRY if n not in VALIDATION]
     for name in [n for n in rest if n not in SEARCHES]:
         plans[name] = planned_runs(name, profile, seeds, out_dir)
     todo = list(dict.fromkeys(c for n in rest if n not in SEARCHES for c in plans[n]))
-    cached |= {runs.run_key(c) for c in todo if runs.is_cached(c)}
     t1 = time.perf_counter()
     runs.train_many(todo, jobs=jobs, scheduler=scheduler, device=device)
     t_train = time.perf_counter() - t1
@@ -284,6 +283,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     wall = time.perf_counter() - t0
     diverged = unrecorded_runs(union, plans, cache)
     union = [c for c in union if runs.run_key(c) not in {d["key"] for d in diverged}]
+    cached = {runs.run_key(c) for c in union} & at_start
     rows = []
     for c in union:
         rec = json.loads((cache / runs.run_key(c) / "record.json").read_text())
@@ -298,7 +298,7 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
                                                get_profile(profile).name, wall,
                                                f"python -m uwm run all --profile {profile} --jobs {jobs}"),
            "summary": {"runs": len(union), "trained": len(union) - len(cached), "cached": len(cached),
-                       "cache_empty_at_start": empty_at_start,
+                       "cache_empty_at_start": not at_start,
                        "jobs": jobs, "cpu_count": os.cpu_count(), "device": device,
                        "wall_time_s": wall, "training_wall_time_s": t_train,
                        "evaluation_wall_time_s": t_eval,
