@@ -288,8 +288,9 @@ VALUE_CASES = [
      f"`{ACC}`, outside [0, 1]"),
     ("a negative parameter count", edit("predictors", _set(["rows", 0, "parameters"], -5)),
      "data/predictors.json has -5 at `rows[0].parameters`, outside [1, ∞)"),
-    ("runs that do not add up (cost file)", edit("runs", _set(["summary", "cached"], 5)),
-     "data/runs.json has 0 trained and 5 cached runs in `summary`, not the 555 of `summary.runs`"),
+    ("runs that do not add up (cost file)",  # whatever the committed counts are
+     edit("runs", lambda o: o["summary"].update(trained=2, cached=5, runs=9)),
+     "data/runs.json has 2 trained and 5 cached runs in `summary`, not the 9 of `summary.runs`"),
     ("a timing ratio that is not the medians' (cost file)", edit("bench", _set(["median", "ratio_uwm_over_lstm"], 3.0)),
      "data/bench.json has the ratio 3.0 at `median.ratio_uwm_over_lstm`, not uwm_ms_per_step / lstm_ms_per_step"),
 ]
