@@ -155,3 +155,29 @@ def test_a_search_run_without_a_record_is_listed_as_diverged_and_any_other_is_an
     assert [d["key"] for d in out] == [R.run_key(b)] and out[0]["used_by"] == ["regime"]
     with pytest.raises(ex.datafile.DataFileError, match="has no record in the run cache"):
         ex.unrecorded_runs([a, b, c], {"regime": [a, b], "invariants": [b, c]}, tmp_path)
+
+
+def _a_torch_unit(seed: int, n: int) -> tuple:
+    """A unit for `map_units`: a seeded torch computation whose bits depend on the thread count."""
+    import torch
+
+    g = torch.Generator().manual_seed(seed)
+    a = torch.randn(n, n, generator=g, dtype=torch.float64)
+    return seed, torch.get_num_threads(), (a @ a.T).sum().item()
+
+
+def test_map_units_gives_the_serial_results_in_order():
+    """`map_units` in two processes returns what one process does, in the units' order, each
+    unit at the evaluation's thread count (the regime's fingerprints and universe use it)."""
+    import torch
+
+    units = [(s, 300) for s in (5, 1, 4, 2, 3)]
+    threads = torch.get_num_threads()
+    torch.set_num_threads(ex.EVAL_THREADS)
+    try:
+        serial = ex.map_units(_a_torch_unit, units, 1)
+    finally:
+        torch.set_num_threads(threads)
+    assert [r[0] for r in serial] == [5, 1, 4, 2, 3]
+    assert ex.map_units(_a_torch_unit, units, 2) == serial
+    assert {r[1] for r in serial} == {ex.EVAL_THREADS}

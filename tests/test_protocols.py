@@ -73,6 +73,7 @@ def test_the_calibrated_universe_needs_the_regime_search(tmp_path):
 def test_the_regime_universe_recomputes_the_multiverses_experiments():
     from uwm.experiments.regime import compute as regime
     assert regime.UNIVERSE_EXPERIMENTS == multiverse.EXPERIMENTS
+    assert sorted(regime.UNIVERSE_EXPERIMENTS_LONGEST_FIRST) == sorted(regime.UNIVERSE_EXPERIMENTS)
 
 
 def test_the_multiverse_tries_every_value_once_and_phase_by_tying_in_full():

@@ -386,6 +386,34 @@ def _compute_parts(name, keys, profile, seeds, out_dir, jobs, scheduler, device)
         return {k: (result, wall) for _, k, result, wall in (f.result() for f in futures)}
 
 
+def _unit(fn, args):
+    """One unit of `map_units`, in a worker: at the evaluation's thread count, with status lines."""
+    import logging as _logging
+
+    from .. import train
+
+    _logging.basicConfig(level=_logging.INFO, format="%(message)s")
+    train.torch.set_num_threads(EVAL_THREADS)
+    return fn(*args)
+
+
+def map_units(fn, units: list, jobs: int) -> list:
+    """[fn(*args) for args in units], in order: in this process when `jobs` ≤ 1, otherwise in
+    `jobs` spawned processes at one torch thread each (`fn` a module-level function, `units`
+    and results picklable). Each unit must draw only from its own seeded generators, as every
+    evaluation here does, so that the results are those of one process byte for byte. The
+    units are handed out in the order given: put the longest first."""
+    import concurrent.futures
+    import multiprocessing
+
+    if jobs <= 1 or len(units) < 2:
+        return [fn(*args) for args in units]
+    with concurrent.futures.ProcessPoolExecutor(min(jobs, len(units)),
+                                                mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(_unit, fn, args) for args in units]
+        return [f.result() for f in futures]
+
+
 def parts(name: str, profile: str, seeds, out_dir) -> list:
     """The independent parts experiment `name` can be computed in (`parts` of its compute
     module: the multiverse's universes), or [] when it is computed whole."""

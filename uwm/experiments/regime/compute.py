@@ -355,15 +355,29 @@ def _universe_plans(prof, seeds, u) -> list:
                               for c in ex.REGISTRY[name].load_module().configs(prof, seeds, u)))
 
 
-def universe_data(prof, default, reading: dict, seeds: list, runner, data_dir) -> dict:
-    """The claims' experiments (`UNIVERSE_EXPERIMENTS`) in the calibrated universe on `seeds`,
-    as the multiverse records a universe; the audit adds it to every claim's `holds_in`."""
-    u = calibrated_universe(default, reading)
-    runner.train_many(_universe_plans(prof, seeds, u))  # one call: the planner stacks what it can
-    data = {name: ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
-            for name in UNIVERSE_EXPERIMENTS}
+UNIVERSE_EXPERIMENTS_LONGEST_FIRST = ("blind_rollout", "action_binding", "context_probe")
+"""`UNIVERSE_EXPERIMENTS` in the order their units are handed out (tested to be the same set)."""
+
+
+def universe_record(default: protocols.Universe, u: protocols.Universe, seeds: list, data: dict) -> dict:
+    """The claims' experiments' data (`UNIVERSE_EXPERIMENTS`) in the calibrated universe `u` on
+    `seeds`, as the multiverse records a universe; the audit adds it to every claim's `holds_in`."""
     return {"label": u.label(default), "choices": u.choices(), "default": default.choices(), "differs": u.differs(default),
             "seeds": list(seeds), "data": data}
+
+
+def _regime_unit(kind: str, *args):
+    """One unit of the regime's evaluation (`experiments.map_units`): a trained run's
+    fingerprints, or one experiment of the calibrated universe. Its runs are in the cache."""
+    if kind == "fingerprint":
+        cfg, prof, reading, runner = args
+        found = runs.load_cached((runner.cache or runs.cache_dir()) / runs.run_key(cfg))
+        if found is None:
+            raise RuntimeError(f"run {runs.run_key(cfg)} is not in the run cache: the regime trains "
+                               f"every run it fingerprints before it fingerprints any")
+        return fingerprint(found[0], cfg, prof, reading)
+    name, prof, seeds, u, runner, data_dir = args
+    return ex.REGISTRY[name].load_module().compute(prof, seeds, u, runner, data_dir)
 
 
 def all_configs(prof, data: dict, universe) -> list:
@@ -409,9 +423,18 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
     cfgs = [(name, target, config(prof, universe, r, target, s)) for name, r in readings.items()
             for target in ("passive", "counterfactual") for s in seeds]
     runs = runner.train_many([c for *_, c in cfgs])
+    useeds = seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS]
+    u = calibrated_universe(universe, best["reading"])
+    runner.train_many(_universe_plans(prof, useeds, u))  # one call: the planner stacks what it can
+    # Every fingerprint and each of the calibrated universe's experiments is a unit of its own,
+    # side by side on the jobs this stage has (the blind rollout, the longest, first)
+    lone = replace(runner, jobs=1)
+    units = [("universe", name, prof, useeds, u, lone, data_dir) for name in UNIVERSE_EXPERIMENTS_LONGEST_FIRST]
+    units += [("fingerprint", cfg, prof, readings[name], lone) for name, _, cfg in cfgs]
+    done = ex.map_units(_regime_unit, units, runner.jobs)
+    data = dict(zip(UNIVERSE_EXPERIMENTS_LONGEST_FIRST, done[:len(UNIVERSE_EXPERIMENTS)]))
     rows = []
-    for (name, target, cfg), (model, rec) in zip(cfgs, runs):
-        f = fingerprint(model, cfg, prof, readings[name])
+    for (name, target, cfg), (_, rec), f in zip(cfgs, runs, done[len(UNIVERSE_EXPERIMENTS):]):
         row = {"reading": name, "model": "uwm" if target == "passive" else "uwm_cf", "seed": cfg.seed,
                "final_loss": rec["final_loss"], **f}
         if target == "passive":
@@ -422,8 +445,7 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
         obj = [r["objective"] for r in rows if r["reading"] == name and "objective" in r]
         mean = {k: sum(o[k] for o in obj) / len(obj) for k in OBJECTIVE_FINGERPRINTS}
         summary[name] = {"mean": mean, **distance(mean, authors["objective"], 1 / prof.n_candidates)}
-    calibrated = universe_data(prof, universe, best["reading"],
-                               seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS], runner, data_dir)
+    calibrated = universe_record(universe, u, useeds, {name: data[name] for name in UNIVERSE_EXPERIMENTS})
     return {"config": {"objective": OBJECTIVE, "objective_fingerprints": list(OBJECTIVE_FINGERPRINTS),
                        "floors": {k: (v if v is not None else "chance") for k, v in FLOORS.items()},
                        "tolerance": "every objective fingerprint within a factor 2 of the authors' "
