@@ -158,26 +158,35 @@ def test_a_search_run_without_a_record_is_listed_as_diverged_and_any_other_is_an
 
 
 def _a_torch_unit(seed: int, n: int) -> tuple:
-    """A unit for `map_units`: a seeded torch computation whose bits depend on the thread count."""
+    """A unit for `map_units`: a seeded torch computation whose bits depend on the thread count,
+    and the log level the unit's process runs at."""
+    import logging
+
     import torch
 
     g = torch.Generator().manual_seed(seed)
     a = torch.randn(n, n, generator=g, dtype=torch.float64)
-    return seed, torch.get_num_threads(), (a @ a.T).sum().item()
+    return seed, torch.get_num_threads(), (a @ a.T).sum().item(), logging.getLogger().getEffectiveLevel()
 
 
 def test_map_units_gives_the_serial_results_in_order():
     """`map_units` in two processes returns what one process does, in the units' order, each
-    unit at the evaluation's thread count (the regime's fingerprints and universe use it)."""
+    unit at the evaluation's thread count and this process's log level (a quiet command's
+    workers are quiet); the regime's fingerprints and calibrated universe use it."""
+    import logging
+
     import torch
 
     units = [(s, 300) for s in (5, 1, 4, 2, 3)]
-    threads = torch.get_num_threads()
+    threads, level = torch.get_num_threads(), logging.getLogger().level
     torch.set_num_threads(ex.EVAL_THREADS)
+    logging.getLogger().setLevel(logging.ERROR)
     try:
         serial = ex.map_units(_a_torch_unit, units, 1)
+        parallel = ex.map_units(_a_torch_unit, units, 2)
     finally:
         torch.set_num_threads(threads)
+        logging.getLogger().setLevel(level)
     assert [r[0] for r in serial] == [5, 1, 4, 2, 3]
-    assert ex.map_units(_a_torch_unit, units, 2) == serial
-    assert {r[1] for r in serial} == {ex.EVAL_THREADS}
+    assert parallel == serial
+    assert {r[1] for r in serial} == {ex.EVAL_THREADS} and {r[3] for r in serial} == {logging.ERROR}

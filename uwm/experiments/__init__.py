@@ -347,9 +347,6 @@ def stages(names) -> list[list[str]]:
 
 
 def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") -> tuple[str, float]:
-    import logging as _logging
-
-    _logging.basicConfig(level=_logging.INFO, format="%(message)s")  # a worker's status lines
     t0 = time.perf_counter()
     run_experiment(name, profile, seeds, out_dir, jobs=jobs, scheduler=scheduler, device=device)
     return name, time.perf_counter() - t0
@@ -358,11 +355,8 @@ def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") 
 def _evaluate_part(name, part, profile, seeds, out_dir, jobs, scheduler, device="cpu") -> tuple:
     """One part of a parted experiment (`compute_part`), in a worker: (name, part, result, wall).
     Set up as `run_experiment` sets up the whole: same profile, universe and thread count."""
-    import logging as _logging
-
     from .. import runs, train
 
-    _logging.basicConfig(level=_logging.INFO, format="%(message)s")
     t0 = time.perf_counter()
     prof = get_profile(profile)
     runner = runs.Runner(jobs=jobs, scheduler=scheduler, device=device)
@@ -375,24 +369,32 @@ def _evaluate_part(name, part, profile, seeds, out_dir, jobs, scheduler, device=
 def _compute_parts(name, keys, profile, seeds, out_dir, jobs, scheduler, device) -> dict:
     """Parts `keys` of experiment `name` in `jobs` processes (one torch thread each): {part:
     (result, wall)}."""
-    import concurrent.futures
-    import multiprocessing
-
     if not keys:
         return {}
-    with concurrent.futures.ProcessPoolExecutor(min(jobs, len(keys)),
-                                                mp_context=multiprocessing.get_context("spawn")) as pool:
+    with _pool(min(jobs, len(keys))) as pool:
         futures = [pool.submit(_evaluate_part, name, k, profile, seeds, out_dir, 1, scheduler, device) for k in keys]
         return {k: (result, wall) for _, k, result, wall in (f.result() for f in futures)}
 
 
-def _unit(fn, args):
-    """One unit of `map_units`, in a worker: at the evaluation's thread count, with status lines."""
-    import logging as _logging
+def _worker_logging(level: int) -> None:
+    logging.basicConfig(level=level, format="%(message)s")
 
+
+def _pool(width: int):
+    """`width` spawned worker processes whose status lines follow this process's log level (a
+    quiet command's workers are quiet too)."""
+    import concurrent.futures
+    import multiprocessing
+
+    return concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=_worker_logging,
+                                                  initargs=(logging.getLogger().getEffectiveLevel(),))
+
+
+def _unit(fn, args):
+    """One unit of `map_units`, in a worker: at the evaluation's thread count."""
     from .. import train
 
-    _logging.basicConfig(level=_logging.INFO, format="%(message)s")
     train.torch.set_num_threads(EVAL_THREADS)
     return fn(*args)
 
@@ -403,13 +405,9 @@ def map_units(fn, units: list, jobs: int) -> list:
     and results picklable). Each unit must draw only from its own seeded generators, as every
     evaluation here does, so that the results are those of one process byte for byte. The
     units are handed out in the order given: put the longest first."""
-    import concurrent.futures
-    import multiprocessing
-
     if jobs <= 1 or len(units) < 2:
         return [fn(*args) for args in units]
-    with concurrent.futures.ProcessPoolExecutor(min(jobs, len(units)),
-                                                mp_context=multiprocessing.get_context("spawn")) as pool:
+    with _pool(min(jobs, len(units))) as pool:
         futures = [pool.submit(_unit, fn, args) for args in units]
         return [f.result() for f in futures]
 
@@ -451,8 +449,6 @@ def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: 
             for name in stage:
                 walls.update([_evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device)])
             continue
-        import concurrent.futures
-        import multiprocessing
 
         units = []  # (expected seconds, name, part or None)
         split = {name: parts(name, profile, seeds, out_dir) for name in stage}
@@ -464,7 +460,7 @@ def evaluate_all(names, profile: str, seeds, out_dir, jobs: int = 1, scheduler: 
         width = min(jobs, len(units))
         share = max(1, jobs // width)
         done: dict = {name: {} for name in stage if split[name]}
-        with concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with _pool(width) as pool:
             futures = [pool.submit(_evaluate_one, name, profile, seeds, out_dir, share, scheduler, device)
                        if part is None else
                        pool.submit(_evaluate_part, name, part, profile, seeds, out_dir, share, scheduler, device)

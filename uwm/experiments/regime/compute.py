@@ -279,15 +279,14 @@ def _train(cfgs: list, runner) -> list:
         return out
 
 
-def evaluate_trial(prof, universe, reading, seeds, runs, authors) -> dict:
+def evaluate_trial(prof, seeds, runs, fingerprints, authors) -> dict:
+    """A trial's objective from its runs' fingerprints, seed by seed; diverged at its first
+    diverged run (None), the seeds before it kept."""
     per_seed = []
-    for s, run in zip(seeds, runs):
+    for s, run, f in zip(seeds, runs, fingerprints):
         if run is None:
             return {"diverged": True, "per_seed": per_seed}
-        model, rec = run
-        cfg = config(prof, universe, reading, "passive", s)
-        f = fingerprint(model, cfg, prof, reading)
-        per_seed.append({"seed": s, "final_loss": rec["final_loss"], **objective_values(f)})
+        per_seed.append({"seed": s, "final_loss": run[1]["final_loss"], **objective_values(f)})
     mean = {k: sum(r[k] for r in per_seed) / len(per_seed) for k in OBJECTIVE_FINGERPRINTS}
     return {"diverged": False, "per_seed": per_seed, "mean": mean,
             **distance(mean, authors["objective"], 1 / prof.n_candidates)}
@@ -319,8 +318,17 @@ def search(prof, universe, seeds, runner, authors) -> dict:
             batch.append((trial.number, suggest(trial)))
         cfgs = [config(prof, universe, reading, "passive", s) for _, reading in batch for s in seeds]
         runs = _train(cfgs, runner)
+        # the batch's fingerprints as units side by side (`map_units`); a diverged run has none
+        readings = [reading for _, reading in batch for _ in seeds]
+        alive = [i for i, run in enumerate(runs) if run is not None]
+        found = ex.map_units(_regime_unit, [("fingerprint", cfgs[i], prof, readings[i], replace(runner, jobs=1))
+                                            for i in alive], runner.jobs)
+        fingerprints = [None] * len(runs)
+        for i, f in zip(alive, found):
+            fingerprints[i] = f
         for i, (n, reading) in enumerate(batch):
-            res = evaluate_trial(prof, universe, reading, seeds, runs[i * len(seeds):(i + 1) * len(seeds)], authors)
+            sl = slice(i * len(seeds), (i + 1) * len(seeds))
+            res = evaluate_trial(prof, seeds, runs[sl], fingerprints[sl], authors)
             tid = study.trials[n]._trial_id
             study._storage.set_trial_user_attr(tid, "reading", reading)
             study._storage.set_trial_user_attr(tid, "result", res)
