@@ -170,3 +170,38 @@ def test_findings_name_the_closest_reading_and_the_fingerprints_no_reading_moves
     assert "no tried reading brings `purity_excess` within a factor 2" in text and "`effective_rank`" not in text
     assert "not evaluated yet: the data file has no calibrated universe" in text
     assert "column \"authors' regime\"" in findings.regime_sentence({**regime, "universe": {}})
+
+
+def test_the_plan_reads_a_finished_study_of_this_code_and_sets_its_diverged_runs_apart(monkeypatch, smoke_validation):
+    """`uwm plan` of the regime: with this code's finished study in the run cache, the study's
+    runs (whatever data file lies beside it, perhaps another code version's), the diverged
+    trial's runs counted apart; with no study, none is made."""
+    import optuna
+
+    from uwm import experiments as ex
+    from uwm.profiles import get_profile
+
+    data, cache = smoke_validation
+    monkeypatch.setenv("UWM_RUNS", str(cache))
+    prof = get_profile("smoke")
+    universe = ex.universe_for("regime", prof, data)
+    assert R.study_configs(prof, universe) is None and not ex.study_file("regime").exists()
+    study, _ = ex.optuna_study("regime", prof.name, "minimize")
+    assert R.study_configs(prof, universe) is None  # no finished trial yet
+    first = R.suggest(optuna.trial.FixedTrial(R.FIRST_TRIAL))
+    other = R.suggest(optuna.trial.FixedTrial({**R.FIRST_TRIAL, "lr": 1e-3}))
+    for reading, diverged in ((first, False), (other, True)):
+        t = study.ask()
+        study._storage.set_trial_user_attr(t._trial_id, "reading", reading)
+        study._storage.set_trial_user_attr(t._trial_id, "result", {"diverged": diverged, "objective": 1.0})
+        if diverged:
+            study.tell(t, state=optuna.trial.TrialState.FAIL)
+        else:
+            study.tell(t, 1.0)
+    cfgs, div = R.study_configs(prof, universe)
+    seeds = R._validation_seeds(prof)
+    assert div == [R.config(prof, universe, other, "passive", s) for s in seeds]
+    assert set(div) < set(cfgs) and R.config(prof, universe, first, "passive", seeds[0]) in cfgs
+    assert R.config(prof, universe, first, "counterfactual", prof.seeds[0]) in cfgs  # the calibrated reading: trial 0
+    row = ex.plan(["regime"], "smoke", data_dir=data)["rows"][0]
+    assert (row["runs"], row["diverged"]) == (len(set(cfgs) - set(div)), len(div))

@@ -163,6 +163,10 @@ def _cmd_plan(args) -> int:
         print(f"{r[0]:<{widths[0]}}  " + "  ".join(f"{c:>{w}}" for c, w in zip(r[1:], widths[1:])))
     print(f"(profile {p['profile']}; training time: summed over the runs still to train, from the "
           "runs of the same kind in runs.json; divide by --jobs for the wall time)")
+    for r in p["rows"]:
+        if r.get("diverged"):
+            print(f"({r['experiment']}: {r['diverged']} more runs of its finished search diverged; "
+                  "run does not train them again)")
     return 0
 
 

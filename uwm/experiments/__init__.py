@@ -60,12 +60,25 @@ def optuna_study(kind: str, profile: str, direction: str):
     from .. import runs
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    folder = runs.cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    name = f"{kind}-{profile}-{runs.code_version()}"
-    study = optuna.create_study(study_name=name, storage=f"sqlite:///{folder / f'{kind}.sqlite3'}",
+    runs.cache_dir().mkdir(parents=True, exist_ok=True)
+    name = study_name(kind, profile)
+    study = optuna.create_study(study_name=name, storage=f"sqlite:///{study_file(kind)}",
                                 direction=direction, load_if_exists=True)
     return study, name
+
+
+def study_name(kind: str, profile: str) -> str:
+    """The name of search `kind`'s study for `profile` and this code version."""
+    from .. import runs
+
+    return f"{kind}-{profile}-{runs.code_version()}"
+
+
+def study_file(kind: str) -> Path:
+    """The SQLite file of search `kind`'s studies, in the run cache."""
+    from .. import runs
+
+    return runs.cache_dir() / f"{kind}.sqlite3"
 
 
 @dataclass(frozen=True)
@@ -485,7 +498,10 @@ def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict
 
     The validation experiments' runs are read from their data files, and every other
     experiment is planned in the universe they chose, so the plan needs those files; it never
-    runs a validation to make one (`default_universe` would). The estimate sums, per missing
+    runs a validation to make one (`default_universe` would). A search whose finished study for
+    this code version is in the run cache is planned from the study (its diverged runs, which
+    `run` never trains again, counted apart); otherwise from its data file, or by its first
+    batch when it has none. The estimate sums, per missing
     run, the median training time of the runs of the same model, target and steps recorded in
     `data_dir/runs.json` (None when no such run is recorded)."""
     from .. import runs
@@ -513,10 +529,17 @@ def plan(names, profile: str = "paper", seeds=None, data_dir=paths.DATA) -> dict
 
     rows, union = [], {}
     for name in names:
+        studied = (REGISTRY[name].load_module().study_configs(prof, universe_for(name, prof, data_dir))
+                   if name in SEARCHES else None)
         recorded = name in VALIDATION or (name in SEARCHES and (Path(data_dir) / f"{name}.json").exists())
-        cfgs = list(dict.fromkeys(validation_configs(name, prof.name, data_dir) if recorded
-                                  else planned_runs(name, prof.name, seeds, data_dir)))  # a search unrun: its first batch
-        rows.append({"experiment": name, **summary(cfgs)})
+        diverged = []
+        if studied is not None:  # this code's finished search: its runs, its diverged ones apart
+            cfgs, diverged = studied
+        else:
+            cfgs = (validation_configs(name, prof.name, data_dir) if recorded
+                    else planned_runs(name, prof.name, seeds, data_dir))  # a search unrun: its first batch
+        cfgs = [c for c in dict.fromkeys(cfgs) if c not in diverged]
+        rows.append({"experiment": name, **summary(cfgs), "diverged": len(diverged)})
         union.update(dict.fromkeys(cfgs))  # a run two experiments share is trained once
     return {"profile": prof.name, "rows": rows, "total": summary(list(union))}
 

@@ -402,6 +402,39 @@ def all_configs(prof, data: dict, universe) -> list:
     return list(dict.fromkeys(out))
 
 
+def study_configs(prof, universe) -> tuple[list, list] | None:
+    """(runs, diverged): every run `compute` uses with this code version's finished search in
+    the run cache (its trials', then the two readings' and the calibrated universe's, on the
+    profile's seeds), read from the study as `all_configs` reads them from the data file, and
+    those of its diverged trials that left no record. None when the cache holds no finished
+    study of this code: `experiments.plan` then reads the data file. Writes nothing."""
+    import optuna
+    from optuna.trial import TrialState
+
+    db, name = ex.study_file("regime"), ex.study_name("regime", prof.name)
+    if not db.exists():
+        return None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = f"sqlite:///{db}"
+    if name not in optuna.study.get_all_study_names(storage=storage):
+        return None
+    trials = [t for t in optuna.load_study(study_name=name, storage=storage).trials
+              if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
+    if len(trials) < N_TRIALS[prof.name]:
+        return None  # a search still running: its later trials are not known yet
+    ok = [t for t in trials if not t.user_attrs["result"]["diverged"]]
+    best = min(ok, key=lambda t: (t.user_attrs["result"]["objective"], t.number))
+    seeds = list(prof.seeds)
+    data = {"trials": [{"reading": t.user_attrs["reading"]} for t in trials],
+            "validation_seeds": _validation_seeds(prof), "chosen": {"reading": best.user_attrs["reading"]},
+            "rows": [{"reading": r, "model": m, "seed": s} for r in ("default", "calibrated")
+                     for m in ("uwm", "uwm_cf") for s in seeds],
+            "universe": {"seeds": seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS]}}
+    diverged = [config(prof, universe, t.user_attrs["reading"], "passive", s) for t in trials
+                if t.user_attrs["result"]["diverged"] for s in data["validation_seeds"]]
+    return all_configs(prof, data, universe), [c for c in diverged if not runs.is_cached(c)]
+
+
 def _validation_seeds(prof) -> list:
     return list(VALIDATION_SEEDS if prof.name == "paper" else VALIDATION_SEEDS[:1])  # smoke: proves it runs
 
