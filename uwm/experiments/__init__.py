@@ -295,7 +295,8 @@ def run_all(profile: str = "paper", seeds=None, out_dir=paths.DATA, jobs: int = 
     union = list(dict.fromkeys(c for cfgs in plans.values() for c in cfgs))
     wall = time.perf_counter() - t0
     diverged = unrecorded_runs(union, plans, cache)
-    union = [c for c in union if runs.run_key(c) not in {d["key"] for d in diverged}]
+    gone = {d["key"] for d in diverged}
+    union = [c for c in union if runs.run_key(c) not in gone]
     cached = {runs.run_key(c) for c in union} & at_start
     rows = []
     for c in union:
@@ -334,7 +335,7 @@ def unrecorded_runs(union: list, plans: dict, cache: Path) -> list[dict]:
 
     out = []
     for c in union:
-        if (cache / runs.run_key(c) / "record.json").exists():
+        if runs.is_cached(c, cache):
             continue
         users = [n for n, cfgs in plans.items() if c in cfgs]
         if set(users) - set(SEARCHES):

@@ -422,17 +422,24 @@ def study_configs(prof, universe) -> tuple[list, list] | None:
               if t.state in (TrialState.COMPLETE, TrialState.FAIL)]
     if len(trials) < N_TRIALS[prof.name]:
         return None  # a search still running: its later trials are not known yet
-    ok = [t for t in trials if not t.user_attrs["result"]["diverged"]]
-    best = min(ok, key=lambda t: (t.user_attrs["result"]["objective"], t.number))
+    trials = [{"number": t.number, "reading": t.user_attrs["reading"], **t.user_attrs["result"]} for t in trials]
     seeds = list(prof.seeds)
-    data = {"trials": [{"reading": t.user_attrs["reading"]} for t in trials],
-            "validation_seeds": _validation_seeds(prof), "chosen": {"reading": best.user_attrs["reading"]},
+    data = {"trials": trials, "validation_seeds": _validation_seeds(prof), "chosen": _best(trials),
             "rows": [{"reading": r, "model": m, "seed": s} for r in ("default", "calibrated")
                      for m in ("uwm", "uwm_cf") for s in seeds],
-            "universe": {"seeds": seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS]}}
-    diverged = [config(prof, universe, t.user_attrs["reading"], "passive", s) for t in trials
-                if t.user_attrs["result"]["diverged"] for s in data["validation_seeds"]]
+            "universe": {"seeds": _universe_seeds(prof, seeds)}}
+    diverged = [config(prof, universe, t["reading"], "passive", s) for t in trials if t["diverged"]
+                for s in data["validation_seeds"]]
     return all_configs(prof, data, universe), [c for c in diverged if not runs.is_cached(c)]
+
+
+def _universe_seeds(prof, seeds: list) -> list:
+    return seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS]
+
+
+def _best(trials: list[dict]) -> dict:
+    """The chosen trial: the lowest objective among those that did not diverge (the earlier on a tie)."""
+    return min((t for t in trials if not t["diverged"]), key=lambda t: (t["objective"], t["number"]))
 
 
 def _validation_seeds(prof) -> list:
@@ -458,13 +465,12 @@ def compute(prof, seeds, universe, runner, data_dir) -> dict:
     authors = authors_fingerprints()
     found = search(prof, universe, validation, runner, authors)
     trials = found["trials"]
-    ok = [t for t in trials if not t["diverged"]]
-    best = min(ok, key=lambda t: (t["objective"], t["number"]))
+    best = _best(trials)
     readings = {"default": DEFAULT_READING, "calibrated": best["reading"]}
     cfgs = [(name, target, config(prof, universe, r, target, s)) for name, r in readings.items()
             for target in ("passive", "counterfactual") for s in seeds]
     runs = runner.train_many([c for *_, c in cfgs])
-    useeds = seeds if prof.name == "paper" else seeds[:SMOKE_UNIVERSE_SEEDS]
+    useeds = _universe_seeds(prof, seeds)
     u = calibrated_universe(universe, best["reading"])
     runner.train_many(_universe_plans(prof, useeds, u))  # one call: the planner stacks what it can
     # Every fingerprint and each of the calibrated universe's experiments is a unit of its own,
