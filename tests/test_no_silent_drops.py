@@ -13,6 +13,7 @@ import importlib
 import io
 import json
 import math
+import pickle
 import re
 
 import pytest
@@ -56,7 +57,7 @@ def _poison_leaves(x, how):
 
 def poison(name, data, how):
     """The first row of every per-seed list with each number (but the row's identity) broken."""
-    data = copy.deepcopy(data)
+    data = pickle.loads(pickle.dumps(data))  # a deep copy of JSON data, at C speed (deepcopy: most of this file's time)
     keep = _identity(name) | {"seed"}
     for key, rows in data.items():
         if isinstance(rows, list) and rows and isinstance(rows[0], dict) and "seed" in rows[0]:

@@ -3,6 +3,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -47,6 +48,16 @@ def test_set_determinism_sets_threads_and_flag(restore_torch):
     assert torch.are_deterministic_algorithms_enabled()
     provenance.set_determinism(0)
     assert torch.get_num_threads() == 1
+
+
+def test_set_determinism_does_not_import_the_compiler():
+    # torch.use_deterministic_algorithms imports torch._inductor to set a torch.compile flag:
+    # 1.4 s in each process that trains, for a compiler this package never uses
+    code = ("import sys, torch\nfrom uwm import provenance\nprovenance.set_determinism(0)\n"
+            "print(torch.are_deterministic_algorithms_enabled(), 'torch._inductor' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                         cwd=paths.ROOT, check=True)
+    assert out.stdout.split() == ["True", "False"], out.stdout
 
 
 # ------------------------------------------------------------------ git, versions, provenance

@@ -181,6 +181,27 @@ def test_train_many_says_what_it_reuses(tmp_path, caplog):
     assert "2 of 2 runs cached; training 0" in caplog.text
 
 
+@pytest.mark.parametrize("level", ["INFO", "WARNING"])
+def test_a_worker_prints_its_status_lines_at_the_callers_level(tmp_path, monkeypatch, capsys, level):
+    """`train_task` in a fresh worker process (no log handler, the root at WARNING): its
+    "trained ..." lines follow the level `train_many` passed, so a quiet command's are quiet."""
+    import logging
+
+    root, pkg = logging.getLogger(), logging.getLogger("uwm")
+    before = root.level, pkg.level
+    monkeypatch.setattr(root, "handlers", [])
+    root.setLevel(logging.WARNING)  # setLevel, not the attribute: it clears the loggers' level caches
+    pkg.setLevel(logging.NOTSET)
+    try:
+        R.train_task([_cfg(model="lstm", steps=4)], tmp_path, level=getattr(logging, level))
+    finally:
+        root.handlers.clear()  # the handler basicConfig added writes to the captured stream
+        root.setLevel(before[0])
+        pkg.setLevel(before[1])
+    err = capsys.readouterr().err
+    assert ("run cache: trained" in err) == (level == "INFO"), err
+
+
 def test_a_kept_testbed_stream_is_the_simulated_one(tmp_path):
     """The first run on a testbed keeps its stream; a run of another model on the same seed reads
     it back; both train exactly as without the folder (lone and in an ensemble)."""

@@ -118,11 +118,6 @@ class _NonFinite:
         self.text = text
 
 
-def _parse_float(text: str):
-    x = float(text)
-    return x if math.isfinite(x) else _NonFinite(text)
-
-
 def _no_duplicates(pairs):
     out = {}
     for k, v in pairs:
@@ -146,12 +141,24 @@ def _find_nonfinite(x, path=()):
 def parse(text: str):
     """`json.loads` that refuses NaN, ±Infinity, numbers that overflow to infinity and repeated
     keys (ValueError with a clause naming the JSON path); JSONDecodeError as usual."""
+    seen = []  # the parser's hooks note a non-finite number; only then is the object walked
+
+    def constant(t: str) -> _NonFinite:
+        seen.append(t)
+        return _NonFinite(t)
+
+    def number(t: str):
+        x = float(t)
+        if math.isfinite(x):
+            return x
+        seen.append(t)  # 1e999: overflows to infinity
+        return _NonFinite(t)
+
     try:
-        obj = json.loads(text, parse_constant=_NonFinite, parse_float=_parse_float,
-                         object_pairs_hook=_no_duplicates)
+        obj = json.loads(text, parse_constant=constant, parse_float=number, object_pairs_hook=_no_duplicates)
     except _Duplicate as e:
         raise ValueError(f"repeats the key `{e.args[0]}` in one object") from None
-    hit = _find_nonfinite(obj)
+    hit = _find_nonfinite(obj) if seen else None  # the walk was a third of a load's time
     if hit:
         raise ValueError(f"has the non-finite number {hit[1]} at `{schemas.json_path(hit[0])}`")
     return obj

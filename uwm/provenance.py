@@ -45,7 +45,10 @@ def set_determinism(seed: int, threads: int = 1):
     random.seed(seed)
     np.random.seed(seed % 2**32)  # legacy global state, for libraries that still read it
     torch.manual_seed(seed)
-    torch.use_deterministic_algorithms(True)
+    # The flag alone: `torch.use_deterministic_algorithms` also sets a flag of torch.compile's
+    # compiler (which this package never uses) and imports the compiler to do it, 1.4 s in every
+    # process that trains (each notebook kernel, each worker of a pool).
+    torch._C._set_deterministic_algorithms(True, warn_only=False)
     torch.set_num_threads(threads)
     return rng(seed)
 

@@ -172,10 +172,16 @@ def fetch(cfg: TrainConfig, cache: Path | None, quiet: bool, device: str = "cpu"
     return model.eval(), record, True
 
 
-def train_task(cfgs: list[TrainConfig], cache: Path | None, device: str = "cpu") -> list[tuple[str, float]]:
+def train_task(cfgs: list[TrainConfig], cache: Path | None, device: str = "cpu",
+               level: int = logging.INFO) -> list[tuple[str, float]]:
     """Train one planned task on `device`: a lone run, or an ensemble (`ensemble.group_key`).
-    Members another process is training (their lock is held) or has finished are passed over."""
-    logging.basicConfig(level=logging.INFO, format="%(message)s")  # a worker process's status lines
+    Members another process is training (their lock is held) or has finished are passed over.
+    `level`: the log level of the command that planned it, which a worker process's status
+    lines follow (a quiet command's workers are quiet too)."""
+    if not logging.getLogger().handlers:  # a worker process: its status lines are printed
+        logging.basicConfig(format="%(message)s")
+    if log.getEffectiveLevel() != level:  # ... at the caller's level (in its own process: unchanged)
+        logging.getLogger("uwm").setLevel(level)
     t0 = time.perf_counter()
     if len(cfgs) == 1:
         done = cfgs if fetch(cfgs[0], cache, True, device)[2] else []
@@ -287,6 +293,7 @@ def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | N
     and one line per finished run says what it cost: an interrupted `make data` shows, when
     started again, what it reused."""
     jobs = 1 if jobs is None else jobs
+    level = log.getEffectiveLevel()
     unique = list(dict.fromkeys(cfgs))
     todo = [c for c in unique if not is_cached(c, cache)]
     tasks = plan(todo)
@@ -300,7 +307,7 @@ def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | N
 
             def run(backend_kwargs):
                 gen = joblib.Parallel(return_as="generator_unordered", **backend_kwargs)(
-                    joblib.delayed(train_task)(t, cache, device) for t in tasks)
+                    joblib.delayed(train_task)(t, cache, device, level) for t in tasks)
                 for done in gen:
                     bar.update(len(done))
 
@@ -314,7 +321,7 @@ def train_many(cfgs: list[TrainConfig], jobs: int | None = None, cache: Path | N
                 run({"n_jobs": jobs, "backend": "loky"})
         else:
             for t in tasks:
-                bar.update(len(train_task(t, cache, device)))
+                bar.update(len(train_task(t, cache, device, level)))
     return [get_or_train(c, cache) for c in cfgs]
 
 

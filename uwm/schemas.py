@@ -26,6 +26,7 @@ import collections
 import functools
 import hashlib
 import math
+import pickle
 from collections.abc import Callable
 
 import sys
@@ -1132,8 +1133,7 @@ def _nonfinite(x, path=()):
 
 
 _VERDICTS: "collections.OrderedDict[bytes, str | None]" = collections.OrderedDict()
-"""`value_problem`'s verdicts by the content of the dict they judged (a hash of its `repr`,
-which tells a tuple from a list, 1 from 1.0 and "1" from both). A notebook hands the same
+"""`value_problem`'s verdicts by the content of the dict they judged (`_content_key`). A notebook hands the same
 file to twenty guarded builders, each of which asked jsonschema again (0.1–0.6 s a time, most
 of a notebook's run); an edited dict has another content, so it is judged again."""
 _VERDICTS_KEPT = 256
@@ -1146,7 +1146,7 @@ def value_problem(data) -> str | None:
     dicts); `uwm.datafile.load` checks everything. The same content is judged once (`_VERDICTS`)."""
     if not isinstance(data, dict):
         return None
-    key = hashlib.blake2b(repr(data).encode(), digest_size=16).digest()
+    key = _content_key(data)
     if key in _VERDICTS:
         _VERDICTS.move_to_end(key)
         return _VERDICTS[key]
@@ -1155,6 +1155,16 @@ def value_problem(data) -> str | None:
     if len(_VERDICTS) > _VERDICTS_KEPT:
         _VERDICTS.popitem(last=False)
     return problem
+
+
+def _content_key(data: dict) -> bytes:
+    """A hash of `data`'s content: of its pickle, which tells a tuple from a list, 1 from 1.0
+    and "1" from both, ten times faster than its `repr`; of the repr for what does not pickle."""
+    try:
+        raw = pickle.dumps(data, protocol=5)
+    except Exception:  # noqa: BLE001 - any unpicklable content: the slower, equally exact key
+        raw = repr(data).encode()
+    return hashlib.blake2b(raw, digest_size=16).digest()
 
 
 def _judge(data: dict) -> str | None:

@@ -14,6 +14,7 @@ torch or the model.
 """
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import logging
@@ -138,10 +139,17 @@ def required(name: str) -> tuple:
     """The keys experiment `name`'s notebook reads (its compute's `REQUIRED`), read from the
     source without importing it: the compute imports torch, and a notebook that only draws
     from its data file spent most of its start-up importing it for this tuple."""
+    path = Path(__file__).parent / REGISTRY[name].module / "compute.py"
+    return _required_in(path.read_text(encoding="utf-8"))
+
+
+@functools.lru_cache(maxsize=64)
+def _required_in(source: str) -> tuple:
+    """REQUIRED of a compute's source text: parsed once per text (a test session loads data
+    files about a thousand times; an edited source is another text)."""
     import ast
 
-    path = Path(__file__).parent / REGISTRY[name].module / "compute.py"
-    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+    for node in ast.parse(source).body:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "REQUIRED" for t in node.targets):
             return tuple(ast.literal_eval(node.value))
     return ()
