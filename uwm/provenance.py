@@ -7,6 +7,7 @@ so `uwm.datafile` and the Makefile's `check-data` stay fast.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import platform
@@ -83,7 +84,11 @@ def git_commit() -> str:
         return "unknown"
 
 
+@functools.lru_cache(maxsize=None)
 def _version(dist: str) -> str | None:
+    # once per process: each lookup parses the package's metadata anew (20 ms a provenance
+    # block, and every trained run writes one), and the modules this process imported do not
+    # change under it
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:
