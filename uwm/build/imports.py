@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 LAYERS = (
     ("ground", ("uwm", "uwm.paths", "uwm.profiles", "uwm.kinds", "uwm.numbers", "uwm.stats", "uwm.probes", "uwm.schemas",
-                "uwm.provenance", "uwm.datafile", "uwm.style", "uwm.authors")),
+                "uwm.provenance", "uwm.datafile", "uwm.style", "uwm.authors", "uwm.pools")),
     ("model", ("uwm.env", "uwm.alphabet", "uwm.density", "uwm.model", "uwm.baselines", "uwm.posterior", "uwm.testbeds*")),
     ("loop", ("uwm.train",)),
     ("ensemble", ("uwm.ensemble",)),
@@ -37,7 +37,7 @@ LAYERS = (
 )
 """From the ground up; a module may import its own layer and the layers below it, never one above.
 ground: what every layer uses (seeds and profiles, numbers, statistics and the probes, schemas,
-data files, the figure style, the authors' records); model: the paper's objects, the baselines and the
+data files, the figure style, the authors' records, the evaluation's worker processes); model: the paper's objects, the baselines and the
 testbeds; loop: the training loop; ensemble: many runs trained as one, on the loop's parts; runs: the
 run cache and the planner above both; reading: the open choices' vocabulary, probes, evaluation; presentation: what
 experiments share to draw and judge; experiments: the registry and one folder each; audit: the

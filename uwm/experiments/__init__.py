@@ -398,19 +398,12 @@ def _compute_parts(name, keys, profile, seeds, out_dir, jobs, scheduler, device)
         return {k: (result, wall) for _, k, result, wall in (f.result() for f in futures)}
 
 
-def _worker_logging(level: int) -> None:
-    logging.basicConfig(level=level, format="%(message)s")
-
-
 def _pool(width: int):
-    """`width` spawned worker processes whose status lines follow this process's log level (a
-    quiet command's workers are quiet too)."""
-    import concurrent.futures
-    import multiprocessing
+    """`width` worker processes (`uwm.pools`: forked from a server that has imported torch and
+    the probes' libraries once), whose status lines follow this process's log level."""
+    from .. import pools
 
-    return concurrent.futures.ProcessPoolExecutor(width, mp_context=multiprocessing.get_context("spawn"),
-                                                  initializer=_worker_logging,
-                                                  initargs=(logging.getLogger().getEffectiveLevel(),))
+    return pools.pool(width)
 
 
 def _unit(fn, args):
@@ -423,7 +416,7 @@ def _unit(fn, args):
 
 def map_units(fn, units: list, jobs: int) -> list:
     """[fn(*args) for args in units], in order: in this process when `jobs` ≤ 1, otherwise in
-    `jobs` spawned processes at one torch thread each (`fn` a module-level function, `units`
+    `jobs` worker processes at one torch thread each (`fn` a module-level function, `units`
     and results picklable). Each unit must draw only from its own seeded generators, as every
     evaluation here does, so that the results are those of one process byte for byte. The
     units are handed out in the order given: put the longest first."""
