@@ -169,6 +169,30 @@ def _a_torch_unit(seed: int, n: int) -> tuple:
     return seed, torch.get_num_threads(), (a @ a.T).sum().item(), logging.getLogger().getEffectiveLevel()
 
 
+def _blas_threads() -> set:
+    from threadpoolctl import threadpool_info
+
+    return {p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"}
+
+
+def test_an_evaluation_unit_runs_at_one_blas_thread_whatever_its_process_had():
+    """The probes' BLAS (NumPy's OpenBLAS under scikit-learn) follows `EVAL_THREADS` in a unit,
+    and in `run_experiment` (the same context): `make data` sets no OMP_NUM_THREADS, and each of
+    its two evaluation processes ran two BLAS threads on two cores."""
+    from threadpoolctl import threadpool_limits
+
+    import torch
+
+    threads = torch.get_num_threads()
+    try:
+        with threadpool_limits(limits=2, user_api="blas"):
+            assert _blas_threads() == {2}
+            assert ex._unit(_blas_threads, ()) == {ex.EVAL_THREADS}
+            assert _blas_threads() == {2}  # and given back after the unit
+    finally:
+        torch.set_num_threads(threads)
+
+
 def test_map_units_gives_the_serial_results_in_order():
     """`map_units` in two processes returns what one process does, in the units' order, each
     unit at the evaluation's thread count and this process's log level (a quiet command's

@@ -126,8 +126,21 @@ SEARCH_BATCH = 8
 number of jobs, so that a search is a function of its own history on any machine: the first
 batch of a 24-trial search is trial 0 and the random start-up trials, then two of TPE's."""
 EVAL_THREADS = 1
-"""torch threads of every experiment's evaluation (`run_experiment`); the runs train at
-`TrainConfig.threads`, also 1."""
+"""torch threads, and BLAS threads of NumPy, SciPy and scikit-learn, of every experiment's
+evaluation (`run_experiment`); the runs train at `TrainConfig.threads`, also 1."""
+
+
+def _evaluation_threads():
+    """Set torch to `EVAL_THREADS` and return the context that holds the BLAS libraries there
+    too (`threadpoolctl`). Without it the probes' BLAS took the machine's default of one thread
+    per core in each of the evaluation's processes, whatever `OMP_NUM_THREADS` said or did not
+    say: `make data` (which sets none) ran two processes of two BLAS threads each on 2 cores."""
+    from threadpoolctl import threadpool_limits
+
+    from .. import train
+
+    train.torch.set_num_threads(EVAL_THREADS)
+    return threadpool_limits(limits=EVAL_THREADS, user_api="blas")
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""
 SEARCHES = ("regime",)
@@ -214,7 +227,7 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     after its runs are trained in one call; `done` holds parts already computed elsewhere
     (`compute_part`, by `evaluate_all`), with their wall times. Either way the parts are then
     assembled by its `compute`, and their time counts in the file's."""
-    from .. import runs, train
+    from .. import runs
 
     if name not in REGISTRY:
         raise ValueError(f"unknown experiment {name!r}; known: {', '.join(REGISTRY)}")
@@ -223,9 +236,6 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
     seeds = list(seeds) if seeds else None
     universe = universe_for(name, prof, out_dir)
     runner = runs.Runner(jobs=jobs, scheduler=scheduler, device=device)
-    # Evaluation at one fixed thread count: otherwise it ran at the machine's default when every
-    # run came from the cache and at the training's count when one trained in this process.
-    train.torch.set_num_threads(EVAL_THREADS)
     t0 = time.perf_counter()
     elsewhere = sum(w for _, w in (done or {}).values())  # parts computed by another process's call
     if done is None and jobs > 1 and hasattr(module, "parts"):
@@ -233,11 +243,14 @@ def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.
         runner.train_many(module.configs(prof, seeds, universe))
         done = _compute_parts(name, list(module.parts(prof, seeds, universe)), profile, seeds, out_dir, jobs,
                               scheduler, device)
-    if done:
-        payload = module.compute(prof, seeds, universe, runner, Path(out_dir),
-                                 done={part: result for part, (result, _) in done.items()})
-    else:
-        payload = module.compute(prof, seeds, universe, runner, Path(out_dir))
+    # Evaluation at one fixed thread count: otherwise it ran at the machine's default when every
+    # run came from the cache and at the training's count when one trained in this process.
+    with _evaluation_threads():
+        if done:
+            payload = module.compute(prof, seeds, universe, runner, Path(out_dir),
+                                     done={part: result for part, (result, _) in done.items()})
+        else:
+            payload = module.compute(prof, seeds, universe, runner, Path(out_dir))
     if name not in VALIDATION:  # the universe the experiment ran in, recorded
         payload.setdefault("config", {})["universe"] = protocols.record(universe)
     wall = time.perf_counter() - t0 + elsewhere
@@ -377,14 +390,14 @@ def _evaluate_one(name, profile, seeds, out_dir, jobs, scheduler, device="cpu") 
 def _evaluate_part(name, part, profile, seeds, out_dir, jobs, scheduler, device="cpu") -> tuple:
     """One part of a parted experiment (`compute_part`), in a worker: (name, part, result, wall).
     Set up as `run_experiment` sets up the whole: same profile, universe and thread count."""
-    from .. import runs, train
+    from .. import runs
 
     t0 = time.perf_counter()
     prof = get_profile(profile)
     runner = runs.Runner(jobs=jobs, scheduler=scheduler, device=device)
-    train.torch.set_num_threads(EVAL_THREADS)
-    result = REGISTRY[name].load_module().compute_part(
-        prof, list(seeds) if seeds else None, universe_for(name, prof, out_dir), runner, Path(out_dir), part)
+    with _evaluation_threads():
+        result = REGISTRY[name].load_module().compute_part(
+            prof, list(seeds) if seeds else None, universe_for(name, prof, out_dir), runner, Path(out_dir), part)
     return name, part, result, time.perf_counter() - t0
 
 
@@ -407,11 +420,9 @@ def _pool(width: int):
 
 
 def _unit(fn, args):
-    """One unit of `map_units`, in a worker: at the evaluation's thread count."""
-    from .. import train
-
-    train.torch.set_num_threads(EVAL_THREADS)
-    return fn(*args)
+    """One unit of `map_units`, in a worker: at the evaluation's thread counts."""
+    with _evaluation_threads():
+        return fn(*args)
 
 
 def map_units(fn, units: list, jobs: int) -> list:
