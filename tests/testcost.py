@@ -6,6 +6,9 @@ Wall times on a shared machine say little; CPU seconds (the test process's, plus
 child it waited for: kernels, `python -m uwm` runs, emulated CPU paths) add up to what the
 suite costs, so they say where `make test`'s time goes and what a change saved. Run it with
 `-n 0`: under xdist each worker would write its own share. It is a measurement, never a check.
+Not counted: processes the test did not wait for itself, such as the evaluation's pool workers
+(`uwm.pools`: children of multiprocessing's fork server) and joblib's loky workers; compare wall
+times (`farm-bench`) for tests that use them.
 """
 from __future__ import annotations
 
