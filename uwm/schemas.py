@@ -1133,9 +1133,10 @@ def _nonfinite(x, path=()):
 
 
 _VERDICTS: "collections.OrderedDict[bytes, str | None]" = collections.OrderedDict()
-"""`value_problem`'s verdicts by the content of the dict they judged (`_content_key`). A notebook hands the same
-file to twenty guarded builders, each of which asked jsonschema again (0.1–0.6 s a time, most
-of a notebook's run); an edited dict has another content, so it is judged again."""
+"""`value_problem`'s verdicts by the content of the dict they judged (`_content_key`). A
+notebook hands the same file to twenty guarded builders, each of which asked jsonschema again
+(0.1–0.6 s a time, most of a notebook's run); an edited dict has another content, so it is
+judged again."""
 _VERDICTS_KEPT = 256
 
 

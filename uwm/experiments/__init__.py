@@ -128,19 +128,6 @@ batch of a 24-trial search is trial 0 and the random start-up trials, then two o
 EVAL_THREADS = 1
 """torch threads, and BLAS threads of NumPy, SciPy and scikit-learn, of every experiment's
 evaluation (`run_experiment`); the runs train at `TrainConfig.threads`, also 1."""
-
-
-def _evaluation_threads():
-    """Set torch to `EVAL_THREADS` and return the context that holds the BLAS libraries there
-    too (`threadpoolctl`). Without it the probes' BLAS took the machine's default of one thread
-    per core in each of the evaluation's processes, whatever `OMP_NUM_THREADS` said or did not
-    say: `make data` (which sets none) ran two processes of two BLAS threads each on 2 cores."""
-    from threadpoolctl import threadpool_limits
-
-    from .. import train
-
-    train.torch.set_num_threads(EVAL_THREADS)
-    return threadpool_limits(limits=EVAL_THREADS, user_api="blas")
 VALIDATION = ("lstm_tuning", "protocol_validation")
 """Experiments that fix the default universe; `run_all` runs them first."""
 SEARCHES = ("regime",)
@@ -214,6 +201,19 @@ def universe_for(name: str, prof: Profile, data_dir) -> protocols.Universe:
     gets the text's reading (each chooses its own universes inside); every other experiment
     the default universe."""
     return protocols.Universe() if name in VALIDATION else default_universe(prof, data_dir)
+
+
+def _evaluation_threads():
+    """Set torch to `EVAL_THREADS` and return the context that holds the BLAS libraries there
+    too (`threadpoolctl`). Without it the probes' BLAS took the machine's default of one thread
+    per core in each of the evaluation's processes, whatever `OMP_NUM_THREADS` said or did not
+    say: `make data` (which sets none) ran two processes of two BLAS threads each on 2 cores."""
+    from threadpoolctl import threadpool_limits
+
+    from .. import train
+
+    train.torch.set_num_threads(EVAL_THREADS)
+    return threadpool_limits(limits=EVAL_THREADS, user_api="blas")
 
 
 def run_experiment(name: str, profile: str = "paper", seeds=None, out_dir=paths.DATA,
